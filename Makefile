@@ -9,6 +9,11 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
 
+# Debian packages for offscreen OpenGL (VTK through pyvista: EGL, with OSMesa as the fallback)
+# and, for the tests, a virtual X display for the interactive lobe window.
+GL_PACKAGES   := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
+TEST_PACKAGES := xvfb xauth
+
 .PHONY: demo test venv clean
 
 demo: $(VENV)/.installed
@@ -28,11 +33,32 @@ $(VENV)/.created:
 	  apt-get update && apt-get install -y python3-venv && $(PYTHON) -m venv $(VENV); }
 	touch $@
 
-$(VENV)/.installed: $(VENV)/.created pyproject.toml
+# Install the Debian packages in $(1) that are missing (as root, with apt-get); on a system
+# without dpkg, say what is needed and go on.
+define apt_install
+	@command -v dpkg >/dev/null || { echo "make: no dpkg; make sure these are installed: $(1)" >&2; exit 0; }; \
+	missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make: installing Debian packages:" $$missing >&2; \
+	  if [ "$$(id -u)" != 0 ]; then \
+	    echo "make: not root; run: apt-get install -y" $$missing >&2; exit 1; fi; \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	fi
+endef
+
+$(VENV)/.system: $(VENV)/.created
+	$(call apt_install,$(GL_PACKAGES))
+	touch $@
+
+$(VENV)/.system-test: $(VENV)/.system
+	$(call apt_install,$(TEST_PACKAGES))
+	touch $@
+
+$(VENV)/.installed: $(VENV)/.system pyproject.toml
 	$(BIN)/python -m pip install -e .
 	touch $@
 
-$(VENV)/.installed-test: $(VENV)/.created pyproject.toml
+$(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml
 	$(BIN)/python -m pip install -e '.[test]'
 	touch $@ $(VENV)/.installed
 
