@@ -9,17 +9,11 @@ Importing this module imports click and the command modules only: numpy, numba, 
 matplotlib are imported inside the commands, so ``brdfviz --help`` answers at once.
 """
 
+import importlib
 import sys
 import warnings
 
 import click
-
-from . import albedo as _albedo
-from . import check as _check
-from . import demo as _demo
-from . import eval as _eval
-from . import models as _models
-from . import sphere as _sphere
 
 PROG = "brdfviz"
 
@@ -106,5 +100,15 @@ def cli():
     """
 
 
-for _module in (_models, _eval, _albedo, _check, _sphere, _demo):
+#: the commands, in the order of DESIGN.md; each is ``brdfviz_cli.<name>.command``
+COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
+            "convert", "raster", "bench", "campaign", "demo")
+
+for _name in COMMANDS:
+    try:
+        _module = importlib.import_module(f"{__package__}.{_name}")
+    except ModuleNotFoundError as e:    # TEMPORARY while the issues land: a command not written yet
+        if e.name != f"{__package__}.{_name}":
+            raise
+        continue
     cli.add_command(_module.command)
