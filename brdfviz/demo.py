@@ -241,7 +241,21 @@ def demo_rgb_vs_spectral(outdir, written):
     written.append(path)
 
 
-def _readme(results, written):
+#: demo sections added by later issues: ``(module, function)``; each function takes the output
+#: directory and returns ``[(path, description), ...]`` for the files it wrote (README rows)
+SECTIONS = ()
+
+
+def run_sections(outdir, sections=SECTIONS):
+    """Run each of ``sections`` (see :data:`SECTIONS`) into ``outdir``; their README rows."""
+    import importlib
+    rows = []
+    for module, function in sections:
+        rows += getattr(importlib.import_module(module, __package__), function)(outdir)
+    return rows
+
+
+def _readme(results, written, rows=()):
     from .io import material_dict
     lines = ["# brdfviz demo", "",
              "Written by `brdfviz demo` (`brdfviz.demo.run_demo`).", "",
@@ -256,7 +270,8 @@ def _readme(results, written):
              "| lights.png | one plastic sphere under a directional, a point and a spot light "
              "from the same side, each bringing E = π W/m² at its centre |",
              "| rgb_vs_spectral.png | data/scenes/colorchecker-spectral.toml in RGB mode and "
-             "in spectral mode (16 bands), and their CIEDE2000 per pixel |", "",
+             "in spectral mode (16 bands), and their CIEDE2000 per pixel |",
+             *(f"| {os.path.basename(path)} | {text} |" for path, text in rows), "",
              "## Curves", "",
              "| key | label | model and parameters (all values, defaults included) | "
              "method | BRDF evaluations per angle (max) |", "|---|---|---|---|---|"]
@@ -319,5 +334,7 @@ def run_demo(outdir):
     demo_sweep_sheets(outdir, written)
     demo_lights(outdir, written)
     demo_rgb_vs_spectral(outdir, written)
-    put("README.md", _readme(results, written))
+    rows = run_sections(outdir)
+    written += [path for path, _ in rows]
+    put("README.md", _readme(results, written, rows))
     return written
