@@ -2,13 +2,17 @@
 
 import click
 
-from .options import NumberList, build_model, json_option, model_options
+from .lobe import build_models, models_options, output_check
+from .options import NumberList, json_option
 
 THETAS = NumberList(what="angles in degrees", example="0,30,60,80")
 
 
+PLOT_THETAS = tuple(range(90))          # degrees: the curve of --plot when --theta is not given
+
+
 @click.command("albedo", short_help="Directional albedo ρ(θi) by quadrature or Monte Carlo.")
-@model_options
+@models_options
 @click.option("--theta", "theta", type=THETAS, default="0,30,60,80", show_default=True,
               metavar="DEG,DEG,...", help="Incidence angles θi in degrees, each in [0, 90].")
 @click.option("--method", type=click.Choice(["quadrature", "mc"]), default="quadrature",
@@ -19,8 +23,14 @@ THETAS = NumberList(what="angles in degrees", example="0,30,60,80")
               help="Quadrature order (--method quadrature; default: the library's).")
 @click.option("--seed", type=int, default=0, show_default=True, metavar="S",
               help="Random seed (--method mc).")
+@click.option("--plot", "plot", metavar="FILE.png",
+              help="Also draw ρ(θi) of every model (MODEL/--material, further --material "
+                   "files, --compare) with the white-furnace line ρ = 1; at θi = 0, 1, ..., "
+                   "89° unless --theta is given.")
 @json_option
-def command(model, params, material, theta, method, samples, order, seed, as_json):
+@click.pass_context
+def command(ctx, model, params, materials, compares, theta, method, samples, order, seed,
+            plot, as_json):
     """Directional albedo ρ(θi) = ∫ f_r cos θo dωo per incidence angle and channel.
 
     ρ is the fraction of the light arriving from θi that is reflected: at most 1 for a model
@@ -32,6 +42,8 @@ def command(model, params, material, theta, method, samples, order, seed, as_jso
       brdfviz albedo cook-torrance -p alpha=0.3 --theta 0,30,60,80,89
       brdfviz albedo phong --theta 0,45,85 --method mc --samples 100000 --seed 1
       brdfviz albedo --material data/materials/gold.toml --json
+      brdfviz albedo phong --compare phong-normalized --compare "cook-torrance alpha=0.3" \\
+          --plot albedo.png
     """
     bad = [t for t in theta if not 0 <= t <= 90]
     if bad:
@@ -43,22 +55,58 @@ def command(model, params, material, theta, method, samples, order, seed, as_jso
     if method == "mc" and order is not None:
         raise click.BadParameter("--order applies to --method quadrature; use --samples for mc",
                                  param_hint="'--order'")
-    brdf = build_model(model, params, material)
+    output_check(plot, (".png",), "--plot")
+    models = build_models(model, params, materials, compares)
 
     import numpy as np
     from brdfviz.radiometry import albedo
-    from .output import channel_names, describe, echo_json, number, table
 
-    result = albedo(brdf, np.radians(np.asarray(theta, dtype=float)), method=method,
-                    order=order, samples=samples, seed=seed)
+    def compute(brdf, degrees):
+        return albedo(brdf, np.radians(np.asarray(degrees, dtype=float)), method=method,
+                      order=order, samples=samples, seed=seed)
+
+    results = [compute(brdf, theta) for _, brdf in models]
+    if plot:
+        from brdfviz.plots.albedo import plot_albedo, save_figure
+        explicit = ctx.get_parameter_source("theta") != click.core.ParameterSource.DEFAULT
+        curves = results if explicit else [compute(brdf, PLOT_THETAS) for _, brdf in models]
+        fig = plot_albedo([(label, c) for (label, _), c in zip(models, curves)],
+                          title=f"Directional albedo ρ(θi) ({method})")
+        save_figure(fig, plot)
+    if as_json:
+        from .output import echo_json
+        rows = [_json(brdf, r, theta, seed, method) for (_, brdf), r in zip(models, results)]
+        if len(rows) == 1:
+            echo_json({**rows[0], **({"plot": plot} if plot else {})})
+        else:
+            echo_json({"models": [{"label": label, **row}
+                                  for (label, _), row in zip(models, rows)], "plot": plot})
+        return
+    for k, ((_, brdf), result) in enumerate(zip(models, results)):
+        if k:
+            click.echo("")
+        _table(brdf, result, theta, method, seed)
+    if plot:
+        click.echo(f"wrote {plot}: ρ(θi) of {len(models)} model(s) with the white-furnace "
+                   f"line")
+
+
+def _json(brdf, result, theta, seed, method):
+    import numpy as np
+    from .output import channel_names
+    value = np.asarray(result.value)
+    return {"model": brdf, "method": result.method, "evaluations": result.evaluations,
+            "seed": seed if method == "mc" else None, "theta_i_deg": list(theta),
+            "channels": channel_names(value.shape[1]), "albedo": value,
+            "stderr": np.asarray(result.stderr)}
+
+
+def _table(brdf, result, theta, method, seed):
+    import numpy as np
+    from .output import channel_names, describe, number, table
     value = np.asarray(result.value)
     stderr = np.asarray(result.stderr)
     names = channel_names(value.shape[1])
-    if as_json:
-        echo_json({"model": brdf, "method": result.method, "evaluations": result.evaluations,
-                   "seed": seed if method == "mc" else None, "theta_i_deg": list(theta),
-                   "channels": names, "albedo": value, "stderr": stderr})
-        return
     mc = method == "mc"
     click.echo(describe(brdf))
     if mc:

@@ -21,7 +21,8 @@ def plot_albedo(curves, *, title="Directional albedo ρ(θi)", ylim=None, furnac
     :func:`brdfviz.radiometry.albedo`. A model whose channels are equal is drawn as one line;
     otherwise one line per channel. A non-zero standard error is drawn as a ±2σ band. Values
     above the top of the axes (the lecture's Phong grows without bound at grazing incidence)
-    are clipped and their maximum written at the edge. Returns a
+    are clipped and their maximum written at the edge; the top is at most 1.6, or higher
+    where a curve would otherwise be entirely above it. Returns a
     :class:`matplotlib.figure.Figure`; save it with :func:`save_figure`.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -33,7 +34,7 @@ def plot_albedo(curves, *, title="Directional albedo ρ(θi)", ylim=None, furnac
     styles = ("-", "--", "-.", ":")
     palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
                "#17becf", "#bcbd22", "#7f7f7f")
-    peaks = []
+    peaks, lows = [], []
     for k, (label, alb) in enumerate(curves):
         theta = np.degrees(np.asarray(alb.theta_i, dtype=float))
         value = np.atleast_2d(np.asarray(alb.value, dtype=float).reshape(len(theta), -1))
@@ -52,9 +53,10 @@ def plot_albedo(curves, *, title="Directional albedo ρ(θi)", ylim=None, furnac
                                 color=color, alpha=0.2, lw=0)
             peaks.append((float(np.nanmax(value[:, c])), float(theta[np.nanargmax(value[:, c])]),
                           color))
+            lows.append(float(np.nanmin(value[:, c])))
     top = max([p[0] for p in peaks] + [1.0])
-    if ylim is None:
-        ylim = (0.0, min(max(1.1, top * 1.05), 1.6))
+    if ylim is None:       # clip growth toward grazing, but keep every curve partly in view
+        ylim = (0.0, min(max(1.1, top * 1.05), max([1.6] + [1.15 * v for v in lows])))
     ax.set_ylim(*ylim)
     if furnace:
         ax.axhline(1.0, color="black", lw=1.3, zorder=1,

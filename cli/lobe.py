@@ -1,0 +1,295 @@
+"""``brdfviz lobe``: 3D lobes (pyvista, off screen or in a window) and polar plane slices.
+
+Also home of the options for several models at once (``--material`` repeated, ``--compare``),
+shared with ``brdfviz albedo`` and ``brdfviz slice``.
+"""
+
+import os
+import shlex
+
+import click
+
+from .options import NameValue, build_model, json_option
+from .sphere import Size
+
+COMPARE_HELP = ("Another model to overlay, repeatable: a quoted spec 'MODEL NAME=VALUE ...' "
+                "(e.g. --compare \"blinn-phong-normalized n=200 reflectance=0.2\") or a "
+                "material file, optionally with NAME=VALUE overrides (--compare "
+                "\"gold.toml alpha=0.3\").")
+
+
+def models_options(f):
+    """Add ``[MODEL]``, ``-p NAME=VALUE`` (repeated), ``--material FILE.toml`` (repeated) and
+    ``--compare SPEC`` (repeated); :func:`build_models` turns them into labelled BRDFs."""
+    f = click.option("--compare", "compares", multiple=True, metavar="SPEC",
+                     help=COMPARE_HELP)(f)
+    f = click.option("--material", "materials", multiple=True, metavar="FILE.toml",
+                     help="A TOML material file (model = \"...\" plus parameters; a sum has "
+                          "[[components]] tables), repeatable: the first is the main model "
+                          "(-p values override its values; MODEL, if given, must agree with "
+                          "it), every further file one more model.")(f)
+    f = click.option("-p", "--param", "params", multiple=True, type=NameValue(),
+                     help="A parameter of the main model, repeatable. VALUE is a number, "
+                          "r,g,b or a word (e.g. distribution=ggx). See 'brdfviz models'.")(f)
+    f = click.argument("model", required=False, metavar="[MODEL]")(f)
+    return f
+
+
+def _label(model, params, material):
+    """A short legend label: the model (or file) and the parameters that were given."""
+    head = model or ""
+    if material is not None:
+        from brdfviz.io import read_material
+        name = read_material(material)["model"]
+        head = f"{os.path.basename(os.fspath(material))} ({name})"
+    return " ".join([head, *(f"{n}={v}" for n, v in params)]).strip()
+
+
+def parse_compare(spec):
+    """``(label, brdf)`` of one ``--compare`` spec: 'MODEL NAME=VALUE ...' or
+    'FILE.toml NAME=VALUE ...'. Every problem is a click.BadParameter naming the spec."""
+    from brdfviz.errors import BrdfvizError
+    try:
+        tokens = shlex.split(spec)
+    except ValueError as e:
+        raise click.BadParameter(f"{spec!r}: {e}", param_hint="'--compare'") from None
+    if not tokens:
+        raise click.BadParameter("an empty spec; give 'MODEL NAME=VALUE ...' or FILE.toml",
+                                 param_hint="'--compare'")
+    head, rest = tokens[0], tokens[1:]
+    is_file = head.lower().endswith(".toml") or os.path.isfile(head)
+    try:
+        params = [NameValue().convert(t, None, None) for t in rest]
+        model, material = (None, head) if is_file else (head, None)
+        brdf = build_model(model, params, material)
+        return _label(model, params, material), brdf
+    except click.UsageError as e:
+        raise click.BadParameter(f"{spec!r}: {e.format_message()}",
+                                 param_hint="'--compare'") from None
+    except BrdfvizError as e:
+        raise click.BadParameter(f"{spec!r}: {e}", param_hint="'--compare'") from None
+
+
+def build_models(model, params, materials, compares):
+    """``[(label, brdf), ...]``: the main model (MODEL, -p and the first --material, as
+    :func:`cli.options.build_model`), then each further --material, then each --compare."""
+    from brdfviz.io import load_material
+    first = materials[0] if materials else None
+    out = [(_label(model, params, first), build_model(model, params, first))]
+    for path in materials[1:]:
+        out.append((_label(None, (), path), load_material(path)))
+    for spec in compares:
+        out.append(parse_compare(spec))
+    return out
+
+
+class Channel(click.ParamType):
+    """mean | luminance | R | G | B | an index."""
+
+    name = "CHANNEL"
+
+    def convert(self, value, param, ctx):
+        if not isinstance(value, str):
+            return value
+        text = value.strip().lower()
+        if text in ("mean", "luminance"):
+            return text
+        if text in ("r", "g", "b"):
+            return "rgb".index(text)
+        if text.isdigit():
+            return int(text)
+        self.fail(f"{value!r} is not mean, luminance, R, G, B or a channel index", param, ctx)
+
+
+def angle_check(theta_i, phi_i=0.0, phi_o=None):
+    import math
+    if not 0 <= theta_i <= 90:
+        raise click.BadParameter(f"{theta_i:g} is not an incidence angle; give degrees in "
+                                 f"[0, 90] (the light is above the surface)",
+                                 param_hint="'--theta-i'")
+    for name, v in (("--phi-i", phi_i), ("--phi-o", phi_o)):
+        if v is not None and not math.isfinite(v):
+            raise click.BadParameter(f"{v} is not a finite angle in degrees",
+                                     param_hint=f"'{name}'")
+
+
+def output_check(path, allowed, flag):
+    """Check an output path now (suffix, writable directory) so no work is wasted."""
+    from brdfviz.io import check_writable, image_suffix
+    if path is None:
+        return
+    image_suffix(path, allowed, what=flag)
+    check_writable(path)
+
+
+@click.command("lobe", short_help="BRDF lobes: 3D (pyvista) or a polar slice, for one light "
+                                  "direction.")
+@models_options
+@click.option("--theta-i", "theta_i", type=float, default=45.0, show_default=True,
+              metavar="DEG", help="Light direction: angle from the normal, in [0, 90].")
+@click.option("--phi-i", "phi_i", type=float, default=0.0, show_default=True, metavar="DEG",
+              help="Light direction: azimuth.")
+@click.option("--3d", "view", flag_value="3d", default=True,
+              help="A 3D lobe: radius f_r(wi, wo) in each direction wo (the default).")
+@click.option("--polar", "view", flag_value="polar",
+              help="A polar plot of f_r in one plane through the normal (see --phi-o).")
+@click.option("--phi-o", "phi_o", type=float, metavar="DEG",
+              help="--polar: the azimuth of the plane (default --phi-i: the plane of "
+                   "incidence).")
+@click.option("--cos", "cos", is_flag=True,
+              help="Plot f_r cos θo (reflected radiance per unit irradiance) instead of f_r.")
+@click.option("--log", "log", is_flag=True,
+              help="Plot log10(1 + value) (as the BRDF Explorer does) for peaky lobes.")
+@click.option("--channel", type=Channel(), default="mean", show_default=True,
+              help="Which value of a coloured f_r is plotted: mean of the channels, "
+                   "luminance (Y of linear sRGB), R, G, B or a channel index.")
+@click.option("--resolution", type=int, default=90, show_default=True, metavar="R",
+              help="--3d: rings from the pole to the horizon (4R azimuths each, 4R²+1 "
+                   "vertices); at least 8. --polar always samples every 0.1°.")
+@click.option("--out", metavar="FILE.png", help="Write the picture (PNG).")
+@click.option("--size", type=Size(), default="1000x800", show_default=True,
+              metavar="WxH", help="Picture size in pixels.")
+@click.option("--mesh-out", "mesh_out", metavar="FILE.vtp",
+              help="--3d: write the lobe geometry with its f_r values per vertex (VTK "
+                   "PolyData; opens in ParaView).")
+@click.option("--interactive", is_flag=True,
+              help="--3d: open a window with sliders for θi and each model parameter "
+                   "(needs a display).")
+@json_option
+def command(model, params, materials, compares, theta_i, phi_i, view, phi_o, cos, log,
+            channel, resolution, out, size, mesh_out, interactive, as_json):
+    """Plot the BRDF of one or more models for a light from (θi, φi).
+
+    --3d (the default): a mesh whose radius in each direction wo is f_r(wi, wo), coloured by
+    value with a colour bar in 1/sr (several models: distinct colours and a legend), with
+    arrows for the normal, the light and the mirror direction and a ground disc, seen so that
+    the light is on the right and the mirror direction on the left. --polar: f_r in the
+    plane of incidence (or --phi-o) as a polar plot. A 'sum' shows its combined lobe.
+    Several models: MODEL/-p/--material is the first, then each further --material and each
+    --compare. No display is needed except for --interactive.
+
+    \b
+    Examples:
+      brdfviz lobe phong-normalized -p n=40 --theta-i 45 --out lobe.png
+      brdfviz lobe phong -p p=20 --polar --compare "phong-normalized n=20" \\
+          --compare "blinn-phong s=80" --out polar.png
+      brdfviz lobe --material data/materials/plastic.toml --log --out plastic.png \\
+          --mesh-out plastic.vtp
+      brdfviz lobe cook-torrance -p alpha=0.2 --interactive
+    """
+    import time
+    t0 = time.perf_counter()
+    angle_check(theta_i, phi_i, phi_o)
+    three_d = view == "3d"
+    if not three_d and (mesh_out or interactive):
+        flag = "--mesh-out" if mesh_out else "--interactive"
+        raise click.UsageError(f"{flag} applies to the 3D lobe; drop --polar")
+    if phi_o is not None and three_d:
+        raise click.UsageError("--phi-o applies to --polar (the 3D lobe covers every azimuth)")
+    if not (out or mesh_out or interactive):
+        raise click.UsageError("nothing to do: give --out FILE.png, --mesh-out FILE.vtp "
+                               "(--3d) or --interactive")
+    output_check(out, (".png",), "--out")
+    output_check(mesh_out, (".vtp",), "--mesh-out")
+    from brdfviz.errors import BrdfvizError
+    from brdfviz.plots.lobe import check_lobe_resolution
+    try:
+        check_lobe_resolution(resolution)
+    except BrdfvizError as e:
+        raise click.BadParameter(str(e), param_hint="'--resolution'") from None
+    if interactive:
+        from brdfviz.plots.vtk import import_pyvista
+        import_pyvista(interactive=True)        # no display: one clear line, before any work
+    elif three_d and out:
+        from brdfviz.plots.vtk import start_probe
+        start_probe()                           # find the OpenGL window while we compute
+    models = build_models(model, params, materials, compares)
+    labels = [m[0] for m in models]
+    brdfs = [m[1] for m in models]
+    summary = {"view": view, "theta_i_deg": theta_i, "phi_i_deg": phi_i,
+               "models": [{"label": lab, "model": b} for lab, b in models],
+               "quantity": None, "outputs": []}
+    if three_d:
+        _three_d(brdfs, labels, theta_i, phi_i, cos, log, channel, resolution, out, size,
+                 mesh_out, interactive, summary)
+    else:
+        _polar(brdfs, labels, theta_i, phi_i, phi_o, cos, log, channel, out, size, summary)
+    summary["time_s"] = time.perf_counter() - t0
+    _report(summary, as_json)
+
+
+def _three_d(brdfs, labels, theta_i, phi_i, cos, log, channel, resolution, out, size,
+             mesh_out, interactive, summary):
+    import numpy as np
+    from brdfviz.plots.lobe import lobe_mesh, value_title
+    meshes = [lobe_mesh(b, theta_i, phi_i, resolution=resolution, cos=cos, log=log,
+                        channel=channel) for b in brdfs]
+    summary["quantity"] = value_title(cos, log, channel, brdfs[0].channels)
+    summary["resolution"] = resolution
+    summary["vertices"] = int(meshes[0].points.shape[0])
+    summary["peaks"] = []
+    for lab, m in zip(labels, meshes):
+        k = int(np.argmax(m.value))
+        theta, phi = (float(x) for x in np.degrees(_angles(m.wo[k])))
+        summary["peaks"].append({"label": lab, "value": float(m.value[k]),
+                                 "theta_o_deg": theta, "phi_o_deg": phi % 360})
+    if mesh_out:
+        from brdfviz.plots.lobe import write_lobes_vtp
+        write_lobes_vtp(meshes, labels, mesh_out)
+        summary["outputs"].append({"path": mesh_out, "kind": "mesh", "format": "vtp",
+                                   "vertices": int(sum(len(m.points) for m in meshes))})
+    if out:
+        from brdfviz.io import write_png_atomic
+        from brdfviz.plots.lobe import render_lobes
+        image = render_lobes(meshes, labels, phi_i=phi_i, size=size)
+        write_png_atomic(out, image)
+        summary["outputs"].append({"path": out, "kind": "3d lobe", "format": "png",
+                                   "size": list(size)})
+    if interactive:
+        from brdfviz.plots.lobe import LobeWindow
+        window = LobeWindow(brdfs, labels, theta_i=theta_i, phi_i=phi_i,
+                            resolution=resolution, cos=cos, log=log, channel=channel,
+                            size=size)
+        window.show()
+
+
+def _angles(w):
+    import numpy as np
+    return np.arctan2(np.hypot(w[0], w[1]), w[2]), np.arctan2(w[1], w[0])
+
+
+def _polar(brdfs, labels, theta_i, phi_i, phi_o, cos, log, channel, out, size, summary):
+    import numpy as np
+    from brdfviz.plots.albedo import save_figure
+    from brdfviz.plots.lobe import value_title
+    from brdfviz.plots.polar import polar_curve, polar_figure
+    summary["quantity"] = value_title(cos, log, channel, brdfs[0].channels)
+    summary["phi_o_deg"] = phi_i if phi_o is None else phi_o
+    summary["peaks"] = []
+    for lab, b in zip(labels, brdfs):
+        psi, r = polar_curve(b, theta_i, phi_i, phi_o, cos=cos, log=log, channel=channel)
+        k = int(np.argmax(r))
+        summary["peaks"].append({"label": lab, "value": float(r[k]),
+                                 "psi_deg": float(np.degrees(psi[k]))})
+    fig = polar_figure(brdfs, labels, theta_i, phi_i, phi_o, cos=cos, log=log,
+                       channel=channel, size=size)
+    save_figure(fig, out)
+    summary["outputs"].append({"path": out, "kind": "polar plot", "format": "png",
+                               "size": list(size)})
+
+
+def _report(summary, as_json):
+    from .output import echo_json, number
+    if as_json:
+        echo_json(summary)
+        return
+    for o in summary["outputs"]:
+        extra = (f"{o['size'][0]}x{o['size'][1]} {o['kind']}" if "size" in o else
+                 f"lobe mesh, {o['vertices']} vertices with f_r per vertex")
+        click.echo(f"wrote {o['path']}: {extra}")
+    click.echo(f"light at θi = {summary['theta_i_deg']:g}°, φi = {summary['phi_i_deg']:g}°; "
+               f"plotted: {summary['quantity']}")
+    for p in summary["peaks"]:
+        where = (f"θo = {p['theta_o_deg']:.4g}°, φo = {p['phi_o_deg']:.4g}°" if "theta_o_deg" in p
+                 else f"{p['psi_deg']:.4g}° from the normal in the plane")
+        click.echo(f"  {p['label']}: peak {number(p['value'], 5)} at {where}")
