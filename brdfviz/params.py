@@ -4,6 +4,7 @@ lights (built by name from plain dicts, as in Mitsuba 3)."""
 from dataclasses import dataclass
 import math
 import numbers
+import os
 
 import numpy as np
 
@@ -15,8 +16,9 @@ class Param:
     """One model parameter: its default, unit, inclusive range and kind.
 
     ``kind`` is ``"scalar"`` (a float), ``"color"`` (a float or one float per channel),
-    ``"choice"`` (one of ``choices``), ``"optional"`` (a float or None, meaning "derived") or
-    ``"vector"`` (three finite floats: a position or a direction).
+    ``"choice"`` (one of ``choices``), ``"optional"`` (a float or None, meaning "derived"),
+    ``"vector"`` (three finite floats: a position or a direction) or ``"path"`` (a file name,
+    kept as a string; None when not given).
     """
 
     name: str
@@ -33,6 +35,8 @@ class Param:
         """The allowed values as text, as shown by ``brdfviz models``."""
         if self.kind == "choice":
             return " | ".join(self.choices)
+        if self.kind == "path":
+            return "a file name"
         if self.low is None and self.high is None:
             return "any"
         low = "(-inf" if self.low is None else f"[{self.low:g}"
@@ -47,6 +51,10 @@ class Param:
             return value.lower()
         if self.kind == "optional" and value is None:
             return None
+        if self.kind == "path":
+            if value is not None and (not isinstance(value, (str, os.PathLike)) or not os.fspath(value)):
+                raise ParameterError(f"{where}: {self.name}={value!r} is not a file name")
+            return None if value is None else os.fspath(value)
         if self.kind == "vector":
             seq = _number_or_raise(value, self, where, allow_seq=True)
             arr = np.asarray(seq, dtype=np.float64)

@@ -94,7 +94,7 @@ def _takes(param):
 def parse_value(param, text):
     """The Python value of ``-p NAME=TEXT`` for the library parameter ``param``."""
     name = param.name
-    if param.kind == "choice":
+    if param.kind in ("choice", "path"):
         return text
     if param.kind == "list":
         raise click.BadParameter(f"{name} cannot be given with -p; write a material file with "

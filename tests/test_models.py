@@ -19,6 +19,22 @@ from conftest import directions, hard_pairs
 
 NP = {"backend": "numpy"}
 
+
+def _small_table():
+    """A small half/difference table of a glossy Cook-Torrance, written once per session (the
+    ``tabulated`` model needs a file)."""
+    import tempfile
+    from brdfviz import write_table
+    from brdfviz.gonio import Instrument, measure
+    _small_table.dir = tempfile.TemporaryDirectory(prefix="brdfviz-test-")
+    path = f"{_small_table.dir.name}/ct.npz"
+    write_table(measure(make_brdf("cook-torrance", alpha=0.3, reflectance=0.2),
+                        Instrument(grid="merl", dims=(16, 16, 32))), path)
+    return path
+
+
+TABLE = _small_table()
+
 # One representative per model and option, with the extreme parameters the hard cases need.
 CASES = {
     "lambert": [{}, {"reflectance": [0.1, 0.5, 1.0]}],
@@ -40,6 +56,7 @@ CASES = {
     "ward": [{}, {"alpha": 1e-5}, {"alpha_x": 0.05, "alpha_y": 0.3}, {"alpha": 1}],
     "sum": [{"components": [{"model": "lambert", "reflectance": 0.4},
                             {"model": "cook-torrance", "alpha": 0.05, "fresnel": "schlick"}]}],
+    "tabulated": [{"path": TABLE}, {"path": TABLE, "lookup": "nearest"}],
 }
 ALL = [(name, p) for name, ps in CASES.items() for p in ps]
 IDS = [f"{n}-{i}" for n, ps in CASES.items() for i in range(len(ps))]

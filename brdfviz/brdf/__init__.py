@@ -44,5 +44,5 @@ def brdf_from_dict(spec, where="material"):
         raise ParameterError(f"{where}: {e}") from None
 
 
-from . import lambert, phong, normalized, microfacet, oren_nayar, ward, sum  # noqa: E402,F401
+from . import lambert, phong, normalized, microfacet, oren_nayar, ward, sum, tabulated  # noqa: E402,F401
 from .base import BRDF, Param  # noqa: E402,F401

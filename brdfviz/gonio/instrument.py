@@ -1,0 +1,278 @@
+"""The emulated gonioreflectometer: its sampling pattern and its instrument effects.
+
+An :class:`Instrument` is plain settings (the names of the ``brdfviz gonio`` flags and of the
+keys of an instrument TOML file, angles in degrees). Every effect is off by default.
+
+Sampling patterns (``grid``):
+
+- ``"merl"``: the half/difference grid of :mod:`brdfviz.gonio.merl` at ``dims`` (nθh, nθd,
+  nφd; MERL's 90, 90, 180 by default), one sample at each bin centre: 3D, enough for
+  isotropic materials.
+- ``"regular"``: a regular angular grid for isotropic materials: θi and θo at the centres of
+  steps of ``step_theta_deg`` over [0, 90) (so never grazing, never at the pole's singular
+  azimuth), φi = 0 (the light arm stays in one plane), φo = 0, ``step_phi_deg``, ... < 360.
+  Row order θi slowest, then θo, then φo.
+- ``"anisotropic"``: the same with φi also stepped over [0, 360): 4D, for anisotropic
+  materials. Row order θi, φi, θo, φo.
+- ``"directions"``: the direction pairs of an (N, 6) ``.npy`` file (``directions``; wi x y z
+  then wo x y z per row, :func:`brdfviz.io.read_directions_npy`).
+
+Effects, in the order they act (each seeded by the measurement's seed):
+
+1. ``jitter_deg``: each arm points off its nominal direction by an angle whose two tangent
+   components are normal with this standard deviation (misalignment and jitter); the table
+   records the nominal directions, as a real instrument does, so this is an error.
+2. ``aperture_deg``: the source and the detector see cones of this half-angle; the reading is
+   the mean of f_r over ``aperture_samples`` direction pairs uniform in the two cones' solid
+   angles.
+3. ``max_theta_deg``: samples whose nominal θi or θo exceeds it are invalid (as are those
+   below the horizon).
+4. ``noise`` (relative, multiplicative) and ``dark`` (absolute, additive, 1/sr): Gaussian
+   sensor noise, value · (1 + noise·N(0,1)) + dark·N(0,1), then clipped at 0 (a reading
+   with its dark level subtracted is not negative in a table).
+5. ``saturation``: readings above it (1/sr) are clipped to it and marked invalid.
+6. ``quantization`` (a step in 1/sr) or ``bits`` (an ADC of 2**bits levels over
+   [0, saturation]): readings are rounded to the nearest level.
+
+Examples
+--------
+>>> inst = Instrument(grid="regular", step_deg=30, noise=0.01)
+>>> inst.steps, pattern_size(inst)
+((30.0, 30.0), 108)
+>>> Instrument(noise=-1)
+Traceback (most recent call last):
+...
+brdfviz.errors.ParameterError: instrument: noise=-1 is out of range; allowed [0, 10]
+"""
+
+import dataclasses
+import difflib
+import math
+import numbers
+import os
+
+import numpy as np
+
+from ..errors import InputError, ParameterError
+from .table import MERL_DIMS
+
+PATTERNS = ("merl", "regular", "anisotropic", "directions")
+MAX_DIM = 4096
+
+
+@dataclasses.dataclass(frozen=True)
+class Instrument:
+    """Settings of the emulated gonioreflectometer (see the module docstring)."""
+
+    grid: str = "merl"
+    step_deg: float = 5.0
+    step_theta_deg: float | None = None
+    step_phi_deg: float | None = None
+    dims: tuple = MERL_DIMS
+    directions: str | None = None
+    noise: float = 0.0
+    dark: float = 0.0
+    jitter_deg: float = 0.0
+    aperture_deg: float = 0.0
+    aperture_samples: int = 16
+    max_theta_deg: float = 90.0
+    quantization: float = 0.0
+    bits: int = 0
+    saturation: float | None = None
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _check(f.name, getattr(self, f.name), "instrument"))
+        if self.grid == "directions" and self.directions is None:
+            raise ParameterError("instrument: grid='directions' needs directions=FILE.npy "
+                                 "((N, 6): wi x y z, wo x y z per row)")
+        if self.bits and self.saturation is None:
+            raise ParameterError(f"instrument: bits={self.bits} needs a saturation level (the "
+                                 f"full scale of the ADC, in 1/sr)")
+        if self.bits and self.quantization:
+            raise ParameterError("instrument: give quantization (a step) or bits, not both")
+
+    @property
+    def steps(self):
+        """(Δθ, Δφ) in degrees of the regular and anisotropic grids."""
+        return (self.step_deg if self.step_theta_deg is None else self.step_theta_deg,
+                self.step_deg if self.step_phi_deg is None else self.step_phi_deg)
+
+    @property
+    def quantum(self):
+        """The quantization step in 1/sr (0: none)."""
+        if self.bits:
+            return self.saturation / (2 ** self.bits - 1)
+        return self.quantization
+
+    def as_dict(self):
+        """The settings as plain JSON-able values (what table metadata records)."""
+        d = dataclasses.asdict(self)
+        d["dims"] = list(d["dims"])
+        return d
+
+
+#: key -> (kind, low, high) of the checks; degrees and 1/sr as the module doc says
+_RULES = {
+    "grid": ("choice", PATTERNS, None),
+    "step_deg": ("number", 1e-3, 90.0),
+    "step_theta_deg": ("optional", 1e-3, 90.0),
+    "step_phi_deg": ("optional", 1e-3, 360.0),
+    "dims": ("dims", 1, MAX_DIM),
+    "directions": ("path", None, None),
+    "noise": ("number", 0.0, 10.0),
+    "dark": ("number", 0.0, None),
+    "jitter_deg": ("number", 0.0, 30.0),
+    "aperture_deg": ("number", 0.0, 45.0),
+    "aperture_samples": ("integer", 1, 4096),
+    "max_theta_deg": ("number", 0.0, 90.0),
+    "quantization": ("number", 0.0, None),
+    "bits": ("integer", 0, 32),
+    "saturation": ("optional", 0.0, None),
+}
+
+
+def _range(low, high):
+    return f"[{low:g}, {'inf)' if high is None else f'{high:g}]'}"
+
+
+def _check(key, v, where):
+    kind, low, high = _RULES[key]
+
+    def bad(text):
+        return ParameterError(f"{where}: {key}={v!r} {text}")
+    if kind == "choice":
+        if not isinstance(v, str) or v.lower() not in low:
+            near = difflib.get_close_matches(str(v).lower(), low, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise bad(f"is not one of {' | '.join(low)}{hint}")
+        return v.lower()
+    if kind == "path":
+        if v is None:
+            return None
+        if not isinstance(v, (str, os.PathLike)) or not os.fspath(v):
+            raise bad("is not a file name")
+        return os.fspath(v)
+    if kind == "dims":
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        if not (isinstance(v, (list, tuple)) and len(v) == 3
+                and all(isinstance(x, numbers.Integral) and not isinstance(x, bool) for x in v)):
+            raise bad("is not three integers nθh, nθd, nφd (e.g. [90, 90, 180])")
+        if not all(low <= x <= high for x in v):
+            raise bad(f"is out of range; each of nθh, nθd, nφd is in [{low}, {high}]")
+        return tuple(int(x) for x in v)
+    if kind == "integer":
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+            raise bad(f"is not an integer; allowed [{low}, {high}]")
+        if not low <= v <= high:
+            raise bad(f"is out of range; allowed [{low}, {high}]")
+        return int(v)
+    if kind == "optional" and v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise bad(f"is not a number; allowed {_range(low, high)}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise bad(f"is not finite; allowed {_range(low, high)}")
+    if x < low or (high is not None and x > high):
+        raise bad(f"is out of range; allowed {_range(low, high)}")
+    if key == "saturation" and x <= 0:
+        raise bad("is out of range; allowed (0, inf) 1/sr")
+    return x
+
+
+def instrument_from_dict(d, where="instrument", *, base_dir=None):
+    """An :class:`Instrument` from a dict of settings (an instrument TOML table); unknown keys
+    and bad values are errors naming the key and ``where``. A relative ``directions`` path is
+    taken relative to ``base_dir``."""
+    if not isinstance(d, dict):
+        raise InputError(f"{where}: an instrument is a table of settings, got {d!r}")
+    known = list(_RULES)
+    for key in d:
+        if key not in _RULES:
+            near = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise InputError(f"{where}: {key} is not a known key{hint}; an instrument takes "
+                             f"{', '.join(known)}")
+    values = {k: _check(k, v, where) for k, v in d.items()}
+    if values.get("directions") and base_dir is not None and not os.path.isabs(values["directions"]):
+        values["directions"] = os.path.join(base_dir, values["directions"])
+    try:
+        return Instrument(**values)
+    except ParameterError as e:
+        raise ParameterError(str(e).replace("instrument:", f"{where}:", 1)) from None
+
+
+def load_instrument(path):
+    """The :class:`Instrument` of the TOML file ``path`` (keys as the module docstring's
+    settings; angles in degrees).
+
+    >>> import pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "i.toml"
+    >>> _ = p.write_text('grid = "regular"\\nstep_deg = 10\\nnoise = 0.02\\n')
+    >>> load_instrument(p).noise
+    0.02
+    """
+    from ..io import read_toml
+    path = os.fspath(path)
+    return instrument_from_dict(read_toml(path, "instrument file"), path,
+                                base_dir=os.path.dirname(os.path.abspath(path)))
+
+
+# -- sampling patterns --------------------------------------------------------------------------
+def _thetas(step):
+    n = max(1, int(math.floor(90.0 / step + 1e-9)))
+    return np.radians((np.arange(n) + 0.5) * step)
+
+
+def _phis(step):
+    n = max(1, int(math.ceil(360.0 / step - 1e-9)))
+    return np.radians(np.arange(n) * step)
+
+
+def pattern_size(inst):
+    """The number of samples of the instrument's pattern."""
+    if inst.grid == "merl":
+        return inst.dims[0] * inst.dims[1] * inst.dims[2]
+    if inst.grid == "directions":
+        return len(_directions_file(inst.directions)[0])
+    nt, nf = len(_thetas(inst.steps[0])), len(_phis(inst.steps[1]))
+    return nt * nt * nf * (nf if inst.grid == "anisotropic" else 1)
+
+
+_DIRECTIONS = {}
+
+
+def _directions_file(path):
+    from ..io import read_directions_npy
+    key = (os.path.abspath(path), os.path.getmtime(path) if os.path.exists(path) else None)
+    if key not in _DIRECTIONS:
+        wi, wo = read_directions_npy(path)
+        _DIRECTIONS.clear()
+        _DIRECTIONS[key] = (np.asarray(wi, np.float64), np.asarray(wo, np.float64))
+    return _DIRECTIONS[key]
+
+
+def pattern_directions(inst, start, stop):
+    """The nominal (wi, wo) of samples ``start``..``stop`` of the pattern, each (n, 3)."""
+    from ..geometry import spherical_to_cartesian
+    if inst.grid == "merl":
+        from .merl import bin_centres
+        return bin_centres(inst.dims, start, stop)
+    if inst.grid == "directions":
+        wi, wo = _directions_file(inst.directions)
+        return wi[start:stop], wo[start:stop]
+    th, ph = _thetas(inst.steps[0]), _phis(inst.steps[1])
+    idx = np.arange(start, stop)
+    nt, nf = len(th), len(ph)
+    idx, k_po = np.divmod(idx, nf)
+    idx, k_to = np.divmod(idx, nt)
+    if inst.grid == "anisotropic":
+        idx, k_pi = np.divmod(idx, nf)
+        phi_i = ph[k_pi]
+    else:
+        phi_i = np.zeros(len(idx))
+    wi = spherical_to_cartesian(th[idx], phi_i)
+    wo = spherical_to_cartesian(th[k_to], ph[k_po])
+    return wi, wo

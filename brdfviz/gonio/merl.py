@@ -1,0 +1,204 @@
+"""The MERL half/difference grid and the MERL ``.binary`` file format.
+
+A MERL file (Matusik, Pfister, Brand & McMillan 2003) holds an isotropic BRDF on a grid of the
+Rusinkiewicz (1998) half/difference angles: a header of three little-endian int32 (90, 90, 180),
+then 3 × 1,458,000 float64, all red, then all green, then all blue. The index of a bin is
+φd + 180·(θd + 90·θh) (φd fastest); the stored number times the channel's scale (1/1500,
+1.15/1500, 1.66/1500) is f_r in 1/sr, and a negative number marks a bin without a valid
+measurement. Bin i of θh covers θh/(π/2) in [(i/90)², ((i+1)/90)²) (a square-root mapping
+that puts more bins near the specular peak), bins of θd and φd are uniform over [0, π/2) and
+[0, π) (φd and φd + π are the same by reciprocity). Written bins hold the BRDF at the bin's
+centre in index space: θh = ((i + 0.5)/90)² π/2, θd = (j + 0.5)/90 · π/2, φd = (k + 0.5)/180 · π.
+
+The same grid at other resolutions (nθh, nθd, nφd) serves in memory and in NPZ/CSV tables.
+
+References
+----------
+Matusik, W., Pfister, H., Brand, M. & McMillan, L. (2003). A Data-Driven Reflectance Model.
+ACM Trans. Graph. 22(3), 759-769; the MERL BRDF database reader ``BRDFRead.cpp``.
+Rusinkiewicz, S. (1998). A New Change of Variables for Efficient BRDF Representation. EGWR.
+
+Examples
+--------
+>>> wi, wo = bin_centres((2, 2, 4))
+>>> wi.shape, bool(np.allclose(np.linalg.norm(wo, axis=1), 1))
+((16, 3), True)
+"""
+
+import functools
+import os
+import struct
+
+import numpy as np
+
+from ..errors import InputError
+from .table import MERL_DIMS, Table
+
+#: stored number × scale = f_r, per channel (red, green, blue)
+MERL_SCALE = np.array([1.0 / 1500, 1.15 / 1500, 1.66 / 1500])
+MERL_BINS = MERL_DIMS[0] * MERL_DIMS[1] * MERL_DIMS[2]        # 1,458,000
+HEADER_BYTES = 12
+MERL_BYTES = HEADER_BYTES + 3 * 8 * MERL_BINS                # 34,992,012
+EMPTY = -1.0                                                 # what we store in an empty bin
+
+
+def centre_angles(dims, start=0, stop=None):
+    """(θh, θd, φd) of the centres of bins ``start``..``stop`` of a (nθh, nθd, nφd) grid, in
+    file order (index = φd + nφd·(θd + nθd·θh)); see the module docstring."""
+    nh, nd, nf = dims
+    stop = nh * nd * nf if stop is None else stop
+    idx = np.arange(start, stop)
+    i, rest = np.divmod(idx, nd * nf)
+    j, k = np.divmod(rest, nf)
+    theta_h = ((i + 0.5) / nh) ** 2 * (np.pi / 2)
+    return theta_h, (j + 0.5) / nd * (np.pi / 2), (k + 0.5) / nf * np.pi
+
+
+def directions_of(theta_h, theta_d, phi_d):
+    """(wi, wo) of half/difference angles with φh = 0: wi = rot_y(θh) d and wo its mirror about
+    h (the inverse of Rusinkiewicz's transform, :func:`brdfviz.geometry.from_half_diff`)."""
+    sh, ch = np.sin(theta_h), np.cos(theta_h)
+    sd = np.sin(theta_d)
+    dx, dy, dz = sd * np.cos(phi_d), sd * np.sin(phi_d), np.cos(theta_d)
+    wi = np.stack([ch * dx + sh * dz, dy, -sh * dx + ch * dz], axis=-1)
+    hw = 2 * (wi[:, 0] * sh + wi[:, 2] * ch)              # 2 (wi·h), h = (sin θh, 0, cos θh)
+    wo = np.stack([hw * sh - wi[:, 0], -wi[:, 1], hw * ch - wi[:, 2]], axis=-1)
+    return wi, wo
+
+
+def bin_centres(dims=MERL_DIMS, start=0, stop=None):
+    """(wi, wo), each (n, 3): the directions of the centres of bins ``start``..``stop``.
+
+    The same numbers as ``directions_of(*centre_angles(dims, start, stop))``, computed from
+    sines and cosines per axis broadcast over the rows of θh the range touches (~10x faster).
+    """
+    nh, nd, nf = dims
+    row = nd * nf
+    stop = nh * row if stop is None else stop
+    i0, i1 = start // row, -(-stop // row)
+    theta_h = ((np.arange(i0, i1) + 0.5) / nh) ** 2 * (np.pi / 2)
+    theta_d = (np.arange(nd) + 0.5) / nd * (np.pi / 2)
+    phi_d = (np.arange(nf) + 0.5) / nf * np.pi
+    sh, ch = np.sin(theta_h)[:, None, None], np.cos(theta_h)[:, None, None]
+    sd = np.sin(theta_d)[None, :, None]
+    cd = np.cos(theta_d)[None, :, None]
+    dx, dy = sd * np.cos(phi_d)[None, None, :], sd * np.sin(phi_d)[None, None, :]
+    shape = (i1 - i0, nd, nf)
+    wi = np.empty(shape + (3,))
+    wi[..., 0] = ch * dx + sh * cd
+    wi[..., 1] = dy
+    wi[..., 2] = -sh * dx + ch * cd
+    hw = 2 * (wi[..., 0] * sh + wi[..., 2] * ch)
+    wo = np.empty_like(wi)
+    wo[..., 0] = hw * sh - wi[..., 0]
+    wo[..., 1] = -wi[..., 1]
+    wo[..., 2] = hw * ch - wi[..., 2]
+    lo, hi = start - i0 * row, stop - i0 * row
+    return wi.reshape(-1, 3)[lo:hi], wo.reshape(-1, 3)[lo:hi]
+
+
+@functools.lru_cache(maxsize=4)
+def grid_directions(dims=MERL_DIMS):
+    """:func:`bin_centres` of the whole grid, computed once per resolution (read-only)."""
+    wi, wo = bin_centres(tuple(dims))
+    for a in (wi, wo):
+        a.setflags(write=False)
+    return wi, wo
+
+
+def to_stored(value, valid, scale=MERL_SCALE):
+    """The numbers a MERL file stores for f_r ``value`` (n, 3): f_r / scale, or -1 in empty
+    bins. (Reading multiplies by the scale again; that returns f_r to within an ulp, exactly
+    for most values: the products x·scale do not reach every float64, so no file can.)"""
+    return np.where(valid[:, None], np.asarray(value, dtype=np.float64) / scale, EMPTY)
+
+
+def stored_of(table):
+    """The MERL numbers of a table: its own ``stored`` while that agrees with its values and
+    validity (a table read from a MERL file), else :func:`to_stored`."""
+    if table.stored is not None:
+        s = table.stored
+        if np.array_equal((s >= 0).all(axis=1), table.valid) and np.array_equal(
+                np.where(table.valid[:, None], s * MERL_SCALE, 0),
+                np.where(table.valid[:, None], table.value, 0)):
+            return s
+    return to_stored(table.value, table.valid)
+
+
+def check_merl_table(table, path):
+    """An :class:`InputError` unless ``table`` can be written as a MERL file."""
+    if table.grid != "merl" or tuple(table.dims) != MERL_DIMS:
+        raise InputError(f"cannot write {os.fspath(path)} as MERL .binary: the table is on a "
+                         f"{table.grid} grid{' of ' + str(table.dims) if table.grid == 'merl' else ''}"
+                         f"; MERL files hold the 90 x 90 x 180 half/difference grid "
+                         f"(resample with 'brdfviz convert' or measure with --grid merl)")
+    if table.channels != 3:
+        raise InputError(f"cannot write {os.fspath(path)} as MERL .binary: the table has "
+                         f"{table.channels} channels; MERL files hold 3 (R, G, B)")
+
+
+class MerlWriter:
+    """Write a MERL file chunk by chunk into the open binary file ``fh``.
+
+    The file is sized once (header plus three planes); each chunk of bins is then written into
+    the three planes at their offsets (three seeks per chunk), so no plane has to be held whole.
+    """
+
+    def __init__(self, fh):
+        self.fh = fh
+        fh.write(struct.pack("<3i", *MERL_DIMS))
+        fh.truncate(MERL_BYTES)
+
+    def write(self, start, stored):
+        stored = np.asarray(stored, dtype="<f8")
+        for c in range(3):
+            self.fh.seek(HEADER_BYTES + 8 * (c * MERL_BINS + start))
+            self.fh.write(np.ascontiguousarray(stored[:, c]).tobytes())
+
+
+def read_merl(path):
+    """The MERL ``.binary`` file at ``path`` as a :class:`Table` on the MERL grid.
+
+    ``value`` is stored × scale (0 in empty bins), ``valid`` marks the bins non-negative in
+    every channel,
+    ``stored`` keeps the file's numbers. A missing, truncated, oversized or garbled file, or a
+    header other than (90, 90, 180), is an :class:`InputError` naming the file.
+    """
+    path = os.fspath(path)
+    what = f"MERL file {path}"
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as fh:
+            header = fh.read(HEADER_BYTES)
+            if len(header) < HEADER_BYTES:
+                raise InputError(f"{what} is truncated: {size} bytes, shorter than its 12-byte "
+                                 f"header; a MERL file has {MERL_BYTES} bytes")
+            dims = struct.unpack("<3i", header)
+            if dims != MERL_DIMS:
+                raise InputError(f"{what} has header dimensions {dims[0]}, {dims[1]}, {dims[2]}; "
+                                 f"a MERL file has 90, 90, 180 (is it a MERL .binary file?)")
+            if size != MERL_BYTES:
+                kind = "truncated" if size < MERL_BYTES else "oversized"
+                raise InputError(f"{what} is {kind}: {size} bytes; a MERL file has exactly "
+                                 f"{MERL_BYTES} (12-byte header + 3 x 1458000 float64)")
+            data = np.fromfile(fh, dtype="<f8", count=3 * MERL_BINS)
+    except FileNotFoundError:
+        raise InputError(f"{what} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} is a directory; give a .binary file") from None
+    except OSError as e:
+        raise InputError(f"{what} cannot be read: {e.strerror or e}") from None
+    if len(data) != 3 * MERL_BINS:
+        raise InputError(f"{what} is truncated while reading; a MERL file has {MERL_BYTES} bytes")
+    stored = data.astype(np.float64).reshape(3, MERL_BINS).T
+    bad = ~np.isfinite(stored)
+    if bad.any():
+        b = np.flatnonzero(bad.any(axis=1))
+        raise InputError(f"{what} is garbled: {b.size} bins hold NaN or infinite numbers "
+                         f"(first: bin {b[0]}); MERL values are finite")
+    valid = (stored >= 0).all(axis=1)          # a bin negative in any channel is empty
+    wi, wo = grid_directions(MERL_DIMS)
+    value = np.where(valid[:, None], stored * MERL_SCALE, 0.0)
+    return Table(wi, wo, value, valid, "merl", meta={
+        "format": "merl", "units": "f_r in 1/sr", "channels": ["R", "G", "B"],
+        "source": os.path.basename(path)}, dims=MERL_DIMS, stored=stored)

@@ -1,0 +1,116 @@
+"""numba kernel of :class:`brdfviz.brdf.tabulated.Tabulated`: the twin of its numpy reference
+``lookup_numpy`` (the same operations in the same order; the tests hold them equal).
+
+The kernel and the helpers it calls live in this one module, since numba's ``cache=True`` only
+watches the file of the cached function.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+HALF_PI = math.pi / 2
+BLOCK = 1024
+PARALLEL_ROWS = 1 << 14
+jit = njit(cache=True, error_model="numpy", inline="always")
+
+
+@jit
+def _coords(ix, iy, iz, ox, oy, oz):
+    """tabulated.bin_coordinates of one pair above the horizon: (u, v, w) in [0, 1]."""
+    sx, sy, sz = ix + ox, iy + oy, iz + oz
+    m = max(max(abs(sx), abs(sy)), sz)
+    sx, sy, sz = sx / m, sy / m, sz / m
+    r = math.sqrt(sx * sx + sy * sy + sz * sz)
+    hx, hy, hz = sx / r, sy / r, sz / r
+    rho = math.sqrt(hx * hx + hy * hy)
+    cp, sp = (hx / rho, hy / rho) if rho > 0 else (1.0, 0.0)
+    xp = cp * ix + sp * iy
+    yp = cp * iy - sp * ix
+    dx = hz * xp - rho * iz
+    dz = rho * xp + hz * iz
+    theta_h = math.atan2(rho, hz)
+    theta_d = math.atan2(math.sqrt(dx * dx + yp * yp), dz)
+    phi_d = math.atan2(yp, dx)
+    if phi_d < 0:
+        phi_d = phi_d + math.pi
+    return (math.sqrt(min(theta_h / HALF_PI, 1.0)), min(theta_d / HALF_PI, 1.0),
+            min(phi_d / math.pi, 1.0))
+
+
+@jit
+def _axis(x, n):
+    """tabulated._axis of one coordinate."""
+    if n == 1:
+        return 0, 0, 0.0
+    c = min(max(x - 0.5, 0.0), n - 1.0)
+    i0 = min(int(math.floor(c)), n - 2)
+    return i0, i0 + 1, c - i0
+
+
+def _make_kernel(loop):
+    @njit(cache=True, error_model="numpy", parallel=loop is prange)
+    def kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
+        n, C = len(wi), out.shape[1]
+        bad = 0
+        for blk in loop((n + BLOCK - 1) // BLOCK):
+            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
+            acc = np.empty(C)
+            for r in range(lo, hi):
+                ix, iy, iz = float(wi[r, 0]), float(wi[r, 1]), float(wi[r, 2])
+                ox, oy, oz = float(wo[r, 0]), float(wo[r, 1]), float(wo[r, 2])
+                if not (math.isfinite(ix) and math.isfinite(iy) and math.isfinite(iz)
+                        and math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oz)):
+                    bad += 1
+                for c in range(C):
+                    out[r, c] = 0
+                if not (iz > 0 and oz > 0):
+                    continue
+                u, v, w = _coords(ix, iy, iz, ox, oy, oz)
+                u, v, w = u * nh, v * nd, w * nf
+                scale = iz if cosine else 1.0
+                if not trilinear:
+                    idx = min(int(w), nf - 1) + nf * (min(int(v), nd - 1)
+                                                      + nd * min(int(u), nh - 1))
+                    if valid[idx]:
+                        for c in range(C):
+                            out[r, c] = values[idx, c] * scale
+                    continue
+                i0, i1, fu = _axis(u, nh)
+                j0, j1, fv = _axis(v, nd)
+                wc = w - 0.5
+                k0f = math.floor(wc)
+                fw = wc - k0f
+                k0 = int(k0f) % nf
+                k1 = (k0 + 1) % nf
+                wsum = 0.0
+                for c in range(C):
+                    acc[c] = 0.0
+                for a in range(2):
+                    ia, wa = (i0, 1 - fu) if a == 0 else (i1, fu)
+                    for b in range(2):
+                        jb, wb = (j0, 1 - fv) if b == 0 else (j1, fv)
+                        for q in range(2):
+                            kq, wq = (k0, 1 - fw) if q == 0 else (k1, fw)
+                            idx = kq + nf * (jb + nd * ia)
+                            if valid[idx]:
+                                wt = wa * wb * wq
+                                wsum += wt
+                                for c in range(C):
+                                    acc[c] += wt * values[idx, c]
+                if wsum > 0:
+                    for c in range(C):
+                        out[r, c] = acc[c] / wsum * scale
+        return bad
+    return kernel
+
+
+_KERNELS = {True: _make_kernel(prange), False: _make_kernel(range)}
+
+
+def lookup_kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
+    """Fill ``out`` (N, C) with the table's f_r (times cos θi when ``cosine``) at the (N, 3)
+    pairs, as ``lookup_numpy`` does; returns the count of rows with a non-finite component."""
+    return _KERNELS[len(wi) >= PARALLEL_ROWS](wi, wo, cosine, out, values, valid, nh, nd, nf,
+                                              trilinear)

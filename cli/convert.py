@@ -1,0 +1,67 @@
+"""``brdfviz convert``: a table from one format to another (MERL .binary, CSV, NPZ)."""
+
+import click
+
+from .options import json_option
+
+
+@click.command("convert", short_help="Convert a table between MERL .binary, CSV and NPZ.")
+@click.argument("src", metavar="IN.{binary,csv,npz}")
+@click.argument("dst", metavar="OUT.{binary,csv,npz}")
+@click.option("--lookup", type=click.Choice(["nearest", "trilinear"]), default="trilinear",
+              show_default=True,
+              help="How a table on another grid is resampled onto MERL's for a .binary OUT.")
+@json_option
+def command(src, dst, lookup, as_json):
+    """Read the table IN and write it as OUT; the suffixes pick the formats.
+
+    Every value, flag and metadata item is kept (CSV numbers are written exactly, and a MERL
+    file read and written again is the same bytes). A .binary OUT holds the 90 x 90 x 180
+    MERL grid: a table on another grid (a regular angular grid, other dims) is first made a
+    tabulated model (resampled onto a half/difference grid, see 'brdfviz models') and
+    evaluated at the MERL bin centres with --lookup.
+
+    \b
+    Examples:
+      brdfviz convert gold.binary gold.npz
+      brdfviz convert measured.csv measured.binary
+    """
+    import os
+    import time
+    from brdfviz.gonio.io import read_table, table_format, write_table
+    from brdfviz.io import check_writable
+    from .output import echo_json
+
+    t0 = time.perf_counter()
+    table_format(src, "IN")
+    out_fmt = table_format(dst, "OUT")
+    check_writable(dst)
+    if os.path.abspath(src) == os.path.abspath(dst):
+        raise click.UsageError(f"IN and OUT are the same file {src}")
+    table = read_table(src)
+    resampled = False
+    if out_fmt == "merl" and (table.grid != "merl" or tuple(table.dims) != (90, 90, 180)):
+        table = _to_merl(table, lookup)
+        resampled = True
+    write_table(table, dst)
+    summary = {"in": src, "out": dst, "samples": len(table), "valid": int(table.valid.sum()),
+               "grid": table.grid, "channels": table.channels, "resampled": resampled,
+               "bytes": os.path.getsize(dst), "seconds": time.perf_counter() - t0}
+    if as_json:
+        echo_json(summary)
+    else:
+        click.echo(f"wrote {dst}: {summary['samples']} samples ({summary['valid']} valid) on "
+                   f"the {summary['grid']} grid{' (resampled)' if resampled else ''}, "
+                   f"{summary['bytes']} bytes")
+
+
+def _to_merl(table, lookup):
+    from brdfviz.brdf.tabulated import Tabulated
+    from brdfviz.gonio import Instrument, measure
+    if table.channels != 3:
+        raise click.UsageError(f"a MERL file holds 3 channels; the table has {table.channels}")
+    model = Tabulated.from_table(table, lookup=lookup)
+    out = measure(model, Instrument(grid="merl"), seed=0)
+    meta = {**table.meta, "resampled_from": table.grid, "lookup": lookup}
+    import dataclasses
+    return dataclasses.replace(out, meta=meta)
