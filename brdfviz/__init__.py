@@ -17,7 +17,8 @@ from .brdf import BRDF_MODELS, brdf_from_dict, make_brdf  # noqa: F401
 
 #: attribute -> module of the names imported on first use (see the module docstring)
 _LAZY = {"load_scene": ".scene", "scene_from_dict": ".scene", "render_sphere": ".sphere",
-         "render_light_sweep": ".sphere"}
+         "render_light_sweep": ".sphere", "rasterize": ".raster",
+         "read_table": ".gonio.io", "write_table": ".gonio.io"}
 
 __all__ = ["BrdfvizError", "BrdfvizWarning", "InputError", "ParameterError", "BRDF_MODELS",
            "brdf_from_dict", "make_brdf", *_LAZY]

@@ -1,0 +1,199 @@
+"""Frame time of brdfviz's scanline rasterizer against VTK's software OpenGL (Mesa llvmpipe).
+
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
+        [--triangles 2000,20000,200000] [--threads 2] [--cold] [--json out.json]
+
+The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
+default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
+away: the sphere covers ~40 % of the image), resolution, light (one directional light) and
+material (the lecture's Phong model: kd, ks, exponent p, which is also VTK's lighting model)
+in both. Per-pixel shading on both sides (VTK: interpolation "phong" with the mesh's normals;
+VTK's "gouraud" gives the same pixels, see DESIGN.md, so our Gouraud and flat modes are
+compared with our own per-pixel mode instead).
+
+VTK runs off screen through EGL (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` set before
+VTK loads), anti-aliasing off, ``LP_NUM_THREADS`` = --threads; each timed frame is
+``ren_win.Render()`` then ``ren_win.WaitForCompletion()`` (glFinish) before the clock stops.
+Ours: ``RasterScene.render("phong")`` to a float32 (H, W, 3) radiance image, everything
+included (projection, clipping, scan conversion, fragments, shading). Neither side's mesh
+upload / tessellation is timed. Each figure is the median of --frames frames after two warm-up
+frames, ours and VTK's timed in turn frame by frame (the machine is shared: a change of load
+then hits both alike); numba's first-call time (cache load, or compilation when the cache is cold) is
+reported apart, and ``--cold`` measures a full compilation in a fresh process with an empty
+numba cache.
+
+Also printed: the fraction of pixels that only one of the two renderers covers (a check that
+both draw the same thing), and the load average before and after (the machine is shared).
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+FOV_DEG = 32.5
+EYE = (0.0, 0.0, 5.0)
+LIGHT_TOWARD = np.array([-1.0, 1.0, 1.0]) / np.sqrt(3)   # direction toward the light
+MATERIAL = {"model": "phong", "kd": [0.5, 0.3, 0.2], "ks": 0.4, "p": 40}
+
+
+def scene(size):
+    from brdfviz.scene import scene_from_dict
+    return scene_from_dict({
+        "camera": {"fov_deg": FOV_DEG, "width": size, "height": size, "eye": list(EYE)},
+        "objects": [{"type": "sphere", "material": "m"}],
+        "materials": {"m": MATERIAL},
+        "lights": [{"type": "directional", "direction": (-LIGHT_TOWARD).tolist(),
+                    "irradiance": 2.5}]}, "bench")
+
+
+def interleaved_ms(fns, frames):
+    """Median ms per frame of each function, timed in turn frame by frame (so a change in
+    the machine's load hits all alike), after two warm-up rounds."""
+    for _ in range(2):
+        for fn in fns:
+            fn()
+    times = [[] for _ in fns]
+    for _ in range(frames):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [1e3 * float(np.median(t)) for t in times]
+
+
+def ours(mesh, size):
+    """(RasterScene, first-call seconds, image) for the benchmark scene and mesh."""
+    from brdfviz.raster import RasterScene
+    sc = scene(size)
+    rs = RasterScene(sc, meshes=[(mesh, sc.materials["m"])], check_inside=False)
+    t0 = time.perf_counter()
+    image = rs.render("phong")
+    return rs, time.perf_counter() - t0, image
+
+
+def vtk_plotter(mesh, size, threads):
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    os.environ["LP_NUM_THREADS"] = str(threads)
+    import pyvista as pv
+    poly = pv.PolyData.from_regular_faces(mesh.vertices, mesh.faces)
+    poly.point_data["Normals"] = mesh.normals
+    pl = pv.Plotter(off_screen=True, window_size=(size, size), lighting="none")
+    pl.disable_anti_aliasing()
+    pl.set_background("black")
+    pl.add_mesh(poly, color=MATERIAL["kd"], ambient=0.0, diffuse=1.0,
+                specular=MATERIAL["ks"], specular_power=MATERIAL["p"], smooth_shading=True,
+                interpolation="phong")
+    light = pv.Light(position=tuple(LIGHT_TOWARD), focal_point=(0, 0, 0),
+                     light_type="scene light", positional=False)
+    pl.add_light(light)
+    pl.camera.position = EYE
+    pl.camera.focal_point = (0, 0, 0)
+    pl.camera.up = (0, 1, 0)
+    pl.camera.view_angle = FOV_DEG          # vertical; the image is square
+    pl.camera.clipping_range = (0.005, 100)
+    return pl
+
+
+def vtk(mesh, size, threads):
+    """(frame function, first-screenshot seconds, image, GL renderer string, close)."""
+    pl = vtk_plotter(mesh, size, threads)
+    t0 = time.perf_counter()
+    image = pl.screenshot(return_img=True)
+    first = time.perf_counter() - t0
+    win, cam = pl.ren_win, pl.camera
+
+    def frame():
+        cam.Modified()
+        win.Render()
+        win.WaitForCompletion()
+    caps = win.ReportCapabilities().splitlines()
+    gl = next((line.strip() for line in caps if "renderer" in line.lower()), "?")
+    return frame, first, image, gl, pl.close
+
+
+def cold_compile_s(size):
+    """Seconds of the first render in a fresh process with an empty numba cache."""
+    code = ("import time, sys; sys.path.insert(0, %r); t = time.perf_counter(); "
+            "from benchmarks.bench_raster import scene; from brdfviz.raster import rasterize; "
+            "rasterize(scene(%d), 'phong', tessellation=32); print(time.perf_counter() - t)"
+            % (os.path.dirname(os.path.dirname(os.path.abspath(__file__))), size))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--frames", type=int, default=15)
+    ap.add_argument("--triangles", default="2000,20000,200000")
+    ap.add_argument("--threads", type=int, default=2, help="llvmpipe threads (LP_NUM_THREADS); "
+                    "set NUMBA_NUM_THREADS for ours")
+    ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
+    ap.add_argument("--json")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import numba
+    from brdfviz.raster.mesh import uv_sphere, uv_sphere_segments
+    load0 = os.getloadavg()
+    rows = []
+    for n in (int(x) for x in args.triangles.split(",")):
+        mesh = uv_sphere(uv_sphere_segments(n))
+        rs, first_o, img_o = ours(mesh, args.size)
+        frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads)
+        ms_phong, ms_vtk, ms_gouraud, ms_flat = interleaved_ms(
+            [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
+             lambda: rs.render("flat")], args.frames)
+        close()
+        parts = {}
+        rs.render("phong", timings=parts)
+        cover_o = img_o.max(axis=-1) > 0
+        cover_v = img_v[..., :3].max(axis=-1) > 0
+        mismatch = float(np.sum(cover_o != cover_v) / max(1, cover_o.sum()))
+        rows.append({"triangles": len(mesh.faces),
+                     "ours": {"phong": ms_phong, "gouraud": ms_gouraud, "flat": ms_flat,
+                              "first_call_s": first_o,
+                              "phong_parts_ms": {k: 1e3 * v for k, v in parts.items()}},
+                     "vtk": {"phong": ms_vtk, "first_call_s": first_v, "gl_renderer": gl},
+                     "ratio_ours_over_vtk": ms_phong / ms_vtk,
+                     "coverage_mismatch": mismatch, "pixels": int(cover_o.sum())})
+    load1 = os.getloadavg()
+    result = {"size": args.size, "frames": args.frames, "numba_threads": numba.get_num_threads(),
+              "llvmpipe_threads": args.threads, "load_before": load0, "load_after": load1,
+              "rows": rows}
+    if args.cold:
+        result["cold_compile_s"] = cold_compile_s(256)
+    print(f"{args.size}x{args.size}, per-pixel shading, median of {args.frames} interleaved frames; numba "
+          f"threads {result['numba_threads']}, llvmpipe threads {args.threads} "
+          f"({rows[0]['vtk']['gl_renderer']})")
+    print(f"{'triangles':>10} {'ours ms':>8} {'VTK ms':>8} {'ours/VTK':>9} {'(raster':>8} "
+          f"{'shade)':>7} {'gouraud':>8} {'flat':>6} {'pixels':>8} {'cover diff':>10}")
+    for r in rows:
+        o = r["ours"]
+        print(f"{r['triangles']:>10} {o['phong']:8.1f} {r['vtk']['phong']:8.1f} "
+              f"{r['ratio_ours_over_vtk']:9.2f} {o['phong_parts_ms']['raster']:8.1f} "
+              f"{o['phong_parts_ms']['shade']:7.1f} {o['gouraud']:8.1f} {o['flat']:6.1f} "
+              f"{r['pixels']:8d} {100 * r['coverage_mismatch']:9.2f}%")
+    first_o = ", ".join(f"{r['ours']['first_call_s']:.2f} s" for r in rows)
+    first_v = ", ".join(f"{r['vtk']['first_call_s']:.2f} s" for r in rows)
+    print(f"first call (numba cache load or compile; not in the figures): {first_o}; VTK "
+          f"first screenshot {first_v}")
+    if args.cold:
+        print(f"cold numba compilation (fresh process, empty cache, 256x256 first render): "
+              f"{result['cold_compile_s']:.1f} s")
+    print(f"load average before {load0[0]:.2f}, after {load1[0]:.2f} (2 cores, shared)")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(result, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,250 @@
+r"""Flat, Gouraud and per-pixel shading against the exact sphere: error maps and the figure.
+
+For a scene with spheres, :func:`compare` rasterizes the spheres tessellated as UV spheres
+of each resolution with each strategy, renders the analytic image
+(:func:`brdfviz.sphere.render_sphere`, same camera, same pixel centres, same samples) and
+measures, at the pixels both draw:
+
+* ΔE2000 (:func:`brdfviz.spectra.delta_e_2000`, colour-science) between the two renders'
+  CIE XYZ, after the scene's exposure (what the PNGs show), white D65 with Y = 1;
+* the relative radiance error |Y - Y_ref| / max(Y_ref, 1 % of the largest Y_ref), Y the
+  luminance (the floor keeps the unlit side from dividing by ~0);
+* the peak-highlight error: the brightest pixel's luminance against the analytic one's,
+  max Y / max Y_ref - 1 (negative: the highlight is dimmed or missed);
+* the highlight's mean ΔE, over the pixels where Y_ref is at least half its maximum;
+* the coverage mismatch: pixels only one of the two draws (the polygon outline inside the
+  circle), as a fraction of the analytic sphere's pixels.
+
+:func:`comparison_figure` draws one row per tessellation: the four renders (each with a zoom
+on the highlight), then ΔE2000 and relative-error maps of the three strategies with shared
+colour bars.
+"""
+
+import time
+
+import numpy as np
+
+from ..errors import ParameterError
+from . import STRATEGIES, RasterScene
+
+__all__ = ["compare", "error_maps", "comparison_figure", "luminance_and_xyz"]
+
+
+def luminance_and_xyz(image, scene):
+    """CIE XYZ (H, W, 3) of a render at the scene's exposure, and its Y."""
+    from ..spectra import bands_to_xyz, linear_srgb_to_xyz
+    scale = 2.0 ** scene.exposure
+    xyz = (linear_srgb_to_xyz(image * scale) if scene.mode == "rgb"
+           else bands_to_xyz(image * scale, scene.bands))
+    return xyz, xyz[..., 1]
+
+
+def error_maps(image, reference, scene):
+    """Per-pixel ΔE2000 and relative radiance error of ``image`` against ``reference`` and the
+    summary numbers (see the module docstring). Maps are NaN where either render is empty.
+
+    Returns
+    -------
+    (delta_e (H, W), relative (H, W), stats dict)
+    """
+    from ..spectra import delta_e_2000
+    xyz, y = luminance_and_xyz(image, scene)
+    xyz_r, y_r = luminance_and_xyz(reference, scene)
+    drawn = np.any(image != 0, axis=-1)
+    ref = np.any(reference != 0, axis=-1)
+    both = drawn & ref
+    de = np.full(y.shape, np.nan)
+    rel = np.full(y.shape, np.nan)
+    stats = {"pixels": int(both.sum()), "coverage_mismatch": float(np.sum(drawn != ref)
+                                                                    / max(1, ref.sum()))}
+    if not both.any():
+        return de, rel, stats
+    de[both] = delta_e_2000(xyz[both], xyz_r[both])
+    peak = float(y_r[ref].max())
+    floor = max(0.01 * peak, 1e-300)
+    rel[both] = np.abs(y[both] - y_r[both]) / np.maximum(y_r[both], floor)
+    high = both & (y_r >= 0.5 * peak)
+    stats.update(delta_e_mean=float(de[both].mean()), delta_e_max=float(de[both].max()),
+                 delta_e_p95=float(np.percentile(de[both], 95)),
+                 relative_mean=float(rel[both].mean()),
+                 peak_error=float(y[drawn].max() / peak - 1) if peak > 0 else 0.0,
+                 highlight_delta_e=float(de[high].mean()) if high.any() else float("nan"))
+    return de, rel, stats
+
+
+def compare(scene, tessellations=(16,), shadings=STRATEGIES, *, samples=None):
+    """Rasterize and measure (see the module docstring).
+
+    Parameters
+    ----------
+    scene : brdfviz.scene.Scene
+        With at least one sphere; its meshes are left out (they have no analytic render).
+    tessellations : sequence of int
+        UV-sphere segments.
+    shadings : sequence of str
+    samples : int, optional
+        k x k samples per pixel for all renders (default the scene's).
+
+    Returns
+    -------
+    dict
+        ``reference`` (H, W, C), ``reference_s``, and ``rows``: per tessellation a dict with
+        ``tessellation``, ``triangles`` and ``results``: per strategy ``image``,
+        ``delta_e``, ``relative`` (maps), ``stats`` and ``time_s`` (of a second render, so
+        numba's compilation or cache load is not in it).
+
+    Examples
+    --------
+    >>> from brdfviz.scene import load_scene, default_scene_path
+    >>> out = compare(load_scene(default_scene_path()), [8, 32], ["phong"])
+    >>> e = [r["results"]["phong"]["stats"]["delta_e_mean"] for r in out["rows"]]
+    >>> bool(e[1] < e[0])
+    True
+    """
+    import dataclasses
+    from ..sphere import render_sphere
+    if not scene.spheres:
+        raise ParameterError(f"{scene.source}: the comparison needs a sphere (type = "
+                             f"\"sphere\" under [[objects]]): it is what has an exact render")
+    scene = dataclasses.replace(scene, meshes=())
+    t0 = time.perf_counter()
+    reference = render_sphere(scene, samples=samples)
+    out = {"reference": reference, "reference_s": time.perf_counter() - t0, "rows": []}
+    for n in tessellations:
+        rs = RasterScene(scene, tessellation=n, samples=samples)
+        results = {}
+        for shading in shadings:
+            rs.render(shading)                   # warm-up: numba's cache load is not timed
+            t0 = time.perf_counter()
+            image = rs.render(shading)
+            elapsed = time.perf_counter() - t0
+            de, rel, stats = error_maps(image, reference, scene)
+            results[shading] = {"image": image, "delta_e": de, "relative": rel,
+                                "stats": stats, "time_s": elapsed}
+        out["rows"].append({"tessellation": int(n), "triangles": rs.triangles,
+                            "results": results})
+    return out
+
+
+def _zoom_box(reference, scene):
+    """(row0, row1, col0, col1) of a square about the analytic highlight."""
+    _, y = luminance_and_xyz(reference, scene)
+    h, w = y.shape
+    i, j = np.unravel_index(np.argmax(y), y.shape)
+    half = max(8, min(h, w) // 10)
+    i0 = int(np.clip(i - half, 0, max(0, h - 2 * half)))
+    j0 = int(np.clip(j - half, 0, max(0, w - 2 * half)))
+    return i0, min(h, i0 + 2 * half), j0, min(w, j0 + 2 * half)
+
+
+def comparison_figure(result, scene, *, title=None):
+    """The comparison figure (matplotlib Figure) of :func:`compare`'s result."""
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+    from ..plots.contact import encode_render
+
+    rows = result["rows"]
+    shadings = list(rows[0]["results"])
+    ref = result["reference"]
+    box = _zoom_box(ref, scene)
+    n_img = len(shadings) + 1
+    ncols = n_img + 2 * len(shadings)
+    aspect = ref.shape[0] / ref.shape[1]
+    fig = Figure(figsize=(1.75 * ncols + 1.2, (1.75 * aspect + 0.45) * len(rows) + 0.8),
+                 dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = np.array(fig.subplots(len(rows), ncols, squeeze=False))
+    de_max = max(float(np.nanpercentile(r["results"][s]["delta_e"], 99.5))
+                 for r in rows for s in shadings if np.isfinite(r["results"][s]["delta_e"]).any())
+    de_max = max(de_max, 1.0)
+    cmap_de = matplotlib.colormaps["magma"].with_extremes(bad="#202020")
+    cmap_rel = matplotlib.colormaps["viridis"].with_extremes(bad="#202020")
+    names = {"flat": "flat (per triangle)", "gouraud": "Gouraud (per vertex)",
+             "phong": "Phong (per pixel)"}
+    for r, row in enumerate(rows):
+        images = [(names.get(s, s), row["results"][s]["image"]) for s in shadings]
+        images.append(("analytic sphere", ref))
+        for c, (label, img) in enumerate(images):
+            ax = axes[r, c]
+            rgb8 = encode_render(img, scene)
+            ax.imshow(rgb8, interpolation="nearest")
+            i0, i1, j0, j1 = box
+            ax.add_patch(Rectangle((j0 - 0.5, i0 - 0.5), j1 - j0, i1 - i0, fill=False,
+                                   ec="#40c0ff", lw=0.8))
+            inset = ax.inset_axes([0.6, 0.0, 0.4, 0.4])
+            inset.imshow(rgb8[i0:i1, j0:j1], interpolation="nearest")
+            inset.set_xticks([])
+            inset.set_yticks([])
+            for spine in inset.spines.values():
+                spine.set_edgecolor("#40c0ff")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if c < len(shadings):
+                st = row["results"][shadings[c]]["stats"]
+                ax.set_title(f"{label}\npeak {100 * st.get('peak_error', 0):+.0f} %, "
+                             f"{1e3 * row['results'][shadings[c]]['time_s']:.0f} ms",
+                             fontsize=7.5)
+            else:
+                ax.set_title(f"{label}\n(exact, ray cast)", fontsize=7.5)
+            if c == 0:
+                ax.set_ylabel(f"{row['tessellation']} segments\n{row['triangles']} triangles",
+                              fontsize=8)
+        de_axes, rel_axes = [], []
+        for k, s in enumerate(shadings):
+            res = row["results"][s]
+            st = res["stats"]
+            ax = axes[r, n_img + k]
+            im_de = ax.imshow(res["delta_e"], cmap=cmap_de, vmin=0, vmax=de_max,
+                              interpolation="nearest")
+            ax.set_title(f"ΔE2000 {s}\nmean {st.get('delta_e_mean', np.nan):.2f} "
+                         f"max {st.get('delta_e_max', np.nan):.1f}", fontsize=7.5)
+            de_axes.append(ax)
+            ax = axes[r, n_img + len(shadings) + k]
+            im_rel = ax.imshow(100 * res["relative"], cmap=cmap_rel, vmin=0, vmax=50,
+                               interpolation="nearest")
+            ax.set_title(f"rel. radiance error {s}\nmean "
+                         f"{100 * st.get('relative_mean', np.nan):.1f} %", fontsize=7.5)
+            rel_axes.append(ax)
+        for ax in de_axes + rel_axes:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        cb = fig.colorbar(im_de, ax=de_axes, shrink=0.85, pad=0.01, extend="max")
+        cb.set_label("ΔE2000", fontsize=7)
+        cb = fig.colorbar(im_rel, ax=rel_axes, shrink=0.85, pad=0.01, extend="max")
+        cb.set_label("|Y − Y_exact| / Y_exact (%)" if aspect > 0.6 else "rel. error (%)",
+                     fontsize=7)
+        for cb_ax in fig.axes[-2:]:
+            cb_ax.tick_params(labelsize=7)
+    import os
+    fig.suptitle(title or f"Flat vs Gouraud vs per-pixel shading of "
+                          f"{os.path.basename(scene.source)}: "
+                          f"tessellated UV spheres against the exact sphere (inset: the "
+                          f"highlight, boxed)", fontsize=10)
+    return fig
+
+
+DEMO_TESSELLATIONS = (12, 48)   #: rows of the demo figure: UV-sphere segments
+
+
+def demo_raster(outdir):
+    """Demo section: ``raster_compare.png``, the comparison figure of the default scene at
+    :data:`DEMO_TESSELLATIONS`; returns ``[(path, description)]`` (README rows)."""
+    import os
+    from ..plots.albedo import save_figure
+    from ..scene import default_scene_path, load_scene
+    scene = load_scene(default_scene_path())
+    result = compare(scene, DEMO_TESSELLATIONS)
+    path = os.path.join(os.fspath(outdir), "raster_compare.png")
+    save_figure(comparison_figure(result, scene), path)
+    numbers = "; ".join(
+        f"{row['tessellation']} segments: " + ", ".join(
+            f"{s} ΔE {r['stats']['delta_e_mean']:.2f} "
+            f"(peak {100 * r['stats']['peak_error']:+.0f} %)"
+            for s, r in row["results"].items()) for row in result["rows"])
+    return [(path, f"the scanline rasterizer on the default scene's sphere tessellated with "
+                   f"{' and '.join(map(str, DEMO_TESSELLATIONS))} UV-sphere segments: flat, "
+                   f"Gouraud and per-pixel shading against the exact ray-cast sphere, with "
+                   f"ΔE2000 and relative radiance error maps (`brdfviz raster --compare`); "
+                   f"mean ΔE2000 and peak-highlight error: {numbers}")]

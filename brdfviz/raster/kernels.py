@@ -1,0 +1,610 @@
+r"""The scanline rasterizer (numba) and its plain numpy reference.
+
+Input: screen-space triangles from :func:`brdfviz.raster.transform.prepare_triangles`, whose
+vertices lie on a 1/256-pixel grid within 2**16 px of the origin, so that every edge function
+
+.. math:: E_{ab}(p) = (x_b - x_a)(p_y - y_a) - (y_b - y_a)(p_x - x_a)
+
+at a pixel centre p = (j + ½, i + ½) is computed exactly in float64 (Pineda 1988; 25-bit
+factors, 51-bit products).
+
+Coverage (the definition both implementations follow): a triangle, wound so that its signed
+area E_01(v_2) > 0 (y down), covers pixel (i, j) when every edge has E > 0 or E = 0 and the
+edge is a *top* edge (horizontal, dy = 0 with dx > 0: the interior below it) or a *left* edge
+(dy < 0: the interior to its right) — the top-left rule of Direct3D / OpenGL, so a pixel centre
+on an edge shared by two triangles is drawn by exactly one of them. Triangles of zero area are
+not drawn; with ``cull`` those wound clockwise on screen (counter-clockwise in world space seen
+from the front) are kept and the others, back faces, dropped.
+
+The numba kernel is a scanline rasterizer: for each triangle (but those spanning fewer than
+``SMALL_SPAN`` pixel columns, whose few candidate pixels are tested directly), rows from the
+first pixel centre at or below its top vertex to the last above its bottom vertex; on each row each edge's line
+crossing is walked incrementally (x += dx/dy per row, Wylie et al. 1967) and bounds the span
+from the left (dy < 0) or the right (dy > 0); the rounded crossing is then corrected by a
+pixel or two with the exact edge function, so the span is exactly the covered pixels. Along a
+span the depth key (affine in screen space) is interpolated incrementally and tested against
+the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
+bands processed in parallel (``prange``): each band is written by one thread only.
+
+Threads: the heavy kernels (scan conversion, fragments) are parallel ``prange`` loops; the
+light passes (vertices, setup, collecting pixels, scatter) run on the calling thread, since on
+a shared machine every parallel region can cost a scheduling delay of its own.
+:class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS`` pixels
+on one thread. (A ``prange`` loop body compiles to faster code than the same plain loop here,
+even on one thread, so the heavy kernels have no serial twin.)
+
+After rasterization, :func:`resolve_kernel` turns each covered pixel into a fragment: the
+perspective-correct barycentric coordinates b_k = λ_k q_k / Σ λ_m q_m (λ the screen-space
+barycentrics from the edge functions, q = 1/W; Heckbert & Moreton 1991), mapped back through
+a clipped triangle's vertex barycentrics to the original face.
+
+References
+----------
+Wylie, C., Romney, G. W., Evans, D. C. & Erdahl, A. (1967). Half-tone Perspective Drawings by
+Computer. AFIPS FJCC '67, 49-58 (scanline conversion with edge walking).
+Pineda, J. (1988). A Parallel Algorithm for Polygon Rasterization. SIGGRAPH '88, 17-20.
+Heckbert, P. & Moreton, H. (1991). Interpolation for Polygon Texture Mapping and Shading.
+State of the Art in Computer Graphics, Springer, 101-111.
+Microsoft. Direct3D 11 rasterization rules ("top-left rule").
+"""
+
+from functools import partial
+import math
+
+import numpy as np
+from numba import njit, prange
+
+jit = partial(njit, cache=True, error_model="numpy")
+BANDS_PER_THREAD = 4
+SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
+PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
+
+
+@jit(inline="always")
+def _edge(xa, ya, xb, yb, px, py):
+    return (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
+
+
+@jit(inline="always")
+def _covers(e, dx, dy):
+    """The top-left rule on one edge: strictly inside, or on a top or left edge."""
+    return e > 0.0 or (e == 0.0 and (dy < 0.0 or (dy == 0.0 and dx > 0.0)))
+
+
+@jit
+def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
+    """Per triangle: orientation (ox, oy, oz: vertices wound with positive area), culling, the
+    pixel rows and columns it may cover (bounds: row0, row1, col0, col1; row0 > row1 = not
+    drawn) and the depth plane (z at vertex 0, dz/dx, dz/dy)."""
+    for t in prange(sx.shape[0]):
+        x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+        y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+        z0, z1, z2 = depth[t, 0], depth[t, 1], depth[t, 2]
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        bounds[t, 0], bounds[t, 1] = 1, 0
+        if area == 0.0 or (cull and area > 0.0):
+            continue
+        if area < 0.0:                                   # wind with positive area
+            x1, x2, y1, y2, z1, z2 = x2, x1, y2, y1, z2, z1
+            area = -area
+        ox[t, 0], ox[t, 1], ox[t, 2] = x0, x1, x2
+        oy[t, 0], oy[t, 1], oy[t, 2] = y0, y1, y2
+        oz[t, 0], oz[t, 1], oz[t, 2] = z0, z1, z2
+        ymin, ymax = min(y0, y1, y2), max(y0, y1, y2)
+        xmin, xmax = min(x0, x1, x2), max(x0, x1, x2)
+        bounds[t, 0] = max(0, int(math.ceil(ymin - 0.5)))
+        bounds[t, 1] = min(height - 1, int(math.ceil(ymax - 0.5)) - 1)
+        bounds[t, 2] = max(0, int(math.ceil(xmin - 0.5)))
+        bounds[t, 3] = min(width - 1, int(math.floor(xmax - 0.5)))
+        plane[t, 0] = z0
+        plane[t, 1] = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area
+        plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
+
+
+@jit(inline="always")
+def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count):
+    c0, c1 = bounds[t, 2], bounds[t, 3]
+    if c0 > c1:
+        return
+    xv0, xv1, xv2 = ox[t, 0], ox[t, 1], ox[t, 2]
+    yv0, yv1, yv2 = oy[t, 0], oy[t, 1], oy[t, 2]
+    za, dzdx, dzdy = plane[t, 0], plane[t, 1], plane[t, 2]
+    if c1 - c0 < SMALL_SPAN:
+        # a narrow triangle: each candidate pixel tested with the same exact edge rule
+        # (cheaper than setting up the edge walk for a span of a pixel or two)
+        for i in range(r0, r1 + 1):
+            yc = i + 0.5
+            for j in range(c0, c1 + 1):
+                xc = j + 0.5
+                if (_covers(_edge(xv0, yv0, xv1, yv1, xc, yc), xv1 - xv0, yv1 - yv0)
+                        and _covers(_edge(xv1, yv1, xv2, yv2, xc, yc), xv2 - xv1, yv2 - yv1)
+                        and _covers(_edge(xv2, yv2, xv0, yv0, xc, yc), xv0 - xv2,
+                                    yv0 - yv2)):
+                    if count:
+                        counts[i, j] += 1
+                    z = za + dzdx * (xc - xv0) + dzdy * (yc - yv0)
+                    if z < zbuf[i, j]:
+                        zbuf[i, j] = z
+                        ibuf[i, j] = t
+        return
+    # the three edges a -> b and the x of their lines at the first row's centre
+    xa = (xv0, xv1, xv2)
+    ya = (yv0, yv1, yv2)
+    xb = (xv1, xv2, xv0)
+    yb = (yv1, yv2, yv0)
+    yc0 = r0 + 0.5
+    cross0 = 0.0
+    cross1 = 0.0
+    cross2 = 0.0
+    step0 = 0.0
+    step1 = 0.0
+    step2 = 0.0
+    for k in range(3):
+        dx, dy = xb[k] - xa[k], yb[k] - ya[k]
+        s = dx / dy if dy != 0.0 else 0.0
+        c = xa[k] + (yc0 - ya[k]) * s
+        if k == 0:
+            cross0, step0 = c, s
+        elif k == 1:
+            cross1, step1 = c, s
+        else:
+            cross2, step2 = c, s
+    for i in range(r0, r1 + 1):
+        yc = i + 0.5
+        lo, hi = c0, c1
+        for k in range(3):
+            dx, dy = xb[k] - xa[k], yb[k] - ya[k]
+            cr = cross0 if k == 0 else (cross1 if k == 1 else cross2)
+            if dy == 0.0:
+                if not _covers(dx * (yc - ya[k]), dx, dy):
+                    hi = lo - 1
+                continue
+            if dy < 0.0:                     # a left edge bounds the span from the left
+                j = math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0))
+                j = int(j)
+                while j > lo and _covers(_edge(xa[k], ya[k], xb[k], yb[k], j - 0.5, yc), dx, dy):
+                    j -= 1
+                while j <= hi and not _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 0.5, yc),
+                                              dx, dy):
+                    j += 1
+                lo = max(lo, j)
+            else:                            # a right edge from the right
+                j = math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)) - 1
+                j = int(j)
+                while j < hi and _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 1.5, yc), dx, dy):
+                    j += 1
+                while j >= lo and not _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 0.5, yc),
+                                              dx, dy):
+                    j -= 1
+                hi = min(hi, j)
+        cross0 += step0
+        cross1 += step1
+        cross2 += step2
+        if lo > hi:
+            continue
+        z = za + dzdx * (lo + 0.5 - xv0) + dzdy * (yc - yv0)
+        for j in range(lo, hi + 1):          # the span
+            if count:
+                counts[i, j] += 1
+            if z < zbuf[i, j]:
+                zbuf[i, j] = z
+                ibuf[i, j] = t
+            z += dzdx
+
+
+@jit(inline="always")
+def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts):
+    height = zbuf.shape[0]
+    count = counts.shape[0] > 0
+    b0 = band * height // n_bands
+    b1 = (band + 1) * height // n_bands - 1
+    for i in range(b0, b1 + 1):                 # clear the band's rows
+        for j in range(zbuf.shape[1]):
+            zbuf[i, j] = np.inf
+            ibuf[i, j] = -1
+            if count:
+                counts[i, j] = 0
+    for t in range(ox.shape[0]):
+        r0, r1 = max(bounds[t, 0], b0), min(bounds[t, 1], b1)
+        if r0 <= r1:
+            _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count)
+
+
+@jit(parallel=True)
+def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
+    """Scan-convert every triangle into the z-buffer ``zbuf`` (H, W) float64 (inf = empty)
+    and the triangle buffer ``ibuf`` (H, W) int32 (-1 = empty); ``counts`` (H, W) int64, if
+    not empty (0, 0), counts the triangles covering each pixel (depth test or not). The
+    buffers are cleared first. Bands of rows in parallel."""
+    for band in prange(n_bands):
+        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts)
+
+
+@jit(parallel=True)
+def resolve_kernel(pixels, tri, sx, sy, q, n_plain, bary, face_extra, width, out_face, out):
+    """The original face (``out_face``) and the perspective-correct barycentrics in it
+    (``out``, (F, 3)) of the fragments at flat pixel indices ``pixels`` covered by the
+    rasterized triangles ``tri``."""
+    for f in prange(pixels.shape[0]):
+        p, t = pixels[f], tri[f]
+        px, py = (p % width) + 0.5, (p // width) + 0.5
+        x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+        y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+        w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
+        w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
+        w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
+        s = w0 + w1 + w2
+        b0, b1, b2 = w0 / s, w1 / s, w2 / s
+        if t >= n_plain:
+            c = t - n_plain
+            out_face[f] = face_extra[c]
+            for m in range(3):
+                out[f, m] = b0 * bary[c, 0, m] + b1 * bary[c, 1, m] + b2 * bary[c, 2, m]
+        else:
+            out_face[f] = t
+            out[f, 0], out[f, 1], out[f, 2] = b0, b1, b2
+
+
+def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=None,
+                        buffers=None):
+    """Run setup and the scanline kernel on prepared triangles.
+
+    Parameters
+    ----------
+    tris : dict
+        From :func:`brdfviz.raster.transform.prepare_triangles` (``sx, sy, depth`` (T, 3)).
+    width, height : int
+    cull : bool, optional
+        Drop back faces (default).
+    counts : bool, optional
+        Also return the number of triangles covering each pixel.
+    bands : int, optional
+        Row bands processed in parallel (default 4 per numba thread).
+    buffers : (zbuf, ibuf), optional
+        Arrays of the right shape to reuse (they are overwritten and returned).
+
+    Returns
+    -------
+    zbuf : numpy.ndarray (H, W) float64, inf where empty
+    ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
+    counts : numpy.ndarray (H, W) int64, only with ``counts=True``
+    """
+    import numba
+    sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
+    if len(sx) >= 2 ** 31:
+        from ..errors import ParameterError
+        raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
+    n = sx.shape[0]
+    ox, oy, oz = (np.empty((n, 3)) for _ in range(3))
+    bounds = np.empty((n, 4), dtype=np.int64)
+    plane = np.empty((n, 3))
+    setup_kernel(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
+    if buffers is not None and buffers[0].shape == (height, width):
+        zbuf, ibuf = buffers
+    else:
+        zbuf = np.empty((height, width))
+        ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
+    cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
+    if bands is None:
+        bands = BANDS_PER_THREAD * numba.get_num_threads()
+    bands = max(1, min(int(bands), height))
+    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
+    return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
+
+
+@jit
+def collect_kernel(ibuf, row_start, pixels, tri):
+    """The covered pixels of ``ibuf`` (H, W) in row-major order: flat indices and triangles
+    (``row_start`` (H + 1,) from :func:`covered_per_row`'s prefix sum)."""
+    width = ibuf.shape[1]
+    for i in prange(ibuf.shape[0]):
+        k = row_start[i]
+        for j in range(width):
+            if ibuf[i, j] >= 0:
+                pixels[k] = i * width + j
+                tri[k] = ibuf[i, j]
+                k += 1
+
+
+@jit
+def covered_per_row(ibuf, out):
+    for i in prange(ibuf.shape[0]):
+        c = 0
+        for j in range(ibuf.shape[1]):
+            c += ibuf[i, j] >= 0
+        out[i + 1] = c
+
+
+def covered_pixels(ibuf):
+    """(flat pixel indices, triangle) of the covered pixels, row-major (numba)."""
+    start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
+    covered_per_row(ibuf, start)
+    np.cumsum(start, out=start)
+    pixels = np.empty(start[-1], dtype=np.int64)
+    tri = np.empty(start[-1], dtype=np.int64)
+    collect_kernel(ibuf, start, pixels, tri)
+    return pixels, tri
+
+
+# -- the numpy reference --------------------------------------------------------------------
+
+def _covers_numpy(e, dx, dy):
+    return (e > 0) | ((e == 0) & ((dy < 0) | ((dy == 0) & (dx > 0))))
+
+
+def rasterize_numpy(tris, width, height, *, cull=True):
+    """Plain numpy reference of :func:`rasterize_triangles`: for each triangle, the edge
+    functions of every pixel centre in its bounding box (Pineda 1988) with the top-left rule,
+    and the depth from the plane through its vertices. Returns (zbuf, ibuf, counts)."""
+    sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
+    zbuf = np.full((height, width), np.inf)
+    ibuf = np.full((height, width), -1, dtype=np.int64)
+    counts = np.zeros((height, width), dtype=np.int64)
+    for t in range(sx.shape[0]):
+        x, y, z = sx[t].copy(), sy[t].copy(), depth[t].copy()
+        area = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0])
+        if area == 0 or (cull and area > 0):
+            continue
+        if area < 0:
+            x[[1, 2]], y[[1, 2]], z[[1, 2]] = x[[2, 1]], y[[2, 1]], z[[2, 1]]
+            area = -area
+        j0 = max(0, int(np.floor(x.min())) - 1)
+        j1 = min(width, int(np.ceil(x.max())) + 1)
+        i0 = max(0, int(np.floor(y.min())) - 1)
+        i1 = min(height, int(np.ceil(y.max())) + 1)
+        if j0 >= j1 or i0 >= i1:
+            continue
+        px, py = np.meshgrid(np.arange(j0, j1) + 0.5, np.arange(i0, i1) + 0.5)
+        inside = np.ones(px.shape, dtype=bool)
+        for k in range(3):
+            a, b = k, (k + 1) % 3
+            dx, dy = x[b] - x[a], y[b] - y[a]
+            inside &= _covers_numpy(dx * (py - y[a]) - dy * (px - x[a]), dx, dy)
+        dzdx = ((z[1] - z[0]) * (y[2] - y[0]) - (z[2] - z[0]) * (y[1] - y[0])) / area
+        dzdy = ((x[1] - x[0]) * (z[2] - z[0]) - (x[2] - x[0]) * (z[1] - z[0])) / area
+        zz = z[0] + dzdx * (px - x[0]) + dzdy * (py - y[0])
+        win = inside & (zz < zbuf[i0:i1, j0:j1])
+        counts[i0:i1, j0:j1] += inside
+        zbuf[i0:i1, j0:j1][win] = zz[win]
+        ibuf[i0:i1, j0:j1][win] = t
+    return zbuf, ibuf, counts
+
+
+def resolve(pixels, tri, tris, width):
+    """(faces (F,), barycentrics (F, 3)) of fragments (numba; see :func:`resolve_kernel`)."""
+    out = np.empty((len(pixels), 3))
+    face = np.empty(len(pixels), dtype=np.int64)
+    resolve_kernel(np.ascontiguousarray(pixels, dtype=np.int64),
+                   np.ascontiguousarray(tri, dtype=np.int64), tris["sx"], tris["sy"], tris["q"],
+                   tris["n_plain"], tris["bary"], tris["face_extra"], width, face, out)
+    return face, out
+
+
+def resolve_numpy(pixels, tri, tris, width):
+    """numpy reference of :func:`resolve`: barycentrics (F, 3) only."""
+    px, py = pixels % width + 0.5, pixels // width + 0.5
+    x, y, q = tris["sx"][tri], tris["sy"][tri], tris["q"][tri]
+    lam = np.stack([_edge_np(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py),
+                    _edge_np(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py),
+                    _edge_np(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py)], axis=-1)
+    w = lam * q
+    b = w / w.sum(axis=1, keepdims=True)
+    clipped = tri >= tris["n_plain"]
+    if clipped.any():
+        b[clipped] = np.einsum("fk,fkm->fm", b[clipped], tris["bary"][tri[clipped] -
+                                                                       tris["n_plain"]])
+    return b
+
+
+def _edge_np(xa, ya, xb, yb, px, py):
+    return (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
+
+
+# -- the vertex stage (numpy reference: brdfviz.raster.transform, backend="numpy") ----------
+
+@jit
+def project_kernel(v, eye, right, up, forward, hx, hy, perspective, planes, width, height,
+                   subpixel, h, code, sxy):
+    """Per vertex: clip coordinates h (V, 4) = (X, Y, W, z_c)
+    (:func:`brdfviz.raster.transform.clip_coords`, same arithmetic in the same order), the
+    outcode ``code`` (bit p set when outside plane p of ``planes`` (P, 5), c·(h, 1) < 0), and
+    where W > 0 the snapped screen position, depth key and q (``sxy`` (V, 4))."""
+    half_w, half_h = width / 2, height / 2
+    for i in prange(v.shape[0]):
+        dx, dy, dz = v[i, 0] - eye[0], v[i, 1] - eye[1], v[i, 2] - eye[2]
+        xc = dx * right[0] + dy * right[1] + dz * right[2]
+        yc = dx * up[0] + dy * up[1] + dz * up[2]
+        zc = dx * forward[0] + dy * forward[1] + dz * forward[2]
+        X, Y, W = xc / hx, yc / hy, (zc if perspective else 1.0)
+        h[i, 0], h[i, 1], h[i, 2], h[i, 3] = X, Y, W, zc
+        c = 0
+        for p in range(planes.shape[0]):
+            d = X * planes[p, 0] + Y * planes[p, 1] + W * planes[p, 2] + zc * planes[p, 3] \
+                + planes[p, 4]
+            if d < 0.0:
+                c |= 1 << p
+        code[i] = c
+        if W > 0.0:
+            qq = 1.0 / W
+            sxy[i, 0] = math.floor((X * qq + 1.0) * half_w * subpixel + 0.5) / subpixel
+            sxy[i, 1] = math.floor((1.0 - Y * qq) * half_h * subpixel + 0.5) / subpixel
+            sxy[i, 2] = -qq if perspective else zc
+            sxy[i, 3] = qq
+        else:
+            sxy[i, 0], sxy[i, 1], sxy[i, 2], sxy[i, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@jit
+def classify_kernel(code, sxy, faces, clip_mask, sx, sy, depth, q, status):
+    """Per face, from its vertices' outcodes: 0 = all outside one plane (dropped), 1 = inside
+    every clip plane (screen coordinates gathered), 2 = crosses a clip plane (bits
+    ``clip_mask``; to be clipped). Faces not 1 get zero coordinates (zero area)."""
+    for f in prange(faces.shape[0]):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        st = 1
+        if code[a] & code[b] & code[c]:
+            st = 0
+        elif (code[a] | code[b] | code[c]) & clip_mask:
+            st = 2
+        status[f] = st
+        for k in range(3):
+            if st == 1:
+                i = faces[f, k]
+                sx[f, k], sy[f, k] = sxy[i, 0], sxy[i, 1]
+                depth[f, k], q[f, k] = sxy[i, 2], sxy[i, 3]
+            else:
+                sx[f, k], sy[f, k], depth[f, k], q[f, k] = 0.0, 0.0, 0.0, 1.0
+
+
+# -- fragments: interpolation, view direction and local frame in one pass -------------------
+
+@jit(inline="always")
+def _frame(nx, ny, nz, up):
+    """(s, t) of ShadingPlan.shade's tangent frame for the tangent up x n: that tangent
+    projected on the tangent plane and normalized, t = n x s; where it vanishes, the frame of
+    Duff et al. (2017), Listing 3 (brdfviz.geometry.frame)."""
+    gx, gy, gz = up[1] * nz - up[2] * ny, up[2] * nx - up[0] * nz, up[0] * ny - up[1] * nx
+    tl2 = gx * gx + gy * gy + gz * gz
+    d = gx * nx + gy * ny + gz * nz
+    gx, gy, gz = gx - d * nx, gy - d * ny, gz - d * nz
+    g2 = gx * gx + gy * gy + gz * gz
+    if g2 > 1e-24 * tl2:
+        inv = 1.0 / math.sqrt(g2)
+        sx, sy, sz = gx * inv, gy * inv, gz * inv
+        return sx, sy, sz, ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+    sign = 1.0 if nz >= 0.0 else -1.0
+    a = -1.0 / (sign + nz)
+    b = nx * ny * a
+    return 1.0 + sign * nx * nx * a, sign * b, -sign * nx, b, sign + ny * ny * a, -ny
+
+
+@jit(inline="always")
+def _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices, normals,
+              width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo, out_wi):
+    p, t = pixels[f], tri[f]
+    row = int((p + 0.5) * (1.0 / width))   # exact: p < 2**26 keeps 1e-8 from a tie
+    px, py = (p - row * width) + 0.5, row + 0.5
+    x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+    y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+    w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
+    w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
+    w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
+    s = w0 + w1 + w2
+    inv_s = 1.0 / s
+    b0, b1, b2 = w0 * inv_s, w1 * inv_s, w2 * inv_s
+    if t >= n_plain:
+        c = t - n_plain
+        c0 = b0 * bary[c, 0, 0] + b1 * bary[c, 1, 0] + b2 * bary[c, 2, 0]
+        c1 = b0 * bary[c, 0, 1] + b1 * bary[c, 1, 1] + b2 * bary[c, 2, 1]
+        c2 = b0 * bary[c, 0, 2] + b1 * bary[c, 1, 2] + b2 * bary[c, 2, 2]
+        b0, b1, b2 = c0, c1, c2
+        fc = face_extra[c]
+    else:
+        fc = t
+    i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
+    px_ = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
+    py_ = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
+    pz_ = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
+    mx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
+    my = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
+    mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
+    l2 = mx * mx + my * my + mz * mz
+    if not l2 >= 1e-24:
+        ax, ay, az = (vertices[i1, 0] - vertices[i0, 0], vertices[i1, 1] - vertices[i0, 1],
+                      vertices[i1, 2] - vertices[i0, 2])
+        bx, by, bz = (vertices[i2, 0] - vertices[i0, 0], vertices[i2, 1] - vertices[i0, 1],
+                      vertices[i2, 2] - vertices[i0, 2])
+        mx, my, mz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        l2 = mx * mx + my * my + mz * mz
+    inv = 1.0 / math.sqrt(l2)
+    nx, ny, nz = mx * inv, my * inv, mz * inv
+    if perspective:
+        vx, vy, vz = eye[0] - px_, eye[1] - py_, eye[2] - pz_
+        inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+        vx, vy, vz = vx * inv, vy * inv, vz * inv
+    else:
+        vx, vy, vz = back[0], back[1], back[2]
+    sx_, sy_, sz_, tx, ty, tz = _frame(nx, ny, nz, up)
+    if out_p.shape[0] > 0:                       # needed by lights that depend on the point
+        out_p[f, 0], out_p[f, 1], out_p[f, 2] = px_, py_, pz_
+        out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
+    out_wo[f, 0] = vx * sx_ + vy * sy_ + vz * sz_
+    out_wo[f, 1] = vx * tx + vy * ty + vz * tz
+    out_wo[f, 2] = vx * nx + vy * ny + vz * nz
+    for k in range(light_dirs.shape[0]):         # lights of one direction for all points
+        lx, ly, lz = light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2]
+        out_wi[k, f, 0] = lx * sx_ + ly * sy_ + lz * sz_
+        out_wi[k, f, 1] = lx * tx + ly * ty + lz * tz
+        out_wi[k, f, 2] = lx * nx + ly * ny + lz * nz
+
+
+@jit(parallel=True)
+def fragment_kernel(pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices,
+                    normals, width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo,
+                    out_wi):
+    """For each fragment: the perspective-correct barycentrics (as :func:`resolve_kernel`),
+    the interpolated point ``out_p`` and renormalized normal ``out_n`` (the face normal where
+    the interpolated one vanishes), and wo (toward ``eye``, or ``back`` = -forward for an
+    orthographic camera) in the tangent frame :func:`_frame` (``out_wo``), and each of the
+    unit directions ``light_dirs`` (K, 3) in that frame (``out_wi`` (K, F, 3)). ``out_p`` and
+    ``out_n`` of shape (0, 3) are not written."""
+    for f in prange(pixels.shape[0]):
+        _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices,
+                  normals, width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo,
+                  out_wi)
+
+
+@jit
+def to_local_kernel(w, n, up, out):
+    """World directions w (N, 3), or one (1, 3) for all, in the frames :func:`_frame` of the
+    unit normals n (N, 3)."""
+    step = 0 if w.shape[0] == 1 else 1
+    for f in prange(n.shape[0]):
+        r = f * step
+        wx, wy, wz = w[r, 0], w[r, 1], w[r, 2]
+        nx, ny, nz = n[f, 0], n[f, 1], n[f, 2]
+        sx, sy, sz, tx, ty, tz = _frame(nx, ny, nz, up)
+        out[f, 0] = wx * sx + wy * sy + wz * sz
+        out[f, 1] = wx * tx + wy * ty + wz * tz
+        out[f, 2] = wx * nx + wy * ny + wz * nz
+
+
+@jit
+def scatter_kernel(image, pixels, values):
+    """image[pixels[f]] = values[f] (float64 to the image's float32)."""
+    for f in prange(pixels.shape[0]):
+        for c in range(values.shape[1]):
+            image[pixels[f], c] = values[f, c]
+
+
+@jit
+def add_scatter_kernel(image, pixels, fc, e, base):
+    """image[pixels[f]] = (image[pixels[f]] if ``base`` is empty (0,) else base) + fc[f] e[f]
+    for (F, C) fc and e (F, C) or one (1, C) row for all; float32 image (H W, C)."""
+    step = 0 if e.shape[0] == 1 else 1
+    first = base.shape[0] > 0
+    for f in prange(pixels.shape[0]):
+        r = f * step
+        p = pixels[f]
+        for c in range(fc.shape[1]):
+            v = fc[f, c] * e[r, c]
+            image[p, c] = (base[c] + v) if first else (image[p, c] + v)
+
+
+@jit
+def accumulate_kernel(out, fc, e):
+    """out += fc * e for (N, C) arrays, e (N, C) or one (1, C) row for all."""
+    step = 0 if e.shape[0] == 1 else 1
+    for f in prange(out.shape[0]):
+        r = f * step
+        for c in range(out.shape[1]):
+            out[f, c] += fc[f, c] * e[r, c]
+
+
+@jit(parallel=True)
+def interpolate_kernel(values, faces, face, b, out):
+    """out[f] = Σ_k b[f, k] values[faces[face[f], k]]: per-vertex values (V, C) at fragments."""
+    for f in prange(face.shape[0]):
+        i0, i1, i2 = faces[face[f], 0], faces[face[f], 1], faces[face[f], 2]
+        for c in range(values.shape[1]):
+            out[f, c] = b[f, 0] * values[i0, c] + b[f, 1] * values[i1, c] + b[f, 2] * values[i2, c]

@@ -1,0 +1,192 @@
+r"""The lecture's three shading strategies on rasterized fragments, all through one
+:class:`brdfviz.shading.ShadingPlan` (the shading maths is written once, in brdfviz.shading).
+
+* ``flat`` — once per triangle: the radiance at the centroid with the face normal
+  (b - a) x (c - a), given to every pixel of the triangle (Bouknight 1970). Facets show.
+* ``gouraud`` — once per vertex: the radiance at each vertex with its vertex normal, the
+  colours interpolated across the triangle (Gouraud 1971). A highlight smaller than a triangle
+  that falls between vertices is smeared or missed.
+* ``phong`` — once per pixel: position and normal interpolated (perspective-correctly, like
+  every attribute here), the normal renormalized, the full model evaluated per pixel
+  (Phong 1975).
+
+A fragment is (face, barycentric coordinates b in that face), from
+:func:`brdfviz.raster.kernels.resolve`. :func:`shade_phong` goes through
+``ShadingPlan.shade`` and is the reference; the renderer's per-pixel mode uses the fused path
+:func:`shade_local` (interpolation, view direction and local frame in one numba pass,
+:func:`brdfviz.raster.kernels.fragment_kernel`, then the plan's lights and BRDF), which the
+tests hold equal to it. The view direction wo is toward the eye (perspective)
+or -forward (orthographic). Anisotropic materials get the tangent camera-up x n, as
+:mod:`brdfviz.sphere` does, so a tessellated sphere and the analytic one share their frame.
+
+References
+----------
+Bouknight, W. J. (1970). A Procedure for Generation of Three-Dimensional Half-Toned Computer
+Graphics Presentations. CACM 13(9), 527-536.
+Gouraud, H. (1971). Continuous Shading of Curved Surfaces. IEEE Trans. Computers C-20(6),
+623-629.
+Phong, B. T. (1975). Illumination for Computer Generated Pictures. CACM 18(6), 311-317.
+"""
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
+           "shade_local", "shade_into", "constant_lights", "view_directions"]
+
+STRATEGIES = ("flat", "gouraud", "phong")
+
+
+def view_directions(camera, points):
+    """Unit directions toward the viewer at world points (N, 3)."""
+    if camera.type == "perspective":
+        wo = camera.eye - points
+        return wo / np.linalg.norm(wo, axis=1)[:, None]
+    return np.broadcast_to(-camera.basis[2], points.shape)
+
+
+def _tangents(camera, normals):
+    up = camera.basis[1]
+    return np.cross(np.broadcast_to(up, normals.shape), normals)
+
+
+def _interpolate(values, faces, bary):
+    """Σ_k b_k values[faces[:, k]]: (F, ...) from per-vertex values."""
+    out = bary[:, 0, None] * values[faces[:, 0]]
+    out += bary[:, 1, None] * values[faces[:, 1]]
+    out += bary[:, 2, None] * values[faces[:, 2]]
+    return out
+
+
+def _shade(plan, camera, points, normals):
+    return plan.shade(points, normals, view_directions(camera, points),
+                      _tangents(camera, normals))
+
+
+def shade_flat(mesh, plan, camera, face, bary=None):
+    """Radiance (F, C) of fragments of ``face``: one evaluation per distinct face, at its
+    centroid with its face normal."""
+    used = np.zeros(len(mesh.faces), dtype=bool)
+    used[face] = True
+    which = np.flatnonzero(used)
+    tri = mesh.vertices[mesh.faces[which]]                       # (U, 3, 3)
+    centroid = tri.mean(axis=1)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    colour = np.zeros((len(mesh.faces), plan.channels))
+    colour[which] = _shade(plan, camera, centroid, normal)
+    return colour[face]
+
+
+def shade_gouraud(mesh, plan, camera, face, bary):
+    """Radiance (F, C): the vertices of the faces drawn are shaded with their vertex normals,
+    the colours interpolated with the fragments' barycentrics."""
+    from .kernels import interpolate_kernel
+    used_faces = np.zeros(len(mesh.faces), dtype=bool)
+    used_faces[face] = True
+    used = np.zeros(len(mesh.vertices), dtype=bool)
+    used[mesh.faces[used_faces].ravel()] = True
+    which = np.flatnonzero(used)
+    colour = np.zeros((len(mesh.vertices), plan.channels))
+    colour[which] = _shade(plan, camera, mesh.vertices[which], mesh.normals[which])
+    out = np.empty((len(face), plan.channels))
+    interpolate_kernel(colour, mesh.faces, np.ascontiguousarray(face, dtype=np.int64),
+                       np.ascontiguousarray(bary, dtype=np.float64), out)
+    return out
+
+
+def shade_phong(mesh, plan, camera, face, bary):
+    """Radiance (F, C): position and normal interpolated per fragment and the normal
+    renormalized (where the interpolated normal vanishes, the face normal), shaded per pixel."""
+    f = mesh.faces[face]
+    points = _interpolate(mesh.vertices, f, bary)
+    normals = _interpolate(mesh.normals, f, bary)
+    small = np.einsum("ij,ij->i", normals, normals) < 1e-24
+    if small.any():
+        v = mesh.vertices[f[small]]
+        normals[small] = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    return _shade(plan, camera, points, normals)
+
+
+_SHADERS = {"flat": shade_flat, "gouraud": shade_gouraud, "phong": shade_phong}
+
+
+def shade_fragments(strategy, mesh, plan, camera, face, bary):
+    """Radiance (F, C) of fragments (face indices into ``mesh.faces``, barycentrics (F, 3))
+    with the strategy ``flat``, ``gouraud`` or ``phong``."""
+    try:
+        shader = _SHADERS[strategy]
+    except (KeyError, TypeError):
+        raise ParameterError(f"shading={strategy!r} is not one of {', '.join(STRATEGIES)}") \
+            from None
+    return shader(mesh, plan, camera, face, bary)
+
+
+def shade_local(plan, points, normals, wo_local, up):
+    """Σ_i f_cos(wi_i, wo) E_i + k_a c_a, as :meth:`ShadingPlan.shade` with the tangents
+    up x n, for points with unit normals and view directions already in their tangent frames
+    (:func:`brdfviz.raster.kernels.fragment_kernel`); (N, C) float64.
+
+    The plan's lights (``illuminate``) and BRDF (``f_cos``) do the maths; this skips the
+    checks and the frame construction ``ShadingPlan.shade`` repeats for arbitrary input.
+    """
+    from .kernels import accumulate_kernel, to_local_kernel
+    out = np.zeros((len(points), plan.channels))
+    wl = np.empty_like(points)
+    for light in plan.lights:
+        wi, e = light.illuminate(points)
+        wi, e = np.asarray(wi), np.asarray(e)
+        wi = np.ascontiguousarray(wi[:1] if wi.strides[0] == 0 else wi, dtype=np.float64)
+        e = np.ascontiguousarray(e[:1] if e.strides[0] == 0 else e, dtype=np.float64)
+        to_local_kernel(wi, normals, np.asarray(up, dtype=np.float64), wl)
+        fc = plan.brdf.f_cos(wl, wo_local, backend=plan.backend)
+        accumulate_kernel(out, np.ascontiguousarray(fc, dtype=np.float64), e)
+    if plan.ambient_term is not None:
+        out += plan.ambient_term
+    return out
+
+
+def constant_lights(plan):
+    """Per light of ``plan``: (wi (3,), E (C,)) when it brings the same light to every point
+    (its ``illuminate`` returns broadcast arrays: a directional light), else None. The
+    fragment kernel puts those wi in the tangent frames as it makes them."""
+    probe = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
+    out = []
+    for light in plan.lights:
+        wi, e = (np.asarray(a) for a in light.illuminate(probe))
+        same = wi.strides[0] == 0 and e.strides[0] == 0
+        out.append((np.array(wi[0], dtype=np.float64), np.array(e[0], dtype=np.float64))
+                   if same else None)
+    return out
+
+
+def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local, up):
+    """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
+    into the float32 image rows ``pixels``: :func:`shade_local` without its (F, C)
+    intermediate. ``lights`` is :func:`constant_lights` of the plan, ``wi_const`` (K, F, 3)
+    the local directions of its constant lights from the fragment kernel; ``points`` and
+    ``normals`` are needed only for the other lights."""
+    from .kernels import add_scatter_kernel, scatter_kernel, to_local_kernel
+    base = (np.zeros(plan.channels) if plan.ambient_term is None
+            else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
+    base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
+    first, k = True, 0
+    wl = None
+    for light, info in zip(plan.lights, lights):
+        if info is None:
+            wi, e = (np.asarray(a) for a in light.illuminate(points))
+            wi = np.ascontiguousarray(wi[:1] if wi.strides[0] == 0 else wi, dtype=np.float64)
+            e = np.ascontiguousarray(e[:1] if e.strides[0] == 0 else e, dtype=np.float64)
+            wl = np.empty_like(wo_local) if wl is None else wl
+            to_local_kernel(wi, normals, np.asarray(up, dtype=np.float64), wl)
+            w = wl
+        else:
+            w, e = wi_const[k], info[1][None, :]
+            k += 1
+        fc = np.ascontiguousarray(plan.brdf.f_cos(w, wo_local, backend=plan.backend),
+                                  dtype=np.float64)
+        add_scatter_kernel(image, pixels, fc, e, base if first else base[:0])
+        first = False
+    if first:
+        scatter_kernel(image, pixels, np.ascontiguousarray(np.broadcast_to(
+            base, (len(pixels), plan.channels))))

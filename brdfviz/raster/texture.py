@@ -1,0 +1,129 @@
+r"""Textures: a UV-mapped image as a spatially varying diffuse coefficient (and ambient k_a).
+
+A :class:`Texture` holds a linear RGB image T (h, w, 3) in [0, 1]; at a fragment with texture
+coordinates (u, v) (perspective-correctly interpolated, u across and v down the image, u
+repeating and v clamped) it gives T(u, v) by bilinear filtering (Heckbert 1986, Sec. 3.1).
+The value replaces the material's diffuse coefficient — ``kd`` of the lecture's models,
+``reflectance`` of the physically based ones — and ``ka`` where the model has it.
+
+Shading stays with :class:`brdfviz.shading.ShadingPlan`: the radiance of these models is
+affine in that coefficient, channel by channel (c = c_l (k_d (L·n) + specular) + k_a c_a), so
+
+.. math:: L(T) = L_0 + T \odot (L_1 - L_0)
+
+with L_0, L_1 the radiance with the coefficient(s) set to 0 and to 1, each from the unchanged
+shading code. :func:`textured_plans` checks that affinity numerically for the material and
+refuses one where it fails. Per-vertex (Gouraud) and per-triangle (flat) strategies
+interpolate or hold L_0 and L_1 and apply T per pixel (the usual "modulate" of a texture with
+per-vertex lighting).
+
+Only RGB scenes (3 channels). The scene file has no key for a texture yet: it is given to
+:func:`brdfviz.raster.rasterize` through the Python API (``texture=``).
+
+References
+----------
+Catmull, E. (1974). A Subdivision Algorithm for Computer Display of Curved Surfaces. PhD
+thesis, University of Utah (texture mapping).
+Heckbert, P. S. (1986). Survey of Texture Mapping. IEEE CG&A 6(11), 56-67.
+
+Examples
+--------
+>>> t = checker(4, 2)
+>>> t.image.shape, t.sample(np.array([[0.25, 0.25], [0.75, 0.25]])).round(3).tolist()
+((4, 4, 3), [[0.9, 0.9, 0.9], [0.1, 0.1, 0.1]])
+"""
+
+from dataclasses import dataclass
+import os
+
+import numpy as np
+
+from ..errors import InputError, ParameterError
+
+__all__ = ["Texture", "checker", "read_texture", "textured_plans", "CHECKER_PATH"]
+
+CHECKER_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), "data", "textures", "checker.png")
+
+
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """A linear RGB image (h, w, 3) float64 in [0, 1], sampled bilinearly at (u, v)."""
+
+    image: np.ndarray
+
+    def sample(self, uv):
+        """T at texture coordinates uv (N, 2): u repeats, v is clamped; (N, 3)."""
+        img = self.image
+        h, w = img.shape[:2]
+        x = np.asarray(uv[:, 0], dtype=np.float64) * w - 0.5
+        y = np.clip(np.asarray(uv[:, 1], dtype=np.float64), 0, 1) * h - 0.5
+        x0, y0 = np.floor(x), np.floor(y)
+        fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+        x0 = x0.astype(np.int64)
+        y0 = y0.astype(np.int64)
+        xa, xb = x0 % w, (x0 + 1) % w
+        ya, yb = np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1)
+        top = img[ya, xa] * (1 - fx) + img[ya, xb] * fx
+        bottom = img[yb, xa] * (1 - fx) + img[yb, xb] * fx
+        return top * (1 - fy) + bottom * fy
+
+
+def checker(size=256, squares=8, low=0.1, high=0.9):
+    """A procedural checkerboard texture: ``squares`` x ``squares`` squares, grey ``high``
+    in the top-left one and ``low`` in its neighbours (linear values)."""
+    i, j = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    odd = ((i * squares // size) + (j * squares // size)) % 2
+    grey = np.where(odd, low, high)
+    return Texture(np.repeat(grey[:, :, None], 3, axis=2).astype(np.float64))
+
+
+def read_texture(path):
+    """A texture from an 8-bit sRGB image file (PNG, ...), decoded to linear with
+    colour-science's sRGB transfer function (IEC 61966-2-1)."""
+    from PIL import Image
+    from ..spectra import import_colour
+    path = os.fspath(path)
+    try:
+        with Image.open(path) as im:
+            rgb = np.asarray(im.convert("RGB"), dtype=np.float64) / 255.0
+    except FileNotFoundError:
+        raise InputError(f"texture file {path} does not exist") from None
+    except OSError as e:
+        raise InputError(f"cannot read texture file {path}: {e}") from None
+    colour = import_colour()
+    return Texture(np.asarray(colour.cctf_decoding(rgb, function="sRGB"), dtype=np.float64))
+
+
+def _coefficients(brdf):
+    diffuse = next((k for k in ("kd", "reflectance") if k in brdf.params), None)
+    if diffuse is None:
+        raise ParameterError(f"a texture replaces kd or reflectance; the material "
+                             f"{brdf.name} has neither (a sum: texture one component instead)")
+    return (diffuse,) + (("ka",) if "ka" in brdf.params else ())
+
+
+def textured_plans(brdf, lights, ambient, channels):
+    """(plan with the coefficients at 0, plan at 1) for a textured material (see module doc).
+
+    Raises
+    ------
+    ParameterError
+        Not RGB, no kd / reflectance, or a radiance that is not affine in it.
+    """
+    from ..shading import ShadingPlan
+    if channels != 3:
+        raise ParameterError(f"textures are RGB; the scene has {channels} channels (spectral)")
+    keys = _coefficients(brdf)
+    b0 = brdf.replace(**{k: 0.0 for k in keys})
+    b1 = brdf.replace(**{k: 1.0 for k in keys})
+    bh = brdf.replace(**{k: 0.5 for k in keys})
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=(2, 64, 3))
+    w[..., 2] = np.abs(w[..., 2])
+    w /= np.linalg.norm(w, axis=-1, keepdims=True)
+    f0, f1, fh = (b.f_cos(w[0], w[1]) for b in (b0, b1, bh))
+    if not np.allclose(fh, (f0 + f1) / 2, rtol=1e-9, atol=1e-12):
+        raise ParameterError(f"the material {brdf.name} is not linear in {keys[0]}; a texture "
+                             f"cannot replace it")
+    return ShadingPlan(b0, lights, ambient), ShadingPlan(b1, lights, ambient)

@@ -1,0 +1,244 @@
+"""The rasterizer's geometry: coverage with the top-left rule, closed meshes, the z-buffer,
+perspective-correct interpolation, clipping, and the numba kernels against numpy."""
+
+import numpy as np
+import pytest
+
+from brdfviz.raster.kernels import rasterize_numpy, rasterize_triangles, resolve, resolve_numpy
+from brdfviz.raster.mesh import icosphere, uv_sphere, vertex_normals
+from brdfviz.raster.transform import SUBPIXEL, face_of, prepare_triangles, winding_number
+from brdfviz.scene import scene_from_dict
+
+
+def soup(x, y, z=None):
+    """Prepared-triangle dict of screen-space triangles (T, 3) (no clipping)."""
+    x, y = np.atleast_2d(np.asarray(x, float)), np.atleast_2d(np.asarray(y, float))
+    z = np.zeros_like(x) if z is None else np.atleast_2d(np.asarray(z, float))
+    n = len(x)
+    return {"sx": x.copy(), "sy": y.copy(), "depth": z.copy(), "q": np.ones_like(x),
+            "face_extra": np.zeros(0, dtype=np.int64), "bary": np.zeros((0, 3, 3)),
+            "n_plain": n}
+
+
+def exact_coverage(x, y, width, height):
+    """Independent count: integer edge functions (coordinates x 512, exact) at every pixel
+    centre, the top-left rule for centres on an edge; zero-area triangles cover nothing."""
+    X = np.rint(np.asarray(x) * 512).astype(np.int64)
+    Y = np.rint(np.asarray(y) * 512).astype(np.int64)
+    assert np.array_equal(X, np.asarray(x) * 512) and np.array_equal(Y, np.asarray(y) * 512)
+    area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0])
+    if area == 0:
+        return np.zeros((height, width), dtype=bool)
+    order = [0, 1, 2] if area > 0 else [0, 2, 1]
+    X, Y = X[order], Y[order]
+    px, py = np.meshgrid(np.arange(width) * 512 + 256, np.arange(height) * 512 + 256)
+    inside = np.ones((height, width), dtype=bool)
+    for k in range(3):
+        xa, ya, xb, yb = X[k], Y[k], X[(k + 1) % 3], Y[(k + 1) % 3]
+        e = (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
+        top_left = (yb - ya < 0) or (yb == ya and xb - xa > 0)
+        inside &= (e > 0) | ((e == 0) & top_left)
+    return inside
+
+
+def test_single_triangle_covers_exactly_its_pixel_centres(rng):
+    w, h = 20, 16
+    for trial in range(300):
+        # half-pixel grid: many pixel centres fall exactly on edges and vertices
+        step = 0.5 if trial % 2 else 1 / SUBPIXEL
+        # big triangles (edge walking) and narrow ones (the kernel tests their pixels directly)
+        spread = (w + 6, h + 6) if trial % 3 else (3.5, rng.uniform(1, 8))
+        x = np.round((rng.uniform(-3, w - 1) + rng.uniform(0, spread[0], 3)) / step) * step
+        y = np.round((rng.uniform(-3, h - 1) + rng.uniform(0, spread[1], 3)) / step) * step
+        _, ibuf, counts = rasterize_triangles(soup(x, y), w, h, cull=False, counts=True)
+        want = exact_coverage(x, y, w, h)
+        assert np.array_equal(counts == 1, want), (x, y)
+        assert counts.max() <= 1 and np.array_equal(ibuf >= 0, want)
+
+
+def test_pixel_centre_on_a_shared_edge_is_drawn_once():
+    # a square of two triangles whose diagonal and sides pass through pixel centres
+    x = [[0.5, 6.5, 6.5], [0.5, 6.5, 0.5]]
+    y = [[0.5, 0.5, 6.5], [0.5, 6.5, 6.5]]
+    _, _, counts = rasterize_triangles(soup(x, y), 8, 8, cull=False, counts=True)
+    assert counts.max() == 1
+    # top and left sides in, bottom and right out: columns and rows 0..5
+    assert np.array_equal(counts[:6, :6], np.ones((6, 6))) and counts.sum() == 36
+    # a fan of 8 triangles round a vertex at a pixel centre: that centre drawn exactly once
+    c = np.array([4.5, 4.5])
+    ang = np.arange(9) * np.pi / 4
+    ring = c + 3 * np.stack([np.cos(ang), np.sin(ang)], -1)
+    ring = np.round(ring * SUBPIXEL) / SUBPIXEL
+    fx = [[c[0], ring[k, 0], ring[k + 1, 0]] for k in range(8)]
+    fy = [[c[1], ring[k, 1], ring[k + 1, 1]] for k in range(8)]
+    _, _, counts = rasterize_triangles(soup(fx, fy), 10, 10, cull=False, counts=True)
+    assert counts.max() == 1 and counts[4, 4] == 1
+
+
+def _camera(**kw):
+    cam = {"width": 96, "height": 80, "eye": [0.3, 0.4, 4.0]}
+    cam.update(kw)
+    if cam.get("type", "perspective") == "perspective":
+        cam.setdefault("fov_deg", 40)
+    return scene_from_dict({"camera": cam}).camera
+
+
+@pytest.mark.parametrize("mesh", [uv_sphere(24), uv_sphere(7), icosphere(2)],
+                         ids=["uv24", "uv7", "ico2"])
+@pytest.mark.parametrize("kind", ["perspective", "orthographic"])
+def test_closed_mesh_no_holes_no_double_draws(mesh, kind):
+    extra = {"view_width": 2.6} if kind == "orthographic" else {}
+    cam = _camera(type=kind, **extra)
+    tris = prepare_triangles(cam, mesh.vertices, mesh.faces)
+    _, ibuf, front = rasterize_triangles(tris, cam.width, cam.height, cull=True, counts=True)
+    _, _, both = rasterize_triangles(tris, cam.width, cam.height, cull=False, counts=True)
+    # a convex closed mesh: every pixel inside its outline is covered by exactly one front
+    # face and one back face; outside by none; the silhouette edge is shared alike
+    assert set(np.unique(both)) <= {0, 2}
+    assert front.max() == 1 and np.array_equal(front == 1, both == 2)
+    assert np.array_equal(ibuf >= 0, front == 1)
+    assert 0.2 < front.mean() < 0.8                         # the mesh is in the picture
+
+
+def test_numba_kernel_equals_numpy_reference(rng):
+    w, h, n = 64, 48, 60
+    x = np.round(rng.uniform(-10, w + 10, (n, 3)) * 4) / 4
+    y = np.round(rng.uniform(-10, h + 10, (n, 3)) * 4) / 4
+    z = rng.uniform(1, 2, (n, 3))
+    tris = soup(x, y, z)
+    for cull in (True, False):
+        zb, ib, cnt = rasterize_triangles(tris, w, h, cull=cull, counts=True)
+        zr, ir, cr = rasterize_numpy(tris, w, h, cull=cull)
+        assert np.array_equal(cnt, cr) and np.array_equal(ib, ir)
+        np.testing.assert_allclose(zb[ib >= 0], zr[ir >= 0], rtol=1e-12)
+        assert np.all(np.isinf(zb[ib < 0]))
+    # the depth test: overlapping triangles were drawn, and the nearest one won
+    assert (cr > 1).sum() > 100
+    over = cr > 1
+    zmin = np.full((h, w), np.inf)                 # each triangle alone, then the minimum
+    for t in range(n):
+        zt, _, _ = rasterize_numpy(soup(x[t:t + 1], y[t:t + 1], z[t:t + 1]), w, h, cull=False)
+        zmin = np.minimum(zmin, zt)
+    np.testing.assert_allclose(zb[over], zmin[over], rtol=1e-12)
+
+
+def test_bands_and_threads_do_not_change_the_picture():
+    import numba
+    mesh = uv_sphere(30)
+    cam = _camera()
+    tris = prepare_triangles(cam, mesh.vertices, mesh.faces)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        ref = rasterize_triangles(tris, cam.width, cam.height, bands=1)[1]
+    finally:
+        numba.set_num_threads(threads)
+    for bands in (1, 2, 7, 80, 1000):
+        assert np.array_equal(rasterize_triangles(tris, cam.width, cam.height, bands=bands)[1],
+                              ref)
+
+
+def _plane_quad(z_near=-1.0, z_far=-12.0):
+    """A floor rectangle y = -1 receding from the camera: two triangles, CCW from above."""
+    v = np.array([[-2, -1, z_near], [2, -1, z_near], [2, -1, z_far], [-2, -1, z_far]], float)
+    return v, np.array([[0, 1, 2], [0, 2, 3]])
+
+
+def _ray_plane(cam, pixels, y_plane=-1.0):
+    from brdfviz.sphere import camera_rays
+    o, d = camera_rays(cam)
+    o, d = o.reshape(-1, 3)[pixels], d.reshape(-1, 3)[pixels]
+    t = (y_plane - o[:, 1]) / d[:, 1]
+    return o + t[:, None] * d
+
+
+def test_perspective_correct_interpolation():
+    cam = scene_from_dict({"camera": {"fov_deg": 60, "width": 64, "height": 48,
+                                      "eye": [0, 0, 0], "target": [0, -0.3, -1]}}).camera
+    v, f = _plane_quad()
+    tris = prepare_triangles(cam, v, f)
+    _, ibuf = rasterize_triangles(tris, cam.width, cam.height)
+    pixels = np.flatnonzero(ibuf.ravel() >= 0)
+    assert len(pixels) > 500
+    tri = ibuf.ravel()[pixels]
+    face, b = resolve(pixels, tri, tris, cam.width)
+    assert np.array_equal(face, face_of(tris, tri))
+    np.testing.assert_allclose(b, resolve_numpy(pixels, tri, tris, cam.width), atol=1e-12)
+    assert np.all(b >= -1e-9) and np.allclose(b.sum(axis=1), 1)
+    p = np.einsum("fk,fkc->fc", b, v[f[face_of(tris, tri)]])
+    want = _ray_plane(cam, pixels)
+    # the interpolated point is where the pixel's ray meets the plane (up to the 1/256-pixel
+    # snapping of the vertices); screen-linear interpolation would be off by far more
+    np.testing.assert_allclose(p, want, atol=2e-3 * np.abs(want).max())
+    lam = np.stack([b[:, k] / tris["q"][tri, k] for k in range(3)], -1)
+    lam /= lam.sum(axis=1, keepdims=True)                  # the affine (wrong) barycentrics
+    wrong = np.einsum("fk,fkc->fc", lam, v[f[face_of(tris, tri)]])
+    assert np.abs(wrong - want).max() > 20 * np.abs(p - want).max()
+
+
+def test_triangle_crossing_the_near_plane_is_clipped():
+    cam = scene_from_dict({"camera": {"fov_deg": 60, "width": 64, "height": 48,
+                                      "eye": [0, 0, 0], "target": [0, -0.3, -1]}}).camera
+    v, f = _plane_quad(z_near=+3.0, z_far=-12.0)         # starts behind the camera
+    tris = prepare_triangles(cam, v, f)
+    assert len(tris["sx"]) > tris["n_plain"]              # something was clipped
+    assert np.all(np.isfinite(tris["sx"])) and np.abs(tris["sx"]).max() < 2 ** 16
+    _, ibuf, counts = rasterize_triangles(tris, cam.width, cam.height, counts=True)
+    assert counts.max() == 1                               # the fans share edges exactly
+    pixels = np.flatnonzero(ibuf.ravel() >= 0)
+    tri = ibuf.ravel()[pixels]
+    face, b = resolve(pixels, tri, tris, cam.width)
+    assert np.array_equal(face, face_of(tris, tri))
+    np.testing.assert_allclose(b, resolve_numpy(pixels, tri, tris, cam.width), atol=1e-12)
+    p = np.einsum("fk,fkc->fc", b, v[f[face_of(tris, tri)]])
+    want = _ray_plane(cam, pixels)
+    np.testing.assert_allclose(p, want, atol=2e-3 * np.abs(want).max())
+    # every pixel whose ray goes down (meets the floor ahead within the quad) is drawn
+    hit = _ray_plane(cam, np.arange(cam.width * cam.height))
+    from brdfviz.sphere import camera_rays
+    d = camera_rays(cam)[1].reshape(-1, 3)
+    inside = (d[:, 1] < 0) & (np.abs(hit[:, 0]) < 2) & (hit[:, 2] > -12)
+    assert np.sum(inside != (ibuf.ravel() >= 0)) <= 0.02 * inside.sum()
+
+
+def test_degenerate_offscreen_and_huge_triangles():
+    cam = _camera()
+    v = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0],           # collinear: zero area
+                  [0, 0, 0], [1e-9, 0, 0], [0, 1, 0],        # a sliver
+                  [50, 50, 0], [51, 50, 0], [50, 51, 0],     # far off screen
+                  [0, 0, 3.9999], [1, 0, 3.9999], [0, 1, 3.9999],   # just in front of the eye
+                  [0, 0, 9], [1, 0, 9], [0, 1, 9],           # behind the eye
+                  [-1e4, -1e4, -1], [1e4, -1e4, -1], [0, 1e4, -1]], float)  # huge
+    f = np.arange(len(v)).reshape(-1, 3)
+    tris = prepare_triangles(cam, v, f)
+    assert np.all(np.isfinite(tris["sx"])) and np.all(np.abs(tris["sy"]) < 2 ** 16)
+    zb, ib, counts = rasterize_triangles(tris, cam.width, cam.height, cull=False, counts=True)
+    zr, ir, cr = rasterize_numpy(tris, cam.width, cam.height, cull=False)
+    assert np.array_equal(counts, cr) and np.array_equal(ib, ir)
+    faces = set(face_of(tris, np.unique(ib[ib >= 0])).tolist())
+    assert 0 not in faces and 2 not in faces and 4 not in faces
+    assert 5 in faces and (counts > 0).mean() > 0.9        # the huge one covers the view
+
+
+def test_mesh_normals_and_winding():
+    m = uv_sphere(16)
+    assert np.allclose(np.linalg.norm(m.normals, axis=1), 1)
+    ico = icosphere(2)            # computed normals of a mesh without duplicated vertices
+    n = vertex_normals(ico.vertices, ico.faces)
+    assert np.all(np.sum(n * ico.normals, axis=1) > 0.999)
+    assert winding_number(m.vertices, m.faces, [0.1, 0.2, 0.3]) == pytest.approx(1)
+    assert winding_number(m.vertices, m.faces, [3, 0, 0]) == pytest.approx(0, abs=1e-9)
+    assert len(uv_sphere(46).faces) == 46 * 44
+
+
+@pytest.mark.parametrize("kind", ["perspective", "orthographic"])
+def test_vertex_stage_numba_equals_numpy(kind, rng):
+    extra = {"view_width": 3.0} if kind == "orthographic" else {}
+    cam = _camera(type=kind, eye=[0.2, 0.1, 1.5], **extra)      # close: some faces clip
+    v = rng.uniform(-3, 3, (300, 3))
+    f = rng.integers(0, 300, (500, 3))
+    a = prepare_triangles(cam, v, f, backend="numba")
+    b = prepare_triangles(cam, v, f, backend="numpy")
+    assert a["n_plain"] == b["n_plain"] == 500 and len(a["face_extra"]) > 0
+    for key in ("sx", "sy", "depth", "q", "face_extra", "bary"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
