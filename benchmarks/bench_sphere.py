@@ -1,4 +1,4 @@
-"""Milliseconds per lit-sphere frame: numba against numpy, the contact sheet, the shading plan.
+"""Milliseconds per lit-sphere frame: numba against numpy, and the contact sheet.
 
     python benchmarks/bench_sphere.py [--size 512] [--sheet-size 256] [--repeat 5]
                                       [--threads T] [--json out.json]
@@ -12,10 +12,9 @@
    calls; rendering only (no PNG encoding). Then the whole contact sheet as ``brdfviz sphere
    --sweep 16 --out sheet.png`` makes it: render, sRGB encoding (colour-science), the labelled
    sheet (``brdfviz.plots.contact``) and the PNG written to a temporary directory.
-3. The shading plan ("model only what a scene needs") against the plan that evaluates every
-   term (``every_term=True``: every light type, absent ones at intensity 0, and the ambient
-   term), for the default scene (one point light + ambient) and for a scene with one
-   directional light and no ambient; the images are checked to be identical.
+
+The shading plan ("model only what a scene needs") against the plan that evaluates every
+term is ``brdfviz bench --only plan`` (:mod:`brdfviz.bench.plan`).
 
 Each time is the median of ``repeat`` calls after one warm-up call (numba compiles on first
 use; ``cache=True`` keeps later runs fast). Timings on a shared machine depend on its load; the
@@ -77,7 +76,7 @@ def intersect_only(scene, backend):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--size", type=int, default=512, help="image side of part 1 and 3")
+    ap.add_argument("--size", type=int, default=512, help="image side of part 1")
     ap.add_argument("--sheet-size", type=int, default=256, help="image side of the sheet")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--threads", type=int, help="numba threads (default: one per core)")
@@ -87,7 +86,7 @@ def main(argv=None):
     import numba
     if args.threads:
         numba.set_num_threads(args.threads)
-    from brdfviz.scene import default_scene_path, load_scene, scene_from_dict
+    from brdfviz.scene import default_scene_path, load_scene
     from brdfviz.sphere import render_light_sweep, render_sphere
     import dataclasses
 
@@ -143,24 +142,6 @@ def main(argv=None):
         t_png, _ = median_ms(lambda: sheet_png(os.path.join(tmp, "sheet.png")), args.repeat)
     row("sheet", f"16 directions at {s}: contact sheet including PNG", t_png,
         "render + sRGB encoding + labels + PNG file")
-
-    # 3. the plan against every term
-    big = dataclasses.replace(default, camera=dataclasses.replace(
-        default.camera, width=args.size, height=args.size))
-    one = scene_from_dict({
-        "camera": {"eye": [0, 0, 5], "fov_deg": 32.5, "width": args.size, "height": args.size},
-        "objects": [{"type": "sphere", "radius": 1, "material": "p"}],
-        "materials": {"p": {"file": str(default_scene_path().parent.parent / "materials"
-                                        / "plastic.toml")}},
-        "lights": [{"type": "directional", "direction": [-1, -1, -1], "irradiance": 3.0}]},
-        "bench")
-    for label, sc in (("default scene (point + ambient)", big),
-                      ("one directional light, no ambient", one)):
-        t_plan, a = median_ms(lambda: render_sphere(sc), args.repeat)
-        t_full, b = median_ms(lambda: render_sphere(sc, every_term=True), args.repeat)
-        row("plan", f"{n} {label}: plan", t_plan)
-        row("plan", f"{n} {label}: every term", t_full,
-            f"{t_full[0] / t_plan[0]:.2f}x; identical images: {bool(np.array_equal(a, b))}")
 
     width = max(len(r["case"]) for r in rows)
     print(f"{'case'.ljust(width)}  {'median ms':>9}  {'min ms':>7}  note")

@@ -243,7 +243,12 @@ def demo_rgb_vs_spectral(outdir, written):
 
 #: demo sections added by later issues: ``(module, function)``; each function takes the output
 #: directory and returns ``[(path, description), ...]`` for the files it wrote (README rows)
-SECTIONS = ()
+SECTIONS = (
+    (".plots.fit_demo", "demo_fit"),
+    (".plots.lobe_demo", "demo_lobes"),
+    (".bench", "demo_bench"),
+    (".raster.compare", "demo_raster"),
+)
 
 
 def run_sections(outdir, sections=SECTIONS):
