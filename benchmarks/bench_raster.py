@@ -1,7 +1,7 @@
 """Frame time of brdfviz's scanline rasterizer against VTK's software OpenGL (Mesa llvmpipe).
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
-        [--triangles 2000,20000,200000] [--threads 2] [--cold] [--json out.json]
+        [--triangles 2000,20000,200000] [--threads 2] [--cold] [--stages] [--json out.json]
 
 The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
 default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
@@ -77,6 +77,49 @@ def ours(mesh, size):
     return rs, time.perf_counter() - t0, image
 
 
+def stage_ms(rs, frames):
+    """Median ms of each stage of one frame of ``rs`` (a RasterScene already rendered once,
+    so numba's compilation is out): vertex transform and clipping, scan conversion (setup
+    and z-buffer), per pixel: fragments (collecting the covered pixels, interpolation,
+    frames), BRDF (f_cos of the first light), writes (a zeroed image and the scatter); per
+    vertex / per face: the points' shading and the image pass. The stages are those of
+    ``RasterScene._render``, called one by one."""
+    from brdfviz.raster import kernels as k, shade, transform
+    cam, plan = rs.camera, rs.plans[0]
+
+    def med(fn):
+        fn()
+        t = []
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+        return 1e3 * float(np.median(t))
+    tris = transform.prepare_triangles(cam, rs.vertices, rs.faces)
+    out = {"vertex": med(lambda: transform.prepare_triangles(cam, rs.vertices, rs.faces)),
+           "scan": med(lambda: k.rasterize_triangles(tris, cam.width, cam.height,
+                                                     buffers=rs._buffers, alloc=rs._scratch))}
+    ibuf = rs._buffers[1]
+    out["fragments"] = med(lambda: rs._phong_fragments(tris, ibuf, False))
+    pixels, _, _, _, wo, wi = rs._phong_fragments(tris, ibuf, False)
+    fc = np.empty((len(wo), plan.channels))
+    out["brdf"] = med(lambda: shade.f_cos_into(plan, wi[0], wo, fc))
+    e, base = rs.light_info[0][1][None, :], np.zeros(plan.channels)
+
+    def write():
+        image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
+        k.add_scatter_kernel(image, pixels, fc, e, base)
+    out["writes"] = med(write)
+    image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
+    for strategy in ("gouraud", "flat"):
+        out[f"{strategy}_points"] = med(lambda: rs._colours(strategy, tris))
+    colour = rs._colours("gouraud", tris)
+    out["gouraud_image"] = med(lambda: k.gouraud_image_kernel(
+        ibuf, tris["sx"], tris["sy"], tris["q"], tris["n_plain"], tris["bary"],
+        tris["face_extra"], rs.faces, colour, image))
+    return out
+
+
 def vtk_plotter(mesh, size, threads):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     os.environ["LP_NUM_THREADS"] = str(threads)
@@ -138,6 +181,7 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=2, help="llvmpipe threads (LP_NUM_THREADS); "
                     "set NUMBA_NUM_THREADS for ours")
     ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
+    ap.add_argument("--stages", action="store_true", help="also time each stage of our frame")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
@@ -155,6 +199,7 @@ def main(argv=None):
         close()
         parts = {}
         rs.render("phong", timings=parts)
+        stages = stage_ms(rs, args.frames) if args.stages else None
         cover_o = img_o.max(axis=-1) > 0
         cover_v = img_v[..., :3].max(axis=-1) > 0
         mismatch = float(np.sum(cover_o != cover_v) / max(1, cover_o.sum()))
@@ -164,7 +209,8 @@ def main(argv=None):
                               "phong_parts_ms": {k: 1e3 * v for k, v in parts.items()}},
                      "vtk": {"phong": ms_vtk, "first_call_s": first_v, "gl_renderer": gl},
                      "ratio_ours_over_vtk": ms_phong / ms_vtk,
-                     "coverage_mismatch": mismatch, "pixels": int(cover_o.sum())})
+                     "coverage_mismatch": mismatch, "pixels": int(cover_o.sum()),
+                     "stages_ms": stages})
     load1 = os.getloadavg()
     result = {"size": args.size, "frames": args.frames, "numba_threads": numba.get_num_threads(),
               "llvmpipe_threads": args.threads, "load_before": load0, "load_after": load1,
@@ -182,6 +228,14 @@ def main(argv=None):
               f"{r['ratio_ours_over_vtk']:9.2f} {o['phong_parts_ms']['raster']:8.1f} "
               f"{o['phong_parts_ms']['shade']:7.1f} {o['gouraud']:8.1f} {o['flat']:6.1f} "
               f"{r['pixels']:8d} {100 * r['coverage_mismatch']:9.2f}%")
+    if args.stages:
+        names = list(rows[0]["stages_ms"])
+        print("stages of our frame, median ms (phong: vertex + scan + fragments + brdf + "
+              "writes; gouraud / flat: vertex + scan + points + image pass):")
+        print(f"{'triangles':>10} " + " ".join(f"{n:>{max(7, len(n))}}" for n in names))
+        for r in rows:
+            print(f"{r['triangles']:>10} " + " ".join(
+                f"{r['stages_ms'][n]:>{max(7, len(n))}.1f}" for n in names))
     first_o = ", ".join(f"{r['ours']['first_call_s']:.2f} s" for r in rows)
     first_v = ", ".join(f"{r['vtk']['first_call_s']:.2f} s" for r in rows)
     print(f"first call (numba cache load or compile; not in the figures): {first_o}; VTK "

@@ -207,10 +207,18 @@ def test_check_strict_exit_status():
 def test_demo_writes_its_files(tmp_path):
     out = tmp_path / "out"
     result = ok("demo", out)
-    names = sorted(p.name for p in out.iterdir())
-    assert names == ["README.md", "albedo.csv", "albedo.png", "lights.png", "models.json",
-                     "models.md", "rgb_vs_spectral.png", "sweep_glossy.png", "sweep_lambert.png"]
-    assert result.output.count("wrote ") == 9
+    core = {"README.md", "albedo.csv", "albedo.png", "lights.png", "models.json", "models.md",
+            "rgb_vs_spectral.png", "sweep_glossy.png", "sweep_lambert.png"}
+    wrote = [line.split("wrote ", 1)[1].strip() for line in result.output.splitlines()
+             if line.startswith("wrote ")]
+    assert core <= {os.path.basename(p) for p in wrote}
+    readme = (out / "README.md").read_text()
+    for path in wrote:                  # every file the sections wrote exists and is described
+        assert os.path.getsize(path) > 0, path
+        rel = os.path.relpath(path, out)
+        assert rel == "README.md" or os.path.basename(rel) in readme, rel
+    for png in [p for p in wrote if p.endswith(".png")]:
+        assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n", png
     assert (out / "albedo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     lines = (out / "albedo.csv").read_text().splitlines()
     header = lines[0].split(",")

@@ -49,6 +49,35 @@ def test_fused_per_pixel_path_equals_shading_plan(material, parallel, monkeypatc
     np.testing.assert_allclose(fast, want, rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.parametrize("material", [ANISO, {"model": "blinn-phong", "kd": 0.3, "ks": 0.5,
+                                               "s": 80, "ka": 0.2}], ids=["ward", "blinn"])
+@pytest.mark.parametrize("strategy", ["gouraud", "flat"])
+@pytest.mark.parametrize("parallel", [False, True])
+def test_fused_vertex_and_face_paths_equal_shading_plan(material, strategy, parallel,
+                                                        monkeypatch):
+    # the renderer's one-pass Gouraud / flat images against shade_gouraud / shade_flat
+    # (ShadingPlan.shade at the vertices / centroids), two objects (one colour table)
+    if parallel:
+        import brdfviz.raster.kernels
+        monkeypatch.setattr(brdfviz.raster.kernels, "PARALLEL_PIXELS", 0)
+    objects = [{"type": "sphere", "material": "m"},
+               {"type": "sphere", "center": [1.2, 0.3, 0.5], "radius": 0.4, "material": "m"}]
+    rs = RasterScene(_scene(material, LIGHTS, ambient=0.05, objects=objects), tessellation=20)
+    fast = rs.render(strategy)
+    pixels, face, bary, _ = rs.fragments()
+    want = np.zeros((rs.camera.height * rs.camera.width, 3))
+    shader = shade_gouraud if strategy == "gouraud" else shade_flat
+    owner = np.searchsorted(rs.face_offset, face, side="right") - 1
+    assert set(owner.tolist()) == {0, 1}
+    for m, mesh in enumerate(rs.meshes):
+        sel = owner == m
+        want[pixels[sel]] = shader(mesh, rs.plans[m], rs.camera, face[sel] - rs.face_offset[m],
+                                   bary[sel])
+    want = want.reshape(fast.shape)
+    assert (fast > 0).mean() > 0.3
+    np.testing.assert_allclose(fast, want, rtol=1e-6, atol=1e-7)
+
+
 def test_gouraud_equals_per_pixel_at_the_vertices():
     # function level: fragments sitting on the vertices (unit barycentrics)
     scene = load_scene(default_scene_path())

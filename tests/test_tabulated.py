@@ -49,6 +49,19 @@ def test_non_finite_directions_are_an_error(backend):
         m.f([[0, 0, 1.0], [np.nan, 0, 1]], [[0, 0, 1.0], [0, 0, 1]], backend=backend)
 
 
+@pytest.mark.parametrize("lookup", ["nearest", "trilinear"])
+@pytest.mark.parametrize("component", range(6))
+def test_a_non_finite_component_anywhere_is_an_error_not_a_crash(lookup, component):
+    # a NaN that reached the bin index arithmetic would read outside the table (it once did)
+    from brdfviz import InputError
+    m = Tabulated.from_table(measure(LAMBERT, Instrument(dims=(4, 4, 8)), seed=0), lookup=lookup)
+    pairs = np.tile([0.3, 0.1, 0.9, -0.2, 0.1, 0.95], (40_000, 1))   # the parallel kernel too
+    pairs[::7, component] = [np.nan, np.inf, -np.inf][component % 3]
+    for backend in ("numba", "numpy"):
+        with pytest.raises(InputError, match="NaN or infinite"):
+            m.f(pairs[:, :3], pairs[:, 3:], backend=backend)
+
+
 def test_many_channels_and_float32(rng):
     t = measure(make_brdf("lambert", reflectance=[0.1, 0.2, 0.3, 0.4, 0.5]),
                 Instrument(dims=(6, 6, 12)), seed=0)

@@ -60,11 +60,12 @@ def _make_kernel(loop):
             for r in range(lo, hi):
                 ix, iy, iz = float(wi[r, 0]), float(wi[r, 1]), float(wi[r, 2])
                 ox, oy, oz = float(wo[r, 0]), float(wo[r, 1]), float(wo[r, 2])
-                if not (math.isfinite(ix) and math.isfinite(iy) and math.isfinite(iz)
-                        and math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oz)):
-                    bad += 1
                 for c in range(C):
                     out[r, c] = 0
+                if not (math.isfinite(ix) and math.isfinite(iy) and math.isfinite(iz)
+                        and math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oz)):
+                    bad += 1    # counted and raised by the caller; a NaN must not reach an index
+                    continue
                 if not (iz > 0 and oz > 0):
                     continue
                 u, v, w = _coords(ix, iy, iz, ox, oy, oz)

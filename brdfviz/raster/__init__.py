@@ -112,16 +112,33 @@ class RasterScene:
             self.texture_plans = [textured_plans(b, scene.lights, scene.ambient,
                                                  scene.channels) for _, b in pairs]
 
-    def triangles_and_pixels(self):
-        """Project, clip and scan-convert: (prepared triangles, covered flat pixel indices,
-        the triangle drawn at each) of the (k-times larger) image."""
-        from .kernels import covered_pixels, rasterize_triangles
+    def _scratch(self, name, shape, dtype=np.float64):
+        """An uninitialized array of ``shape``, kept from frame to frame (a fresh one each
+        frame costs page faults on first touch: several ms per 10 MB)."""
+        store = self.__dict__.setdefault("_store", {})
+        size = int(np.prod(shape))
+        a = store.get(name)
+        if a is None or a.size < size or a.dtype != dtype:
+            a = store[name] = np.empty(size + size // 8, dtype=dtype)
+        return a[:size].reshape(shape)
+
+    def _raster(self):
+        """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W))."""
+        from .kernels import rasterize_triangles
         from .transform import prepare_triangles
         cam = self.camera
         tris = prepare_triangles(cam, self.vertices, self.faces)
         self._buffers = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
-                                            buffers=getattr(self, "_buffers", None))
-        pixels, tri = covered_pixels(self._buffers[1])
+                                            buffers=getattr(self, "_buffers", None),
+                                            alloc=self._scratch)
+        return tris, self._buffers[1]
+
+    def triangles_and_pixels(self):
+        """Project, clip and scan-convert: (prepared triangles, covered flat pixel indices,
+        the triangle drawn at each) of the (k-times larger) image."""
+        from .kernels import covered_pixels
+        tris, ibuf = self._raster()
+        pixels, tri = covered_pixels(ibuf)          # the caller's own arrays
         return tris, pixels, tri
 
     def fragments(self):
@@ -132,27 +149,65 @@ class RasterScene:
         face, bary = resolve(pixels, tri, tris, self.camera.width)
         return pixels, face, bary, tris
 
+    def _colours(self, shading, tris):
+        """Per-vertex (Gouraud) or per-face (flat) radiance (V or T, C) of all meshes, as
+        :func:`brdfviz.raster.shade.shade_gouraud` / ``shade_flat`` compute it, through
+        :func:`brdfviz.raster.shade.shade_points`; only for the faces the last scan
+        conversion may have drawn (those whose triangles have pixel rows and columns to visit,
+        from the setup), 0 elsewhere."""
+        from .shade import shade_points
+        bounds = self._scratch("setup_bounds", (len(tris["sx"]), 4), np.int64)   # as set up
+        drawn = (bounds[:, 0] <= bounds[:, 1]) & (bounds[:, 2] <= bounds[:, 3])
+        n_plain = tris["n_plain"]
+        face_drawn = np.zeros(self.triangles, dtype=bool)
+        face_drawn[:n_plain] = drawn[:n_plain]
+        face_drawn[tris["face_extra"][drawn[n_plain:]]] = True
+        parts = []
+        for m, (mesh, plan) in enumerate(zip(self.meshes, self.plans)):
+            which = np.flatnonzero(face_drawn[self.face_offset[m]:self.face_offset[m + 1]])
+            if shading == "gouraud":
+                used = np.zeros(len(mesh.vertices), dtype=bool)
+                used[mesh.faces[which].ravel()] = True
+                which = np.flatnonzero(used)
+                colour = np.zeros((len(mesh.vertices), plan.channels))
+                colour[which] = shade_points(plan, self.light_info, self.camera,
+                                             mesh.vertices[which], mesh.normals[which])
+            else:
+                colour = np.zeros((len(mesh.faces), plan.channels))
+                colour[which] = shade_points(plan, self.light_info, self.camera,
+                                             mesh.vertices, mesh.normals, mesh.faces[which])
+            parts.append(colour)
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
     def _groups(self, face):
         if len(self.meshes) == 1:
             return [(0, slice(None))]
         owner = np.searchsorted(self.face_offset, face, side="right") - 1
         return [(m, np.flatnonzero(owner == m)) for m in range(len(self.meshes))]
 
-    def _phong_fragments(self, tris, pixels, tri, need_points):
-        """Fragment kernel outputs: (points, unit normals, wo in the tangent frames, the
-        constant lights' wi in them (K, F, 3)); points and normals only if ``need_points``."""
-        from .kernels import fragment_kernel
-        cam, n = self.camera, len(pixels)
+    def _phong_fragments(self, tris, ibuf, need_points):
+        """Collect the covered pixels and run the fragment kernel on them: (pixels, triangles,
+        points, unit normals, wo in the tangent frames, the constant lights' wi in them
+        (K, F, 3)); points and normals only if ``need_points``. The arrays are kept from frame
+        to frame (:meth:`_scratch`)."""
+        from .kernels import covered_per_row, fragment_kernel
+        cam = self.camera
         right, up, forward = cam.basis
         dirs = np.array([info[0] for info in self.light_info if info is not None],
                         dtype=np.float64).reshape(-1, 3)
+        start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
+        covered_per_row(ibuf, start)
+        np.cumsum(start, out=start)
+        n = int(start[-1])
         m = n if need_points else 0
-        p, nn = np.empty((m, 3)), np.empty((m, 3))
-        wo, wi = np.empty((n, 3)), np.empty((len(dirs), n, 3))
-        fragment_kernel(pixels, tri, tris["sx"], tris["sy"], tris["q"], tris["n_plain"], tris["bary"],
-               tris["face_extra"], self.faces, self.vertices, self.normals, cam.width,
-               cam.eye, -forward, up, cam.type == "perspective", dirs, p, nn, wo, wi)
-        return p, nn, wo, wi
+        pixels, tri = self._scratch("pixels", (n,), np.int64), self._scratch("tri", (n,), np.int64)
+        p, nn = self._scratch("p", (m, 3)), self._scratch("n", (m, 3))
+        wo, wi = self._scratch("wo", (n, 3)), self._scratch("wi", (len(dirs), n, 3))
+        fragment_kernel(ibuf, start, tris["sx"], tris["sy"], tris["q"], tris["n_plain"],
+                        tris["bary"], tris["face_extra"], self.faces, self.vertices,
+                        self.normals, cam.eye, -forward, up, cam.type == "perspective", dirs,
+                        pixels, tri, p, nn, wo, wi)
+        return pixels, tri, p, nn, wo, wi
 
     def render(self, shading="phong", *, timings=None):
         """The image, (H, W, C) float32 linear radiance (0 where no triangle is drawn).
@@ -174,35 +229,52 @@ class RasterScene:
             numba.set_num_threads(threads)
 
     def _render(self, shading, timings):
-        from .kernels import interpolate_kernel, resolve, scatter_kernel
+        from .kernels import covered_pixels, interpolate_kernel, resolve, scatter_kernel
         from .shade import shade_fragments, shade_into, shade_local
         from .transform import face_of
         if shading not in STRATEGIES:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
         t0 = time.perf_counter()
         cam, c = self.camera, self.scene.channels
-        out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
         t1 = t0
-        if self.triangles:
-            tris, pixels, tri = self.triangles_and_pixels()
+        if self.triangles and shading != "phong" and self.texture is None:
+            # one pass over the triangle buffer writes every pixel
+            from .kernels import flat_image_kernel, gouraud_image_kernel
+            tris, ibuf = self._raster()
             t1 = time.perf_counter()
+            colour = self._colours(shading, tris)
+            out = np.empty((cam.height * cam.width, c), dtype=np.float32)
+            if shading == "gouraud":
+                gouraud_image_kernel(ibuf, tris["sx"], tris["sy"], tris["q"], tris["n_plain"],
+                                     tris["bary"], tris["face_extra"], self.faces, colour, out)
+            else:
+                flat_image_kernel(ibuf, tris["n_plain"], tris["face_extra"], colour, out)
+        else:
+            out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
+        if self.triangles and (shading == "phong" or self.texture is not None):
+            tris, ibuf = self._raster()
+            t1 = time.perf_counter()
+            if shading == "phong":
+                need_points = self.texture is not None or None in self.light_info
+                pixels, tri, p, nn, wo, wi = self._phong_fragments(tris, ibuf, need_points)
+                up = cam.basis[1]
+            else:
+                pixels, tri = covered_pixels(ibuf, alloc=self._scratch)
             face = bary = None
             if shading == "gouraud" or self.texture is not None:
                 face, bary = resolve(pixels, tri, tris, cam.width)
             elif shading == "flat" or len(self.meshes) > 1:
                 face = face_of(tris, tri)
-            if shading == "phong":
-                need_points = self.texture is not None or None in self.light_info
-                p, nn, wo, wi = self._phong_fragments(tris, pixels, tri, need_points)
-                up = cam.basis[1]
             for m, sel in self._groups(face):
                 if not isinstance(sel, slice) and not len(sel):
                     continue
                 mesh = self.meshes[m]
                 if shading == "phong" and self.texture is None:
+                    one = isinstance(sel, slice)
                     shade_into(out, pixels[sel], self.plans[m], self.light_info,
-                               [w[sel] for w in wi], p[sel] if len(p) else p,
-                               nn[sel] if len(nn) else nn, wo[sel], up)
+                               wi if one else [w[sel] for w in wi], p[sel] if len(p) else p,
+                               nn[sel] if len(nn) else nn, wo[sel], up,
+                               fc=self._scratch("fc", (len(pixels), c)) if one else None)
                     continue
 
                 def radiance(plan):

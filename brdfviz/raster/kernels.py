@@ -26,9 +26,11 @@ span the depth key (affine in screen space) is interpolated incrementally and te
 the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
 bands processed in parallel (``prange``): each band is written by one thread only.
 
-Threads: the heavy kernels (scan conversion, fragments) are parallel ``prange`` loops; the
-light passes (vertices, setup, collecting pixels, scatter) run on the calling thread, since on
-a shared machine every parallel region can cost a scheduling delay of its own.
+Threads: the heavy kernels (scan conversion; collecting the covered pixels together with
+their fragments; the Gouraud / flat image pass; the Gouraud / flat points) are parallel
+``prange`` loops; the light passes (vertices, setup, counting pixels, scatter) run on the
+calling thread, since on a shared machine every parallel region can cost a scheduling delay
+of its own.
 :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS`` pixels
 on one thread. (A ``prange`` loop body compiles to faster code than the same plain loop here,
 even on one thread, so the heavy kernels have no serial twin.)
@@ -246,7 +248,7 @@ def resolve_kernel(pixels, tri, sx, sy, q, n_plain, bary, face_extra, width, out
 
 
 def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=None,
-                        buffers=None):
+                        buffers=None, alloc=None):
     """Run setup and the scanline kernel on prepared triangles.
 
     Parameters
@@ -262,6 +264,9 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         Row bands processed in parallel (default 4 per numba thread).
     buffers : (zbuf, ibuf), optional
         Arrays of the right shape to reuse (they are overwritten and returned).
+    alloc : callable, optional
+        ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
+        (e.g. one kept from frame to frame; default ``numpy.empty``).
 
     Returns
     -------
@@ -275,9 +280,10 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         from ..errors import ParameterError
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
     n = sx.shape[0]
-    ox, oy, oz = (np.empty((n, 3)) for _ in range(3))
-    bounds = np.empty((n, 4), dtype=np.int64)
-    plane = np.empty((n, 3))
+    alloc = alloc or (lambda name, shape, dtype: np.empty(shape, dtype=dtype))
+    ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
+    bounds = alloc("setup_bounds", (n, 4), np.int64)
+    plane = alloc("setup_plane", (n, 3), np.float64)
     setup_kernel(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
     if buffers is not None and buffers[0].shape == (height, width):
         zbuf, ibuf = buffers
@@ -315,13 +321,15 @@ def covered_per_row(ibuf, out):
         out[i + 1] = c
 
 
-def covered_pixels(ibuf):
-    """(flat pixel indices, triangle) of the covered pixels, row-major (numba)."""
+def covered_pixels(ibuf, alloc=None):
+    """(flat pixel indices, triangle) of the covered pixels, row-major (numba); ``alloc`` as
+    in :func:`rasterize_triangles`."""
+    alloc = alloc or (lambda name, shape, dtype: np.empty(shape, dtype=dtype))
     start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
     covered_per_row(ibuf, start)
     np.cumsum(start, out=start)
-    pixels = np.empty(start[-1], dtype=np.int64)
-    tri = np.empty(start[-1], dtype=np.int64)
+    pixels = alloc("pixels", (start[-1],), np.int64)
+    tri = alloc("tri", (start[-1],), np.int64)
     collect_kernel(ibuf, start, pixels, tri)
     return pixels, tri
 
@@ -539,19 +547,29 @@ def _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, verti
 
 
 @jit(parallel=True)
-def fragment_kernel(pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices,
-                    normals, width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo,
-                    out_wi):
-    """For each fragment: the perspective-correct barycentrics (as :func:`resolve_kernel`),
-    the interpolated point ``out_p`` and renormalized normal ``out_n`` (the face normal where
-    the interpolated one vanishes), and wo (toward ``eye``, or ``back`` = -forward for an
-    orthographic camera) in the tangent frame :func:`_frame` (``out_wo``), and each of the
-    unit directions ``light_dirs`` (K, 3) in that frame (``out_wi`` (K, F, 3)). ``out_p`` and
-    ``out_n`` of shape (0, 3) are not written."""
-    for f in prange(pixels.shape[0]):
-        _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices,
-                  normals, width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo,
-                  out_wi)
+def fragment_kernel(ibuf, row_start, sx, sy, q, n_plain, bary, face_extra, faces, vertices,
+                    normals, eye, back, up, perspective, light_dirs, pixels, tri, out_p, out_n,
+                    out_wo, out_wi):
+    """The covered pixels of the triangle buffer ``ibuf`` (H, W) in row-major order (flat
+    indices ``pixels``, triangles ``tri``; ``row_start`` (H + 1,) from
+    :func:`covered_per_row`'s prefix sum, as :func:`collect_kernel`) and their fragments: the
+    perspective-correct barycentrics (as :func:`resolve_kernel`), the interpolated point
+    ``out_p`` and renormalized normal ``out_n`` (the face normal where the interpolated one
+    vanishes), and wo (toward ``eye``, or ``back`` = -forward for an orthographic camera) in
+    the tangent frame :func:`_frame` (``out_wo``), and each of the unit directions
+    ``light_dirs`` (K, 3) in that frame (``out_wi`` (K, F, 3)). ``out_p`` and ``out_n`` of
+    shape (0, 3) are not written. Rows in parallel."""
+    width = ibuf.shape[1]
+    for i in prange(ibuf.shape[0]):
+        f = row_start[i]
+        for j in range(width):
+            if ibuf[i, j] >= 0:
+                pixels[f] = i * width + j
+                tri[f] = ibuf[i, j]
+                _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces,
+                          vertices, normals, width, eye, back, up, perspective, light_dirs,
+                          out_p, out_n, out_wo, out_wi)
+                f += 1
 
 
 @jit
@@ -591,16 +609,6 @@ def add_scatter_kernel(image, pixels, fc, e, base):
             image[p, c] = (base[c] + v) if first else (image[p, c] + v)
 
 
-@jit
-def accumulate_kernel(out, fc, e):
-    """out += fc * e for (N, C) arrays, e (N, C) or one (1, C) row for all."""
-    step = 0 if e.shape[0] == 1 else 1
-    for f in prange(out.shape[0]):
-        r = f * step
-        for c in range(out.shape[1]):
-            out[f, c] += fc[f, c] * e[r, c]
-
-
 @jit(parallel=True)
 def interpolate_kernel(values, faces, face, b, out):
     """out[f] = Σ_k b[f, k] values[faces[face[f], k]]: per-vertex values (V, C) at fragments."""
@@ -608,3 +616,119 @@ def interpolate_kernel(values, faces, face, b, out):
         i0, i1, i2 = faces[face[f], 0], faces[face[f], 1], faces[face[f], 2]
         for c in range(values.shape[1]):
             out[f, c] = b[f, 0] * values[i0, c] + b[f, 1] * values[i1, c] + b[f, 2] * values[i2, c]
+
+
+# -- Gouraud and flat: one pass over the triangle buffer writes the whole image --------------
+
+@jit(inline="always")
+def _resolved(i, j, t, sx, sy, q, n_plain, bary, face_extra):
+    """(face, b0, b1, b2) of pixel (i, j) drawn by triangle t: :func:`resolve_kernel`'s
+    arithmetic."""
+    px, py = j + 0.5, i + 0.5
+    x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+    y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+    w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
+    w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
+    w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
+    s = w0 + w1 + w2
+    b0, b1, b2 = w0 / s, w1 / s, w2 / s
+    if t >= n_plain:
+        c = t - n_plain
+        return (face_extra[c],
+                b0 * bary[c, 0, 0] + b1 * bary[c, 1, 0] + b2 * bary[c, 2, 0],
+                b0 * bary[c, 0, 1] + b1 * bary[c, 1, 1] + b2 * bary[c, 2, 1],
+                b0 * bary[c, 0, 2] + b1 * bary[c, 1, 2] + b2 * bary[c, 2, 2])
+    return t, b0, b1, b2
+
+
+@jit(parallel=True)
+def gouraud_image_kernel(ibuf, sx, sy, q, n_plain, bary, face_extra, faces, colour, image):
+    """The Gouraud image (H W, C) float32 from the triangle buffer ``ibuf`` (H, W): at each
+    drawn pixel Σ_k b_k colour[faces[face, k]] (the per-vertex colours (V, C) interpolated with
+    :func:`resolve_kernel`'s barycentrics, as :func:`interpolate_kernel`), 0 elsewhere. Rows
+    in parallel: resolve, interpolate and write in one pass."""
+    width = ibuf.shape[1]
+    for i in prange(ibuf.shape[0]):
+        for j in range(width):
+            p, t = i * width + j, ibuf[i, j]
+            if t < 0:
+                for c in range(colour.shape[1]):
+                    image[p, c] = 0.0
+                continue
+            fc, b0, b1, b2 = _resolved(i, j, t, sx, sy, q, n_plain, bary, face_extra)
+            i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
+            for c in range(colour.shape[1]):
+                image[p, c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
+
+
+@jit(parallel=True)
+def flat_image_kernel(ibuf, n_plain, face_extra, colour, image):
+    """The flat image (H W, C) float32: the colour (F, C) of the original face of the triangle
+    drawn at each pixel (``ibuf`` (H, W)), 0 where none is."""
+    width = ibuf.shape[1]
+    for i in prange(ibuf.shape[0]):
+        for j in range(width):
+            p, t = i * width + j, ibuf[i, j]
+            if t < 0:
+                for c in range(colour.shape[1]):
+                    image[p, c] = 0.0
+                continue
+            fc = face_extra[t - n_plain] if t >= n_plain else t
+            for c in range(colour.shape[1]):
+                image[p, c] = colour[fc, c]
+
+
+
+@jit(parallel=True)
+def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dirs, out_p,
+                 out_n, out_wo, out_wi, ok):
+    """Per point: the vertices with their normals (Gouraud; ``faces`` of shape (0, 3)) or
+    the faces' centroids (a + b + c) / 3 with their normals (b - a) x (c - a) (flat; the
+    points in ``out_p``): the unit normal ``out_n``, wo (toward ``eye``, or ``back`` for an
+    orthographic camera) in the tangent frame :func:`_frame` (``out_wo``) and the unit
+    directions ``light_dirs`` (K, 3) in it (``out_wi`` (K, N, 3)), as :func:`fragment_kernel`
+    does for fragments. ``ok`` is False where the normal vanishes (then n = (0, 0, 1)).
+    Returns the number of those."""
+    by_face = faces.shape[0] > 0
+    n_points = faces.shape[0] if by_face else vertices.shape[0]
+    bad = 0
+    for f in prange(n_points):
+        if by_face:
+            a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+            px = (vertices[a, 0] + vertices[b, 0] + vertices[c, 0]) / 3.0
+            py = (vertices[a, 1] + vertices[b, 1] + vertices[c, 1]) / 3.0
+            pz = (vertices[a, 2] + vertices[b, 2] + vertices[c, 2]) / 3.0
+            ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
+                          vertices[b, 2] - vertices[a, 2])
+            vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
+                          vertices[c, 2] - vertices[a, 2])
+            mx, my, mz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            out_p[f, 0], out_p[f, 1], out_p[f, 2] = px, py, pz
+        else:
+            px, py, pz = vertices[f, 0], vertices[f, 1], vertices[f, 2]
+            mx, my, mz = normals[f, 0], normals[f, 1], normals[f, 2]
+        l2 = mx * mx + my * my + mz * mz
+        ok[f] = l2 > 0.0
+        if l2 > 0.0:
+            inv = 1.0 / math.sqrt(l2)
+            nx, ny, nz = mx * inv, my * inv, mz * inv
+        else:
+            nx, ny, nz = 0.0, 0.0, 1.0
+            bad += 1
+        if perspective:
+            vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
+            inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+            vx, vy, vz = vx * inv, vy * inv, vz * inv
+        else:
+            vx, vy, vz = back[0], back[1], back[2]
+        sx_, sy_, sz_, tx, ty, tz = _frame(nx, ny, nz, up)
+        out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
+        out_wo[f, 0] = vx * sx_ + vy * sy_ + vz * sz_
+        out_wo[f, 1] = vx * tx + vy * ty + vz * tz
+        out_wo[f, 2] = vx * nx + vy * ny + vz * nz
+        for k in range(light_dirs.shape[0]):
+            lx, ly, lz = light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2]
+            out_wi[k, f, 0] = lx * sx_ + ly * sy_ + lz * sz_
+            out_wi[k, f, 1] = lx * tx + ly * ty + lz * tz
+            out_wi[k, f, 2] = lx * nx + ly * ny + lz * nz
+    return bad

@@ -12,11 +12,15 @@ r"""The lecture's three shading strategies on rasterized fragments, all through 
 
 A fragment is (face, barycentric coordinates b in that face), from
 :func:`brdfviz.raster.kernels.resolve`. :func:`shade_phong` goes through
-``ShadingPlan.shade`` and is the reference; the renderer's per-pixel mode uses the fused path
-:func:`shade_local` (interpolation, view direction and local frame in one numba pass,
-:func:`brdfviz.raster.kernels.fragment_kernel`, then the plan's lights and BRDF), which the
-tests hold equal to it. The view direction wo is toward the eye (perspective)
-or -forward (orthographic). Anisotropic materials get the tangent camera-up x n, as
+``ShadingPlan.shade`` and is the reference, as are :func:`shade_gouraud` and
+:func:`shade_flat`; the renderer uses fused paths that the tests hold equal to them: per
+pixel, interpolation, view direction and local frame in one numba pass over the triangle
+buffer (:func:`brdfviz.raster.kernels.fragment_kernel`), then the plan's lights and BRDF
+written into the image (:func:`shade_into`); per vertex and per face, the same for the
+vertices or face centroids the scan conversion may draw (:func:`shade_points`), then one
+pass over the triangle buffer that interpolates or copies the colours
+(:func:`brdfviz.raster.kernels.gouraud_image_kernel`, ``flat_image_kernel``). The view
+direction wo is toward the eye (perspective) or -forward (orthographic). Anisotropic materials get the tangent camera-up x n, as
 :mod:`brdfviz.sphere` does, so a tessellated sphere and the analytic one share their frame.
 
 References
@@ -33,7 +37,8 @@ import numpy as np
 from ..errors import ParameterError
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
-           "shade_local", "shade_into", "constant_lights", "view_directions"]
+           "shade_local", "shade_into", "shade_points", "f_cos_into", "constant_lights",
+           "view_directions"]
 
 STRATEGIES = ("flat", "gouraud", "phong")
 
@@ -125,24 +130,14 @@ def shade_fragments(strategy, mesh, plan, camera, face, bary):
 def shade_local(plan, points, normals, wo_local, up):
     """Σ_i f_cos(wi_i, wo) E_i + k_a c_a, as :meth:`ShadingPlan.shade` with the tangents
     up x n, for points with unit normals and view directions already in their tangent frames
-    (:func:`brdfviz.raster.kernels.fragment_kernel`); (N, C) float64.
-
-    The plan's lights (``illuminate``) and BRDF (``f_cos``) do the maths; this skips the
-    checks and the frame construction ``ShadingPlan.shade`` repeats for arbitrary input.
+    (:func:`brdfviz.raster.kernels.fragment_kernel`); (N, C) float64: :func:`shade_into`
+    with every light evaluated at the points.
     """
-    from .kernels import accumulate_kernel, to_local_kernel
-    out = np.zeros((len(points), plan.channels))
-    wl = np.empty_like(points)
-    for light in plan.lights:
-        wi, e = light.illuminate(points)
-        wi, e = np.asarray(wi), np.asarray(e)
-        wi = np.ascontiguousarray(wi[:1] if wi.strides[0] == 0 else wi, dtype=np.float64)
-        e = np.ascontiguousarray(e[:1] if e.strides[0] == 0 else e, dtype=np.float64)
-        to_local_kernel(wi, normals, np.asarray(up, dtype=np.float64), wl)
-        fc = plan.brdf.f_cos(wl, wo_local, backend=plan.backend)
-        accumulate_kernel(out, np.ascontiguousarray(fc, dtype=np.float64), e)
-    if plan.ambient_term is not None:
-        out += plan.ambient_term
+    out = np.empty((len(points), plan.channels))
+    shade_into(out, np.arange(len(points)), plan, [None] * len(plan.lights), [],
+               np.ascontiguousarray(points, dtype=np.float64),
+               np.ascontiguousarray(normals, dtype=np.float64),
+               np.ascontiguousarray(wo_local, dtype=np.float64), up)
     return out
 
 
@@ -160,12 +155,65 @@ def constant_lights(plan):
     return out
 
 
-def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local, up):
+def f_cos_into(plan, wi, wo, out=None):
+    """``plan.brdf.f_cos(wi, wo)`` (N, C) float64 for C-contiguous float64 (N, 3) local
+    directions, into ``out`` (reused if of that shape): the BRDF's numba kernel called
+    directly, without ``f_cos``'s input preparation and fresh output, when the model has
+    the base class's evaluation."""
+    from ..brdf.base import BRDF
+    brdf, shape = plan.brdf, (len(wo), plan.channels)
+    if out is None or out.shape != shape:
+        out = np.empty(shape)
+    if (plan.backend == "numba" and type(brdf)._evaluate is BRDF._evaluate
+            and type(brdf).f_cos is BRDF.f_cos and wi.dtype == wo.dtype == np.float64
+            and wi.flags.c_contiguous and wo.flags.c_contiguous and len(wi) == len(wo)):
+        try:
+            brdf._numba(wi, wo, True, out)
+            return out
+        except NotImplementedError:
+            pass
+    out[...] = brdf.f_cos(wi, wo, backend=plan.backend)
+    return out
+
+
+def shade_points(plan, lights, camera, vertices, normals, faces=None):
+    """Radiance (N, C) float64 as ``ShadingPlan.shade`` with the tangents camera-up x n
+    (:func:`_shade`) through the fused kernels (:func:`brdfviz.raster.kernels.point_kernel`,
+    :func:`shade_into`): at the vertices with their normals (Gouraud), or with ``faces`` at
+    the faces' centroids with their face normals (flat). ``lights`` is
+    :func:`constant_lights` of the plan. Points whose normal vanishes (degenerate faces,
+    never drawn) get 0."""
+    from .kernels import point_kernel
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    faces = np.zeros((0, 3), dtype=np.int64) if faces is None else \
+        np.ascontiguousarray(faces, dtype=np.int64)
+    n = len(faces) if len(faces) else len(vertices)
+    right, up, forward = camera.basis
+    dirs = np.array([info[0] for info in lights if info is not None],
+                    dtype=np.float64).reshape(-1, 3)
+    points = np.empty((n, 3)) if len(faces) else vertices
+    nn, wo, wi = np.empty((n, 3)), np.empty((n, 3)), np.empty((len(dirs), n, 3))
+    ok = np.empty(n, dtype=np.bool_)
+    bad = point_kernel(vertices, normals, faces, np.asarray(camera.eye, dtype=np.float64),
+                       -forward, up, camera.type == "perspective", dirs, points, nn, wo, wi,
+                       ok)
+    out = np.empty((n, plan.channels))
+    shade_into(out, np.arange(n), plan, lights, wi, points, nn, wo, up)
+    if bad:
+        out[~ok] = 0.0
+    return out
+
+
+def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local, up, *,
+               fc=None):
     """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
-    into the float32 image rows ``pixels``: :func:`shade_local` without its (F, C)
-    intermediate. ``lights`` is :func:`constant_lights` of the plan, ``wi_const`` (K, F, 3)
+    into the float32 image rows ``pixels`` (the one light loop of the fused paths).
+    ``lights`` is :func:`constant_lights` of the plan, ``wi_const`` (K, F, 3)
     the local directions of its constant lights from the fragment kernel; ``points`` and
-    ``normals`` are needed only for the other lights."""
+    ``normals`` are needed only for the other lights. ``fc``, an (F, C) float64 array, is
+    reused for the BRDF values (:func:`f_cos_into`). ``image`` may also be (F, C) float64
+    with ``pixels`` = arange(F)."""
     from .kernels import add_scatter_kernel, scatter_kernel, to_local_kernel
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
@@ -183,8 +231,7 @@ def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local,
         else:
             w, e = wi_const[k], info[1][None, :]
             k += 1
-        fc = np.ascontiguousarray(plan.brdf.f_cos(w, wo_local, backend=plan.backend),
-                                  dtype=np.float64)
+        fc = f_cos_into(plan, w, wo_local, fc)
         add_scatter_kernel(image, pixels, fc, e, base if first else base[:0])
         first = False
     if first:
