@@ -5,7 +5,7 @@ import click
 from .options import json_option
 
 
-@click.command("demo", short_help="Write a tour (tables, albedo plot, lit spheres) into a directory.")
+@click.command("demo", short_help="Write a tour of everything the toolkit does into a directory.")
 @click.argument("outdir", metavar="OUTDIR")
 @json_option
 def command(outdir, as_json):

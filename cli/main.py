@@ -82,7 +82,7 @@ class BrdfvizGroup(click.Group):
                                                              "max_content_width": 100})
 @click.version_option(package_name="brdfviz", prog_name=PROG)
 def cli():
-    """brdfviz: BRDF models, their albedo and their physical properties.
+    """brdfviz: BRDF and light models, their pictures, tables, fits and renderings.
 
     Model parameters are given as repeated -p NAME=VALUE (a colour may be r,g,b; a choice is
     a word such as ggx) or read from --material FILE.toml. Angles on the command line are in
@@ -96,6 +96,11 @@ def cli():
       brdfviz albedo --material data/materials/gold.toml --theta 0,45,80
       brdfviz check phong -p p=50 --strict
       brdfviz sphere lambert -p reflectance=0.8 --sweep 16 --out sheet.png
+      brdfviz lobe --material data/materials/plastic.toml --theta-i 45 --out lobe.png
+      brdfviz gonio cook-torrance -p alpha=0.15 --noise 0.02 --seed 1 --out t.binary
+      brdfviz fit t.binary --model cook-torrance --plot fit.png
+      brdfviz raster --compare cmp.png --tessellation 12,48
+      brdfviz bench --quick --out bench/
       brdfviz demo out/
     """
 
@@ -105,10 +110,4 @@ COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gon
             "convert", "raster", "bench", "campaign", "demo")
 
 for _name in COMMANDS:
-    try:
-        _module = importlib.import_module(f"{__package__}.{_name}")
-    except ModuleNotFoundError as e:    # TEMPORARY while the issues land: a command not written yet
-        if e.name != f"{__package__}.{_name}":
-            raise
-        continue
-    cli.add_command(_module.command)
+    cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)

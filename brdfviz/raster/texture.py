@@ -4,7 +4,9 @@ A :class:`Texture` holds a linear RGB image T (h, w, 3) in [0, 1]; at a fragment
 coordinates (u, v) (perspective-correctly interpolated, u across and v down the image, u
 repeating and v clamped) it gives T(u, v) by bilinear filtering (Heckbert 1986, Sec. 3.1).
 The value replaces the material's diffuse coefficient — ``kd`` of the lecture's models,
-``reflectance`` of the physically based ones — and ``ka`` where the model has it.
+``reflectance`` of the physically based ones — and ``ka`` where the model has it. In a
+``sum`` it replaces those of the first component that has ``kd`` or ``reflectance`` (the
+diffuse lobe of e.g. Lambert + Cook-Torrance; the other components are left as they are).
 
 Shading stays with :class:`brdfviz.shading.ShadingPlan`: the radiance of these models is
 affine in that coefficient, channel by channel (c = c_l (k_d (L·n) + specular) + k_a c_a), so
@@ -17,8 +19,13 @@ refuses one where it fails. Per-vertex (Gouraud) and per-triangle (flat) strateg
 interpolate or hold L_0 and L_1 and apply T per pixel (the usual "modulate" of a texture with
 per-vertex lighting).
 
-Only RGB scenes (3 channels). The scene file has no key for a texture yet: it is given to
-:func:`brdfviz.raster.rasterize` through the Python API (``texture=``).
+Only RGB scenes (3 channels). A scene file gives an object its texture with the key
+``texture = "image.png"`` (:mod:`brdfviz.scene`); the Python API can also give one texture
+to every object (``texture=`` of :func:`brdfviz.raster.rasterize`).
+
+Texture coordinates of a sphere: those of :func:`brdfviz.raster.mesh.uv_sphere`, u = φ / 2π
+(azimuth about +y, from +z toward +x) and v = θ / π (polar angle from +y), which
+:func:`sphere_uv` computes from a unit normal.
 
 References
 ----------
@@ -31,16 +38,20 @@ Examples
 >>> t = checker(4, 2)
 >>> t.image.shape, t.sample(np.array([[0.25, 0.25], [0.75, 0.25]])).round(3).tolist()
 ((4, 4, 3), [[0.9, 0.9, 0.9], [0.1, 0.1, 0.1]])
+>>> sphere_uv(np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])).tolist()
+[[0.0, 0.0], [0.25, 0.5], [0.5, 0.5]]
 """
 
 from dataclasses import dataclass
 import os
+import warnings
 
 import numpy as np
 
-from ..errors import InputError, ParameterError
+from ..errors import BrdfvizWarning, InputError, ParameterError
 
-__all__ = ["Texture", "checker", "read_texture", "textured_plans", "CHECKER_PATH"]
+__all__ = ["Texture", "checker", "read_texture", "textured_plans", "diffuse_target",
+           "sphere_uv", "CHECKER_PATH"]
 
 CHECKER_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "data", "textures", "checker.png")
@@ -48,9 +59,11 @@ CHECKER_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
 
 @dataclass(frozen=True, eq=False)
 class Texture:
-    """A linear RGB image (h, w, 3) float64 in [0, 1], sampled bilinearly at (u, v)."""
+    """A linear RGB image (h, w, 3) float64 in [0, 1], sampled bilinearly at (u, v);
+    ``source`` is the file it was read from (or "")."""
 
     image: np.ndarray
+    source: str = ""
 
     def sample(self, uv):
         """T at texture coordinates uv (N, 2): u repeats, v is clamped; (N, 3)."""
@@ -92,15 +105,62 @@ def read_texture(path):
     except OSError as e:
         raise InputError(f"cannot read texture file {path}: {e}") from None
     colour = import_colour()
-    return Texture(np.asarray(colour.cctf_decoding(rgb, function="sRGB"), dtype=np.float64))
+    return Texture(np.asarray(colour.cctf_decoding(rgb, function="sRGB"), dtype=np.float64),
+                   path)
 
 
-def _coefficients(brdf):
-    diffuse = next((k for k in ("kd", "reflectance") if k in brdf.params), None)
-    if diffuse is None:
-        raise ParameterError(f"a texture replaces kd or reflectance; the material "
-                             f"{brdf.name} has neither (a sum: texture one component instead)")
-    return (diffuse,) + (("ka",) if "ka" in brdf.params else ())
+def sphere_uv(normals):
+    """Texture coordinates (N, 2) of points of a sphere with unit outward ``normals`` (N, 3):
+    u = φ / 2π in [0, 1) with φ = atan2(n_x, n_z), v = θ / π with θ = acos(n_y), the mapping
+    of :func:`brdfviz.raster.mesh.uv_sphere`."""
+    n = np.asarray(normals, dtype=np.float64)
+    u = np.mod(np.arctan2(n[..., 0], n[..., 2]) / (2 * np.pi), 1.0)
+    v = np.arccos(np.clip(n[..., 1], -1.0, 1.0)) / np.pi
+    return np.stack([u, v], axis=-1)
+
+
+def diffuse_target(brdf):
+    """(component index or None, parameter names) that a texture replaces in ``brdf``:
+    ``kd`` or ``reflectance`` (and ``ka`` if present) of the model, or of the first
+    component of a ``sum`` that has one (index into its ``components``).
+
+    Raises
+    ------
+    ParameterError
+        Neither the model nor (for a sum) any component has kd or reflectance.
+
+    Examples
+    --------
+    >>> from brdfviz import make_brdf
+    >>> diffuse_target(make_brdf("blinn-phong", kd=0.5))
+    (None, ('kd', 'ka'))
+    >>> diffuse_target(make_brdf("sum", components=[{"model": "phong", "ks": 0.2, "kd": 0},
+    ...                                             {"model": "lambert"}]))
+    (0, ('kd', 'ka'))
+    """
+    def keys(b):
+        diffuse = next((k for k in ("kd", "reflectance") if k in b.params), None)
+        return None if diffuse is None else (diffuse,) + (("ka",) if "ka" in b.params else ())
+    if "components" in brdf.params:
+        for i, c in enumerate(brdf.params["components"]):
+            if keys(c) is not None:
+                return i, keys(c)
+    elif keys(brdf) is not None:
+        return None, keys(brdf)
+    raise ParameterError(f"a texture replaces kd or reflectance; the material {brdf.name} "
+                         f"has neither (nor, for a sum, any of its components)")
+
+
+def _with_coefficient(brdf, target, value):
+    """``brdf`` with the texture's coefficients (``diffuse_target``) set to ``value``."""
+    index, keys = target
+    with warnings.catch_warnings():        # reflectance 1 beside a specular lobe: a sum > 1
+        warnings.simplefilter("ignore", BrdfvizWarning)
+        if index is None:
+            return brdf.replace(**{k: value for k in keys})
+        components = list(brdf.params["components"])
+        components[index] = components[index].replace(**{k: value for k in keys})
+        return brdf.replace(components=components)
 
 
 def textured_plans(brdf, lights, ambient, channels):
@@ -110,14 +170,20 @@ def textured_plans(brdf, lights, ambient, channels):
     ------
     ParameterError
         Not RGB, no kd / reflectance, or a radiance that is not affine in it.
+
+    Examples
+    --------
+    >>> from brdfviz import make_brdf
+    >>> p0, p1 = textured_plans(make_brdf("lambert", reflectance=0.3), [], [0.1] * 3, 3)
+    >>> p0.brdf.params["reflectance"].tolist(), p1.brdf.params["reflectance"].tolist()
+    ([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
     """
     from ..shading import ShadingPlan
     if channels != 3:
         raise ParameterError(f"textures are RGB; the scene has {channels} channels (spectral)")
-    keys = _coefficients(brdf)
-    b0 = brdf.replace(**{k: 0.0 for k in keys})
-    b1 = brdf.replace(**{k: 1.0 for k in keys})
-    bh = brdf.replace(**{k: 0.5 for k in keys})
+    target = diffuse_target(brdf)
+    keys = target[1]
+    b0, b1, bh = (_with_coefficient(brdf, target, x) for x in (0.0, 1.0, 0.5))
     rng = np.random.default_rng(0)
     w = rng.normal(size=(2, 64, 3))
     w[..., 2] = np.abs(w[..., 2])
