@@ -45,7 +45,7 @@ class Tessellations(click.ParamType):
                    ".npy float32 (H, W, C) linear radiance (with --shading all: (H, 3W, C)).")
 @click.option("--tessellation", type=Tessellations(), metavar="N[,N...]",
               help="UV-sphere segments of the scene's spheres (and uv-sphere meshes); "
-                   "default 64 for --out and 12,48 for --compare. A list gives one row of the "
+                   "default 128 for --out and 12,48 for --compare. A list gives one row of the "
                    "--compare figure per value.")
 @click.option("--compare", "compare_out", metavar="OUT.png",
               help="The three strategies against the analytic sphere render: zooms on the "

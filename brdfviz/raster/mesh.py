@@ -301,4 +301,8 @@ def scene_meshes(scene, tessellation=None):
     return out
 
 
-DEFAULT_TESSELLATION = 64       #: segments of the UV sphere a scene's sphere becomes
+#: Segments of the UV sphere a scene's sphere becomes. `brdfviz bench --only shading` (512²,
+#: default scene) found per-pixel shading at 64 segments off its Pareto front: 128 segments cost
+#: 8 % more time per frame (15.2 against 14.1 ms) for a 4x smaller mean ΔE2000 (0.012 against
+#: 0.045), because at this size the frame time is the pixels', not the triangles'.
+DEFAULT_TESSELLATION = 128
