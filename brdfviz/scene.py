@@ -18,6 +18,9 @@ optional unless marked, and any other key is an error that names the file and th
     center = [0, 0, 0]            # default [0, 0, 0]
     radius = 1                    # > 0, default 1
     material = "plastic"          # required: a name defined under [materials]
+    texture = "checker.png"       # optional, RGB mode only: an image (PNG or JPEG, 8-bit
+                                  # sRGB), relative to the scene file, as a spatially varying
+                                  # kd / reflectance (and ka); see Textures below
 
     [[objects]]
     type = "mesh"                 # for the rasterizer; the analytic sphere renderer ignores it
@@ -28,6 +31,8 @@ optional unless marked, and any other key is an error that names the file and th
     center = [0, 0, 0]            # default [0, 0, 0]
     scale = 1                     # > 0, default 1
     material = "plastic"          # required
+    texture = "checker.png"       # optional, as for a sphere (the mesh needs texture
+                                  # coordinates: a uv-sphere shape, or an OBJ with vt)
 
     [materials.plastic]           # a table per material: brdf_from_dict's dict
     model = "blinn-phong"         # required (unless `file` gives it)
@@ -55,6 +60,22 @@ optional unless marked, and any other key is an error that names the file and th
 
 Angles are in degrees. ``meshes`` are validated and kept (as dicts) for the rasterizer;
 :func:`brdfviz.sphere.render_sphere` draws the spheres only.
+
+Textures
+--------
+An object's ``texture`` is read when the scene is loaded (a missing or unreadable image is
+an error naming the key and the file) into a :class:`brdfviz.raster.texture.Texture`, kept
+on the :class:`Sphere` or mesh dict. The rasterizer (``brdfviz raster``) uses it in place of
+the material's diffuse coefficient: ``kd`` or ``reflectance``, and ``ka`` if the model has
+it; for a ``sum``, those of its first component that has ``kd`` or ``reflectance`` (the
+diffuse lobe); a material with neither is an error. The image is UV-mapped: u across the
+image (repeating), v down it; a sphere (a UV sphere in the rasterizer) has u = azimuth / 2π
+about +y and v = polar angle / π from +y (:func:`brdfviz.raster.texture.sphere_uv`), so the
+image's top row is the north pole. The analytic renderer (:func:`brdfviz.sphere.
+render_sphere`: ``brdfviz sphere`` and the reference of ``brdfviz raster --compare``)
+textures its spheres the same way, at the exact (u, v) of each hit point
+(:class:`brdfviz.raster.texture.SphereTexturePlan`); the rasterizer interpolates (u, v)
+across the triangles, so the two converge with the tessellation.
 
 Colours
 -------
@@ -184,12 +205,14 @@ class Camera:
 
 @dataclass(frozen=True, eq=False)
 class Sphere:
-    """A sphere of the scene: ``center`` (3,), ``radius`` > 0, its ``brdf`` and material name."""
+    """A sphere of the scene: ``center`` (3,), ``radius`` > 0, its ``brdf``, material name
+    and ``texture`` (a :class:`brdfviz.raster.texture.Texture`, or None)."""
 
     center: np.ndarray
     radius: float
     brdf: object
     material: str
+    texture: object = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,7 +226,7 @@ class Scene:
     meshes : tuple of dict
         Validated mesh objects for the rasterizer: keys ``type`` ("mesh"), ``path`` (absolute,
         or None), ``shape`` (or None), ``resolution`` (or None), ``center``, ``scale``,
-        ``material`` (name) and ``brdf``.
+        ``material`` (name), ``brdf`` and ``texture`` (a Texture, or None).
     lights : tuple of brdfviz.lights.Light
         Directional, point and spot lights (ambient light is in ``ambient``).
     ambient : numpy.ndarray of shape (channels,) or None
@@ -328,7 +351,7 @@ def scene_from_dict(d, where="scene", *, base_dir=None):
     colours = _Colours(mode, bands, Path(base_dir) if base_dir is not None else Path.cwd())
     camera = _camera(d.get("camera", {}), at["camera"])
     materials = _materials(d.get("materials", {}), at["materials"], colours)
-    spheres, meshes = _objects(d.get("objects", []), at["objects"], materials, colours.base)
+    spheres, meshes = _objects(d.get("objects", []), at["objects"], materials, colours)
     lights, ambient = _lights(d.get("lights", []), at["lights"], colours)
     if "ambient" in d:
         ambient = _add(ambient, _ambient(d["ambient"], at["ambient"], colours))
@@ -651,8 +674,9 @@ def _material_colours(spec, at, colours):
 
 # -- [[objects]] ----------------------------------------------------------------------------
 
-SPHERE_KEYS = ("type", "center", "radius", "material")
-MESH_KEYS = ("type", "path", "shape", "resolution", "center", "scale", "material")
+SPHERE_KEYS = ("type", "center", "radius", "material", "texture")
+MESH_KEYS = ("type", "path", "shape", "resolution", "center", "scale", "material", "texture")
+TEXTURE_SUFFIXES = (".png", ".jpg", ".jpeg")
 
 
 def _array_of_tables(v, at, name):
@@ -661,16 +685,34 @@ def _array_of_tables(v, at, name):
     return v
 
 
-def _objects(v, at, materials, base):
+def _objects(v, at, materials, colours):
     spheres, meshes = [], []
     for i, obj in enumerate(_array_of_tables(v, at, "objects")):
         o_at = at[i]
         kind = _choice(obj.get("type"), o_at["type"], ("sphere", "mesh"))
         if kind == "sphere":
-            spheres.append(_sphere(obj, o_at, materials))
+            spheres.append(_sphere(obj, o_at, materials, colours))
         else:
-            meshes.append(_mesh(obj, o_at, materials, base))
+            meshes.append(_mesh(obj, o_at, materials, colours))
     return tuple(spheres), tuple(meshes)
+
+
+def _texture(obj, at, brdf, colours):
+    """The object's ``texture`` (see the module doc) read into a Texture, or None."""
+    if "texture" not in obj:
+        return None
+    at = at["texture"]
+    v = obj["texture"]
+    if colours.mode != "rgb":
+        raise at.error(f"={v!r}: textures are RGB; this scene's [render] mode is "
+                       f"{colours.mode}")
+    path = _path(v, at, colours.base, TEXTURE_SUFFIXES)
+    from .raster.texture import diffuse_target, read_texture
+    try:
+        diffuse_target(brdf)
+        return read_texture(path)
+    except (InputError, ParameterError) as e:
+        raise at.error(f"={v!r}: {e}") from None
 
 
 def _material_ref(obj, at, materials):
@@ -683,15 +725,17 @@ def _material_ref(obj, at, materials):
     return name
 
 
-def _sphere(obj, at, materials):
+def _sphere(obj, at, materials, colours):
     _table(obj, at, SPHERE_KEYS)
     name = _material_ref(obj, at, materials)
     center = _vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"])
     radius = _number(obj.get("radius", 1.0), at["radius"], 0, open_low=True, unit="world units")
-    return Sphere(center, radius, materials[name], name)
+    return Sphere(center, radius, materials[name], name,
+                  _texture(obj, at, materials[name], colours))
 
 
-def _mesh(obj, at, materials, base):
+def _mesh(obj, at, materials, colours):
+    base = colours.base
     _table(obj, at, MESH_KEYS)
     name = _material_ref(obj, at, materials)
     if ("path" in obj) == ("shape" in obj):
@@ -709,7 +753,8 @@ def _mesh(obj, at, materials, base):
     return {"type": "mesh", "path": path, "shape": shape, "resolution": resolution,
             "center": _vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"]),
             "scale": _number(obj.get("scale", 1.0), at["scale"], 0, open_low=True),
-            "material": name, "brdf": materials[name]}
+            "material": name, "brdf": materials[name],
+            "texture": _texture(obj, at, materials[name], colours)}
 
 
 # -- [[lights]] and [ambient] ---------------------------------------------------------------

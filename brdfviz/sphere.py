@@ -200,7 +200,14 @@ def _samples(samples):
 def _plans(scene, lights, every_term, backend):
     """One ShadingPlan per sphere of the scene, under ``lights`` and the scene's ambient."""
     make = ShadingPlan.full if every_term else ShadingPlan
-    return [make(s.brdf, lights, scene.ambient, backend=backend) for s in scene.spheres]
+    plans = [make(s.brdf, lights, scene.ambient, backend=backend) for s in scene.spheres]
+    for m, s in enumerate(scene.spheres):
+        if getattr(s, "texture", None) is not None:      # brdfviz.raster.texture, UV-mapped
+            from .raster.texture import SphereTexturePlan, textured_plans
+            plans[m] = SphereTexturePlan(s.texture, textured_plans(
+                s.brdf, lights, scene.ambient, scene.channels,
+                lambda b, li, a: make(b, li, a, backend=backend)))
+    return plans
 
 
 def _hits(scene, samples, rows, backend):

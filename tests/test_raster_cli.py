@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from brdfviz.raster.mesh import DEFAULT_TESSELLATION
 from conftest import assert_one_line_error, ok, run
 
 
@@ -28,7 +29,8 @@ def test_all_side_by_side_png_and_npy(tmp_path):
     a = np.load(npy)
     assert a.shape == (30, 40, 3) and a.dtype == np.float32 and a.max() > 0
     assert summary["outputs"][0]["shading"] == ["phong"]
-    assert summary["outputs"][0]["triangles"] == 64 * 62
+    n = DEFAULT_TESSELLATION          # UV sphere: 2N(N/2 - 1) triangles
+    assert summary["outputs"][0]["triangles"] == 2 * n * (n // 2 - 1)
 
 
 def test_compare_prints_numbers_and_writes_the_figure(tmp_path):

@@ -229,8 +229,5 @@ def test_texture_is_a_spatially_varying_kd():
     t = read_texture(CHECKER_PATH)
     assert t.image.shape == (256, 256, 3) and 0 <= t.image.min() and t.image.max() <= 1
     # what a texture cannot do
-    default = load_scene(default_scene_path())                     # a sum of models
-    with pytest.raises(ParameterError, match="kd or reflectance"):
-        rasterize(default, texture=const)
     with pytest.raises(ParameterError, match="texture coordinates"):
         rasterize(textured, meshes=[(icosphere(1), textured.materials["m"])], texture=const)

@@ -51,9 +51,11 @@ class RasterScene:
     check_inside : bool, optional
         Refuse a camera inside a closed mesh (default True): see
         :func:`brdfviz.raster.transform.check_outside`.
-    texture : brdfviz.raster.texture.Texture or path, optional
+    texture : brdfviz.raster.texture.Texture or path or False, optional
         A UV-mapped image replacing every material's kd / reflectance (and ka)
-        (:mod:`brdfviz.raster.texture`); the meshes need texture coordinates.
+        (:mod:`brdfviz.raster.texture`); the meshes need texture coordinates. Default: the
+        textures of the scene's objects (their ``texture`` key; none with ``meshes``);
+        ``False``: no texture at all.
 
     Raises
     ------
@@ -100,17 +102,20 @@ class RasterScene:
         self.triangles = int(self.face_offset[-1])
         from .shade import constant_lights
         self.light_info = constant_lights(self.plans[0]) if self.plans else []
-        self.texture = self.texture_plans = None
-        if texture is not None:
-            from .texture import Texture, read_texture, textured_plans
-            self.texture = texture if isinstance(texture, Texture) else read_texture(texture)
-            for mesh in self.meshes:
+        self.textures = _textures(scene, texture, meshes, len(pairs))
+        self.texture_plans = [None] * len(pairs)
+        if any(t is not None for t in self.textures):
+            from .texture import textured_plans
+            for m, (mesh, brdf) in enumerate(pairs):
+                if self.textures[m] is None:
+                    continue
                 if mesh.uv is None:
                     raise ParameterError(f"a texture needs texture coordinates; the mesh "
                                          f"{mesh.name} has none (UV spheres and OBJ files "
                                          f"with vt have them)")
-            self.texture_plans = [textured_plans(b, scene.lights, scene.ambient,
-                                                 scene.channels) for _, b in pairs]
+                self.texture_plans[m] = textured_plans(brdf, scene.lights, scene.ambient,
+                                                       scene.channels)
+        self.textured = any(p is not None for p in self.texture_plans)
 
     def _scratch(self, name, shape, dtype=np.float64):
         """An uninitialized array of ``shape``, kept from frame to frame (a fresh one each
@@ -237,7 +242,7 @@ class RasterScene:
         t0 = time.perf_counter()
         cam, c = self.camera, self.scene.channels
         t1 = t0
-        if self.triangles and shading != "phong" and self.texture is None:
+        if self.triangles and shading != "phong" and not self.textured:
             # one pass over the triangle buffer writes every pixel
             from .kernels import flat_image_kernel, gouraud_image_kernel
             tris, ibuf = self._raster()
@@ -251,17 +256,17 @@ class RasterScene:
                 flat_image_kernel(ibuf, tris["n_plain"], tris["face_extra"], colour, out)
         else:
             out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
-        if self.triangles and (shading == "phong" or self.texture is not None):
+        if self.triangles and (shading == "phong" or self.textured):
             tris, ibuf = self._raster()
             t1 = time.perf_counter()
             if shading == "phong":
-                need_points = self.texture is not None or None in self.light_info
+                need_points = self.textured or None in self.light_info
                 pixels, tri, p, nn, wo, wi = self._phong_fragments(tris, ibuf, need_points)
                 up = cam.basis[1]
             else:
                 pixels, tri = covered_pixels(ibuf, alloc=self._scratch)
             face = bary = None
-            if shading == "gouraud" or self.texture is not None:
+            if shading == "gouraud" or self.textured:
                 face, bary = resolve(pixels, tri, tris, cam.width)
             elif shading == "flat" or len(self.meshes) > 1:
                 face = face_of(tris, tri)
@@ -269,7 +274,7 @@ class RasterScene:
                 if not isinstance(sel, slice) and not len(sel):
                     continue
                 mesh = self.meshes[m]
-                if shading == "phong" and self.texture is None:
+                if shading == "phong" and not self.textured:
                     one = isinstance(sel, slice)
                     shade_into(out, pixels[sel], self.plans[m], self.light_info,
                                wi if one else [w[sel] for w in wi], p[sel] if len(p) else p,
@@ -283,7 +288,7 @@ class RasterScene:
                     return shade_fragments(shading, mesh, plan, cam,
                                            face[sel] - self.face_offset[m],
                                            None if bary is None else bary[sel])
-                if self.texture is None:
+                if self.texture_plans[m] is None:
                     value = radiance(self.plans[m])
                 else:
                     l0, l1 = (radiance(plan) for plan in self.texture_plans[m])
@@ -291,7 +296,7 @@ class RasterScene:
                     uv = np.empty((len(f), 2))
                     interpolate_kernel(mesh.uv, mesh.faces, f, np.ascontiguousarray(bary[sel]),
                                        uv)
-                    value = l0 + self.texture.sample(uv) * (l1 - l0)
+                    value = l0 + self.textures[m].sample(uv) * (l1 - l0)
                 scatter_kernel(out, pixels[sel], np.ascontiguousarray(value))
         image = out.reshape(cam.height, cam.width, c)
         k = self.k
@@ -303,6 +308,21 @@ class RasterScene:
             timings["raster"] = t1 - t0
             timings["shade"] = time.perf_counter() - t1
         return image
+
+
+def _textures(scene, texture, meshes, n):
+    """The texture (or None) of each of the n (mesh, BRDF) pairs: ``texture`` for all; else
+    the scene objects' own (in :func:`brdfviz.raster.mesh.scene_meshes` order: the spheres,
+    then the meshes), or none for ``meshes`` given or ``texture=False``."""
+    if texture is False:
+        return [None] * n
+    if texture is not None:
+        from .texture import Texture, read_texture
+        return [texture if isinstance(texture, Texture) else read_texture(texture)] * n
+    if meshes is not None:
+        return [None] * n
+    return [getattr(s, "texture", None) for s in scene.spheres] + \
+        [m.get("texture") for m in scene.meshes]
 
 
 def rasterize(scene, shading="phong", *, tessellation=None, samples=None, cull=True,
@@ -322,9 +342,10 @@ def rasterize(scene, shading="phong", *, tessellation=None, samples=None, cull=T
         Back-face culling (default True).
     meshes : sequence of (Mesh, BRDF), optional
         Draw these instead of the scene's objects.
-    texture : brdfviz.raster.texture.Texture or path, optional
-        A UV-mapped image as spatially varying kd / reflectance (and ka); e.g.
-        ``brdfviz.raster.texture.CHECKER_PATH``.
+    texture : brdfviz.raster.texture.Texture or path or False, optional
+        A UV-mapped image as spatially varying kd / reflectance (and ka) of every object;
+        e.g. ``brdfviz.raster.texture.CHECKER_PATH``. Default: the scene objects' own
+        ``texture``; ``False``: none.
 
     Returns
     -------

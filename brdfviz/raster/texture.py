@@ -51,7 +51,7 @@ import numpy as np
 from ..errors import BrdfvizWarning, InputError, ParameterError
 
 __all__ = ["Texture", "checker", "read_texture", "textured_plans", "diffuse_target",
-           "sphere_uv", "CHECKER_PATH"]
+           "sphere_uv", "SphereTexturePlan", "CHECKER_PATH"]
 
 CHECKER_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "data", "textures", "checker.png")
@@ -163,8 +163,9 @@ def _with_coefficient(brdf, target, value):
         return brdf.replace(components=components)
 
 
-def textured_plans(brdf, lights, ambient, channels):
-    """(plan with the coefficients at 0, plan at 1) for a textured material (see module doc).
+def textured_plans(brdf, lights, ambient, channels, make=None):
+    """(plan with the coefficients at 0, plan at 1) for a textured material (see module doc);
+    ``make(brdf, lights, ambient)`` builds a plan (default :class:`brdfviz.shading.ShadingPlan`).
 
     Raises
     ------
@@ -192,4 +193,27 @@ def textured_plans(brdf, lights, ambient, channels):
     if not np.allclose(fh, (f0 + f1) / 2, rtol=1e-9, atol=1e-12):
         raise ParameterError(f"the material {brdf.name} is not linear in {keys[0]}; a texture "
                              f"cannot replace it")
-    return ShadingPlan(b0, lights, ambient), ShadingPlan(b1, lights, ambient)
+    make = ShadingPlan if make is None else make
+    return make(b0, lights, ambient), make(b1, lights, ambient)
+
+
+class SphereTexturePlan:
+    """A textured sphere's plan for :mod:`brdfviz.sphere`: ``shade`` as
+    :meth:`brdfviz.shading.ShadingPlan.shade`, with L = L_0 + T(u, v) (L_1 - L_0) at
+    (u, v) = :func:`sphere_uv` of the unit outward normals (the rasterizer's UV-sphere mapping).
+
+    Parameters
+    ----------
+    texture : Texture
+    plans : (ShadingPlan, ShadingPlan)
+        From :func:`textured_plans`.
+    """
+
+    def __init__(self, texture, plans):
+        self.texture, (self.plan0, self.plan1) = texture, plans
+        self.channels = self.plan0.channels
+
+    def shade(self, points, normals, wo, tangents=None):
+        l0 = self.plan0.shade(points, normals, wo, tangents)
+        l1 = self.plan1.shade(points, normals, wo, tangents)
+        return l0 + self.texture.sample(sphere_uv(normals)) * (l1 - l0)
