@@ -12,7 +12,8 @@ instead of raising, so :func:`window_class` tries each candidate once in a short
 (a 8 x 8 off-screen render), keeps the first that works for the rest of the process, and
 raises a :class:`~brdfviz.errors.BrdfvizError` naming the Debian packages when none does. A
 class set by the user in ``VTK_DEFAULT_OPENGL_WINDOW`` is tried first. The probe can run
-while the caller does other work (:func:`start_probe`); it takes about 0.4 s here.
+while the caller does other work (:func:`start_probe`; :func:`import_pyvista` imports pyvista
+while it runs); it takes about 0.4 s here.
 
 Interactive use (a window with widgets) needs an X display: :func:`display_available` opens
 and closes a connection to ``$DISPLAY`` with Xlib (no VTK involved), and
@@ -197,7 +198,9 @@ def import_pyvista(interactive=False):
                                f"picture with --out FILE.png instead")
         os.environ[ENV] = X_CLASS
     else:
-        os.environ[ENV] = window_class()
+        start_probe()   # VTK reads ENV when it makes a window, not at import: import meanwhile
     import pyvista
+    if not interactive:
+        os.environ[ENV] = window_class()
     pyvista.OFF_SCREEN = not interactive
     return pyvista
