@@ -26,22 +26,17 @@ import os
 import resource
 import sys
 import tempfile
-import time
 import tracemalloc
 
 import numpy as np
+from _common import call_times
 
 TARGET_S = 1.0
 
 
 def timed(fn, repeat):
     """(median seconds, best seconds, traced peak bytes) of ``fn()`` after a warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
+    times = call_times(fn, repeat)
     tracemalloc.start()
     fn()
     peak = tracemalloc.get_traced_memory()[1]

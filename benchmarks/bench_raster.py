@@ -35,6 +35,7 @@ import tempfile
 import time
 
 import numpy as np
+from _common import call_times
 
 FOV_DEG = 32.5
 EYE = (0.0, 0.0, 5.0)
@@ -88,13 +89,7 @@ def stage_ms(rs, frames):
     cam, plan = rs.camera, rs.plans[0]
 
     def med(fn):
-        fn()
-        t = []
-        for _ in range(frames):
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-        return 1e3 * float(np.median(t))
+        return 1e3 * float(np.median(call_times(fn, frames)))
     tris = transform.prepare_triangles(cam, rs.vertices, rs.faces)
     out = {"vertex": med(lambda: transform.prepare_triangles(cam, rs.vertices, rs.faces)),
            "scan": med(lambda: k.rasterize_triangles(tris, cam.width, cam.height,
@@ -162,10 +157,11 @@ def vtk(mesh, size, threads):
 
 def cold_compile_s(size):
     """Seconds of the first render in a fresh process with an empty numba cache."""
-    code = ("import time, sys; sys.path.insert(0, %r); t = time.perf_counter(); "
-            "from benchmarks.bench_raster import scene; from brdfviz.raster import rasterize; "
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = ("import time, sys; sys.path[:0] = [%r, %r]; t = time.perf_counter(); "
+            "from bench_raster import scene; from brdfviz.raster import rasterize; "
             "rasterize(scene(%d), 'phong', tessellation=32); print(time.perf_counter() - t)"
-            % (os.path.dirname(os.path.dirname(os.path.abspath(__file__))), size))
+            % (os.path.dirname(here), here, size))
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,

@@ -129,6 +129,7 @@ def _render(scene, shading, tessellation, samples, cull, out, suffix, summary):
     import time
     import numpy as np
     from brdfviz.raster import RasterScene
+    from .output import image_writer
     n = tessellation[0] if tessellation else None
     rs = RasterScene(scene, tessellation=n, samples=samples, cull=cull)
     names = ("flat", "gouraud", "phong") if shading == "all" else (shading,)
@@ -138,22 +139,7 @@ def _render(scene, shading, tessellation, samples, cull, out, suffix, summary):
         images.append(rs.render(name))
         times[name] = time.perf_counter() - t0
     image = np.concatenate(images, axis=1)
-    if suffix == ".npy":
-        from brdfviz.io import write_npy_atomic
-        write = lambda: write_npy_atomic(out, np.ascontiguousarray(image))   # noqa: E731
-        what = f"float32 linear radiance {image.shape}"
-    elif suffix == ".exr":
-        from brdfviz.io import write_exr_atomic
-        from brdfviz.scene import to_linear_srgb
-        data = to_linear_srgb(image, scene)
-        write = lambda: write_exr_atomic(out, data)                          # noqa: E731
-        what = "float32 linear sRGB R, G, B"
-    else:
-        from brdfviz.io import write_png_atomic
-        from brdfviz.plots.contact import encode_render
-        data = encode_render(image, scene)
-        write = lambda: write_png_atomic(out, data)                          # noqa: E731
-        what = f"8-bit sRGB, exposure {scene.exposure:+g} EV"
+    write, what = image_writer(out, suffix, image, scene)
     summary["outputs"].append({
         "path": out, "kind": "render", "shading": list(names), "format": suffix.lstrip("."),
         "size": [image.shape[1], image.shape[0]], "contents": what,

@@ -289,28 +289,12 @@ def _spectral_material(brdf, scene):
 def _render(scene, k, out, suffix, ev, summary):
     """(write, stats) of a single render to ``out``."""
     import time
-    import numpy as np
     from brdfviz.sphere import render_sphere
+    from .output import image_writer
     t0 = time.perf_counter()
     image = render_sphere(scene, samples=k)
     t_render = time.perf_counter() - t0
-    if suffix == ".npy":
-        from brdfviz.io import write_npy_atomic
-        data = np.ascontiguousarray(image, dtype=np.float32)
-        write = lambda: write_npy_atomic(out, data)         # noqa: E731
-        what = f"float32 linear radiance {image.shape}"
-    elif suffix == ".exr":
-        from brdfviz.io import write_exr_atomic
-        from brdfviz.scene import to_linear_srgb
-        data = to_linear_srgb(image, scene)
-        write = lambda: write_exr_atomic(out, data)         # noqa: E731
-        what = "float32 linear sRGB R, G, B"
-    else:
-        from brdfviz.io import write_png_atomic
-        from brdfviz.plots.contact import encode_render
-        data = encode_render(image, scene, ev)
-        write = lambda: write_png_atomic(out, data)         # noqa: E731
-        what = f"8-bit sRGB, exposure {ev:+g} EV"
+    write, what = image_writer(out, suffix, image, scene, ev)
     cam = scene.camera
     summary["outputs"].append({"path": out, "kind": "render", "format": suffix.lstrip("."),
                                "size": [cam.width, cam.height], "contents": what})

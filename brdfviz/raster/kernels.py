@@ -222,29 +222,52 @@ def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
         _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts)
 
 
+# -- fragments: perspective-correct barycentrics in the original face -----------------------
+
+@jit(inline="always")
+def _weights(i, j, t, sx, sy, q):
+    """(w0, w1, w2): the edge functions of pixel (i, j)'s centre opposite each vertex of
+    screen triangle t, times that vertex's q = 1/W; divided by their sum they are the
+    perspective-correct barycentrics (Heckbert & Moreton 1991)."""
+    px, py = j + 0.5, i + 0.5
+    x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+    y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+    return (_edge(x1, y1, x2, y2, px, py) * q[t, 0], _edge(x2, y2, x0, y0, px, py) * q[t, 1],
+            _edge(x0, y0, x1, y1, px, py) * q[t, 2])
+
+
+@jit(inline="always")
+def _in_face(t, b0, b1, b2, n_plain, bary, face_extra):
+    """(face, b0, b1, b2): barycentrics in rasterized triangle t mapped to its original face —
+    t itself below ``n_plain``, else a clipped triangle, through its vertices' barycentrics
+    ``bary`` (C, 3, 3) in face ``face_extra`` (C,)."""
+    if t >= n_plain:
+        c = t - n_plain
+        return (face_extra[c],
+                b0 * bary[c, 0, 0] + b1 * bary[c, 1, 0] + b2 * bary[c, 2, 0],
+                b0 * bary[c, 0, 1] + b1 * bary[c, 1, 1] + b2 * bary[c, 2, 1],
+                b0 * bary[c, 0, 2] + b1 * bary[c, 1, 2] + b2 * bary[c, 2, 2])
+    return t, b0, b1, b2
+
+
+@jit(inline="always")
+def _resolved(i, j, t, sx, sy, q, n_plain, bary, face_extra):
+    """(face, b0, b1, b2) of pixel (i, j) drawn by triangle t: the original face and the
+    perspective-correct barycentrics in it."""
+    w0, w1, w2 = _weights(i, j, t, sx, sy, q)
+    s = w0 + w1 + w2
+    return _in_face(t, w0 / s, w1 / s, w2 / s, n_plain, bary, face_extra)
+
+
 @jit(parallel=True)
 def resolve_kernel(pixels, tri, sx, sy, q, n_plain, bary, face_extra, width, out_face, out):
     """The original face (``out_face``) and the perspective-correct barycentrics in it
     (``out``, (F, 3)) of the fragments at flat pixel indices ``pixels`` covered by the
-    rasterized triangles ``tri``."""
+    rasterized triangles ``tri`` (:func:`_resolved`)."""
     for f in prange(pixels.shape[0]):
-        p, t = pixels[f], tri[f]
-        px, py = (p % width) + 0.5, (p // width) + 0.5
-        x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
-        y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
-        w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
-        w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
-        w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
-        s = w0 + w1 + w2
-        b0, b1, b2 = w0 / s, w1 / s, w2 / s
-        if t >= n_plain:
-            c = t - n_plain
-            out_face[f] = face_extra[c]
-            for m in range(3):
-                out[f, m] = b0 * bary[c, 0, m] + b1 * bary[c, 1, m] + b2 * bary[c, 2, m]
-        else:
-            out_face[f] = t
-            out[f, 0], out[f, 1], out[f, 2] = b0, b1, b2
+        p = pixels[f]
+        out_face[f], out[f, 0], out[f, 1], out[f, 2] = _resolved(
+            p // width, p % width, tri[f], sx, sy, q, n_plain, bary, face_extra)
 
 
 def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=None,
@@ -487,28 +510,51 @@ def _frame(nx, ny, nz, up):
 
 
 @jit(inline="always")
-def _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, vertices, normals,
-              width, eye, back, up, perspective, light_dirs, out_p, out_n, out_wo, out_wi):
-    p, t = pixels[f], tri[f]
-    row = int((p + 0.5) * (1.0 / width))   # exact: p < 2**26 keeps 1e-8 from a tie
-    px, py = (p - row * width) + 0.5, row + 0.5
-    x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
-    y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
-    w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
-    w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
-    w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
-    s = w0 + w1 + w2
-    inv_s = 1.0 / s
-    b0, b1, b2 = w0 * inv_s, w1 * inv_s, w2 * inv_s
-    if t >= n_plain:
-        c = t - n_plain
-        c0 = b0 * bary[c, 0, 0] + b1 * bary[c, 1, 0] + b2 * bary[c, 2, 0]
-        c1 = b0 * bary[c, 0, 1] + b1 * bary[c, 1, 1] + b2 * bary[c, 2, 1]
-        c2 = b0 * bary[c, 0, 2] + b1 * bary[c, 1, 2] + b2 * bary[c, 2, 2]
-        b0, b1, b2 = c0, c1, c2
-        fc = face_extra[c]
+def _local(wx, wy, wz, sx, sy, sz, tx, ty, tz, nx, ny, nz):
+    """Direction w in the frame (s, t, n): (w·s, w·t, w·n)."""
+    return (wx * sx + wy * sy + wz * sz, wx * tx + wy * ty + wz * tz,
+            wx * nx + wy * ny + wz * nz)
+
+
+@jit(inline="always")
+def _face_normal(vertices, a, b, c):
+    """(b - a) x (c - a), unnormalized, of the face with vertex indices a, b, c."""
+    ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
+                  vertices[b, 2] - vertices[a, 2])
+    vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
+                  vertices[c, 2] - vertices[a, 2])
+    return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+
+
+@jit(inline="always")
+def _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
+                out_wi):
+    """Point f at p with unit normal n: wo (toward ``eye``, or ``back`` for an orthographic
+    camera) in the tangent frame :func:`_frame` (``out_wo[f]``) and each of the unit
+    directions ``light_dirs`` (K, 3) in it (``out_wi[:, f]``: lights of one direction for
+    all points)."""
+    if perspective:
+        vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
+        inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+        vx, vy, vz = vx * inv, vy * inv, vz * inv
     else:
-        fc = t
+        vx, vy, vz = back[0], back[1], back[2]
+    sx, sy, sz, tx, ty, tz = _frame(nx, ny, nz, up)
+    out_wo[f, 0], out_wo[f, 1], out_wo[f, 2] = _local(vx, vy, vz, sx, sy, sz, tx, ty, tz,
+                                                      nx, ny, nz)
+    for k in range(light_dirs.shape[0]):
+        out_wi[k, f, 0], out_wi[k, f, 1], out_wi[k, f, 2] = _local(
+            light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2], sx, sy, sz, tx, ty, tz,
+            nx, ny, nz)
+
+
+@jit(inline="always")
+def _fragment(f, i, j, t, sx, sy, q, n_plain, bary, face_extra, faces, vertices, normals,
+              eye, back, up, perspective, light_dirs, out_p, out_n, out_wo, out_wi):
+    """Fragment f: pixel (i, j) drawn by triangle t (see :func:`fragment_kernel`)."""
+    w0, w1, w2 = _weights(i, j, t, sx, sy, q)
+    inv_s = 1.0 / (w0 + w1 + w2)      # one division (:func:`_resolved` divides thrice)
+    fc, b0, b1, b2 = _in_face(t, w0 * inv_s, w1 * inv_s, w2 * inv_s, n_plain, bary, face_extra)
     i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
     px_ = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
     py_ = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
@@ -518,32 +564,15 @@ def _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces, verti
     mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
     l2 = mx * mx + my * my + mz * mz
     if not l2 >= 1e-24:
-        ax, ay, az = (vertices[i1, 0] - vertices[i0, 0], vertices[i1, 1] - vertices[i0, 1],
-                      vertices[i1, 2] - vertices[i0, 2])
-        bx, by, bz = (vertices[i2, 0] - vertices[i0, 0], vertices[i2, 1] - vertices[i0, 1],
-                      vertices[i2, 2] - vertices[i0, 2])
-        mx, my, mz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        mx, my, mz = _face_normal(vertices, i0, i1, i2)
         l2 = mx * mx + my * my + mz * mz
     inv = 1.0 / math.sqrt(l2)
     nx, ny, nz = mx * inv, my * inv, mz * inv
-    if perspective:
-        vx, vy, vz = eye[0] - px_, eye[1] - py_, eye[2] - pz_
-        inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
-        vx, vy, vz = vx * inv, vy * inv, vz * inv
-    else:
-        vx, vy, vz = back[0], back[1], back[2]
-    sx_, sy_, sz_, tx, ty, tz = _frame(nx, ny, nz, up)
     if out_p.shape[0] > 0:                       # needed by lights that depend on the point
         out_p[f, 0], out_p[f, 1], out_p[f, 2] = px_, py_, pz_
         out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
-    out_wo[f, 0] = vx * sx_ + vy * sy_ + vz * sz_
-    out_wo[f, 1] = vx * tx + vy * ty + vz * tz
-    out_wo[f, 2] = vx * nx + vy * ny + vz * nz
-    for k in range(light_dirs.shape[0]):         # lights of one direction for all points
-        lx, ly, lz = light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2]
-        out_wi[k, f, 0] = lx * sx_ + ly * sy_ + lz * sz_
-        out_wi[k, f, 1] = lx * tx + ly * ty + lz * tz
-        out_wi[k, f, 2] = lx * nx + ly * ny + lz * nz
+    _directions(f, px_, py_, pz_, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
+                out_wi)
 
 
 @jit(parallel=True)
@@ -566,9 +595,9 @@ def fragment_kernel(ibuf, row_start, sx, sy, q, n_plain, bary, face_extra, faces
             if ibuf[i, j] >= 0:
                 pixels[f] = i * width + j
                 tri[f] = ibuf[i, j]
-                _fragment(f, pixels, tri, sx, sy, q, n_plain, bary, face_extra, faces,
-                          vertices, normals, width, eye, back, up, perspective, light_dirs,
-                          out_p, out_n, out_wo, out_wi)
+                _fragment(f, i, j, tri[f], sx, sy, q, n_plain, bary, face_extra, faces,
+                          vertices, normals, eye, back, up, perspective, light_dirs, out_p,
+                          out_n, out_wo, out_wi)
                 f += 1
 
 
@@ -582,9 +611,8 @@ def to_local_kernel(w, n, up, out):
         wx, wy, wz = w[r, 0], w[r, 1], w[r, 2]
         nx, ny, nz = n[f, 0], n[f, 1], n[f, 2]
         sx, sy, sz, tx, ty, tz = _frame(nx, ny, nz, up)
-        out[f, 0] = wx * sx + wy * sy + wz * sz
-        out[f, 1] = wx * tx + wy * ty + wz * tz
-        out[f, 2] = wx * nx + wy * ny + wz * nz
+        out[f, 0], out[f, 1], out[f, 2] = _local(wx, wy, wz, sx, sy, sz, tx, ty, tz,
+                                                 nx, ny, nz)
 
 
 @jit
@@ -619,27 +647,6 @@ def interpolate_kernel(values, faces, face, b, out):
 
 
 # -- Gouraud and flat: one pass over the triangle buffer writes the whole image --------------
-
-@jit(inline="always")
-def _resolved(i, j, t, sx, sy, q, n_plain, bary, face_extra):
-    """(face, b0, b1, b2) of pixel (i, j) drawn by triangle t: :func:`resolve_kernel`'s
-    arithmetic."""
-    px, py = j + 0.5, i + 0.5
-    x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
-    y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
-    w0 = _edge(x1, y1, x2, y2, px, py) * q[t, 0]
-    w1 = _edge(x2, y2, x0, y0, px, py) * q[t, 1]
-    w2 = _edge(x0, y0, x1, y1, px, py) * q[t, 2]
-    s = w0 + w1 + w2
-    b0, b1, b2 = w0 / s, w1 / s, w2 / s
-    if t >= n_plain:
-        c = t - n_plain
-        return (face_extra[c],
-                b0 * bary[c, 0, 0] + b1 * bary[c, 1, 0] + b2 * bary[c, 2, 0],
-                b0 * bary[c, 0, 1] + b1 * bary[c, 1, 1] + b2 * bary[c, 2, 1],
-                b0 * bary[c, 0, 2] + b1 * bary[c, 1, 2] + b2 * bary[c, 2, 2])
-    return t, b0, b1, b2
-
 
 @jit(parallel=True)
 def gouraud_image_kernel(ibuf, sx, sy, q, n_plain, bary, face_extra, faces, colour, image):
@@ -698,11 +705,7 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dir
             px = (vertices[a, 0] + vertices[b, 0] + vertices[c, 0]) / 3.0
             py = (vertices[a, 1] + vertices[b, 1] + vertices[c, 1]) / 3.0
             pz = (vertices[a, 2] + vertices[b, 2] + vertices[c, 2]) / 3.0
-            ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
-                          vertices[b, 2] - vertices[a, 2])
-            vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
-                          vertices[c, 2] - vertices[a, 2])
-            mx, my, mz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            mx, my, mz = _face_normal(vertices, a, b, c)
             out_p[f, 0], out_p[f, 1], out_p[f, 2] = px, py, pz
         else:
             px, py, pz = vertices[f, 0], vertices[f, 1], vertices[f, 2]
@@ -715,20 +718,7 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dir
         else:
             nx, ny, nz = 0.0, 0.0, 1.0
             bad += 1
-        if perspective:
-            vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
-            inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
-            vx, vy, vz = vx * inv, vy * inv, vz * inv
-        else:
-            vx, vy, vz = back[0], back[1], back[2]
-        sx_, sy_, sz_, tx, ty, tz = _frame(nx, ny, nz, up)
         out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
-        out_wo[f, 0] = vx * sx_ + vy * sy_ + vz * sz_
-        out_wo[f, 1] = vx * tx + vy * ty + vz * tz
-        out_wo[f, 2] = vx * nx + vy * ny + vz * nz
-        for k in range(light_dirs.shape[0]):
-            lx, ly, lz = light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2]
-            out_wi[k, f, 0] = lx * sx_ + ly * sy_ + lz * sz_
-            out_wi[k, f, 1] = lx * tx + ly * ty + lz * tz
-            out_wi[k, f, 2] = lx * nx + ly * ny + lz * nz
+        _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
+                    out_wi)
     return bad
