@@ -43,24 +43,43 @@ def _reason(e):
     return (getattr(e, "strerror", None) or str(e)).rstrip(".")
 
 
+@contextlib.contextmanager
+def reading(what, suffix):
+    """Turn an :class:`OSError` raised while reading the file ``what`` (its kind and path, e.g.
+    "MERL file x.binary") into one :class:`InputError` line: it does not exist, it is a
+    directory (give a ``suffix`` file) or it cannot be read, and why.
+
+    Examples
+    --------
+    >>> with reading("scene file /nonexistent/s.toml", ".toml"):
+    ...     open("/nonexistent/s.toml")
+    Traceback (most recent call last):
+    ...
+    brdfviz.errors.InputError: scene file /nonexistent/s.toml does not exist
+    """
+    try:
+        yield
+    except FileNotFoundError:
+        raise InputError(f"{what} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} is a directory; give a {suffix} file") from None
+    except OSError as e:
+        raise InputError(f"{what} cannot be read: {_reason(e)}") from None
+
+
 def read_toml(path, what):
     """The TOML file at ``path`` as a dict; a missing, unreadable or malformed file is one
     :class:`InputError` line naming ``what`` (e.g. "scene file"), the path and the reason."""
     import tomllib
     path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
+    with reading(f"{what} {path}", ".toml"), open(path, "rb") as fh:
+        try:
             return tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"{what} {path} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} {path} is a directory; give a .toml file") from None
-    except OSError as e:
-        raise InputError(f"{what} {path} cannot be read: {_reason(e)}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{what} {path} is not UTF-8 text (TOML files are UTF-8)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{what} {path} is not valid TOML: {' '.join(str(e).split())}") from None
+        except UnicodeDecodeError:
+            raise InputError(f"{what} {path} is not UTF-8 text (TOML files are UTF-8)") from None
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f"{what} {path} is not valid TOML: "
+                             f"{' '.join(str(e).split())}") from None
 
 
 def _umask():
@@ -345,15 +364,12 @@ def read_directions_npy(path):
     """
     import numpy as np
     path = os.fspath(path)
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
-        raise InputError(f"directions file {path} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"directions file {path} is a directory; give a .npy file") from None
-    except (ValueError, EOFError, OSError) as e:
-        raise InputError(f"directions file {path} is not a readable .npy array "
-                         f"({' '.join(str(e).split()) or type(e).__name__})") from None
+    with reading(f"directions file {path}", ".npy"):
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except (ValueError, EOFError) as e:
+            raise InputError(f"directions file {path} is not a readable .npy array "
+                             f"({' '.join(str(e).split()) or type(e).__name__})") from None
     if not isinstance(arr, np.ndarray):
         with contextlib.suppress(Exception):
             arr.close()

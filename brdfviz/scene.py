@@ -128,15 +128,14 @@ brdfviz.scene.SceneError: scene.toml: camera.fov_deg=200 is out of range (0, 180
 """
 
 from dataclasses import dataclass, field
-import difflib
 import math
-import numbers
 import os
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, ParameterError
+from .tomlcheck import Place, choice, file, integer, number, table, vector
 
 __all__ = ["SceneError", "Camera", "Sphere", "Scene", "load_scene", "scene_from_dict",
            "default_scene_path", "to_linear_srgb", "unit_light",
@@ -345,8 +344,8 @@ def scene_from_dict(d, where="scene", *, base_dir=None):
     InputError
         A file the scene refers to (CSV, material, mesh) is missing or malformed.
     """
-    at = _At(str(where))
-    d = _table(d, at, TOP_KEYS, what="a scene")
+    at = Place(str(where), error=SceneError)
+    d = table(d, at, TOP_KEYS, what="a scene")
     mode, bands, samples, exposure = _render(d.get("render", {}), at["render"])
     colours = _Colours(mode, bands, Path(base_dir) if base_dir is not None else Path.cwd())
     camera = _camera(d.get("camera", {}), at["camera"])
@@ -365,104 +364,6 @@ def _add(a, b):
     return b if a is None else a + b
 
 
-# -- where we are, and checks of plain values -----------------------------------------------
-
-class _At:
-    """A place in a scene: the file and a dotted key (``lights[0].intensity``)."""
-
-    def __init__(self, file, key=""):
-        self.file, self.key = file, key
-
-    def __getitem__(self, name):
-        if isinstance(name, int):
-            return _At(self.file, f"{self.key}[{name}]")
-        return _At(self.file, f"{self.key}.{name}" if self.key else str(name))
-
-    def error(self, text):
-        """A SceneError "FILE: KEY<text>" (text starts with '=' or a space)."""
-        return SceneError(f"{self.file}: {self.key}{text}")
-
-    def __str__(self):
-        return f"{self.file}: {self.key}" if self.key else self.file
-
-
-def _is_number(v):
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-def _table(d, at, allowed, what=None):
-    """``d`` if it is a dict with only ``allowed`` keys, else a SceneError naming the key."""
-    if not isinstance(d, dict):
-        name = what or f"[{at.key}]"
-        raise at.error(f"={d!r} must be a table ({name})") if at.key else \
-            SceneError(f"{at.file}: must be a TOML table")
-    for key in d:
-        if key not in allowed:
-            near = difflib.get_close_matches(str(key), allowed, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            place = f"[{at.key}]" if at.key else "a scene"
-            raise at[key].error(f" is not a known key{hint}; {place} takes "
-                                f"{', '.join(allowed)}")
-    return d
-
-
-def _number(v, at, low=None, high=None, *, open_low=False, open_high=False, unit=""):
-    """A finite float within the given bounds (open or closed), else a SceneError."""
-    u = f" {unit}" if unit else ""
-    lo = "-inf" if low is None else f"{low:g}"
-    hi = "inf" if high is None else f"{high:g}"
-    left = "(" if open_low or low is None else "["
-    right = ")" if open_high or high is None else "]"
-    allowed = f"{left}{lo}, {hi}{right}{u}"
-    if not _is_number(v):
-        raise at.error(f"={v!r} is not a number; allowed {allowed}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise at.error(f"={v!r} is not finite; allowed {allowed}")
-    if (low is not None and (x < low or (open_low and x == low))) or \
-            (high is not None and (x > high or (open_high and x == high))):
-        raise at.error(f"={v!r} is out of range {allowed}")
-    return x
-
-
-def _integer(v, at, low, high, what="an integer"):
-    if isinstance(v, bool) or not isinstance(v, numbers.Integral):
-        raise at.error(f"={v!r} is not {what}; allowed integers in [{low}, {high}]")
-    if not low <= v <= high:
-        raise at.error(f"={v!r} is out of range; allowed integers in [{low}, {high}]")
-    return int(v)
-
-
-def _vector(v, at):
-    if not (isinstance(v, (list, tuple)) and len(v) == 3 and all(_is_number(x) for x in v)):
-        raise at.error(f"={v!r} must be 3 numbers [x, y, z]")
-    a = np.array(v, dtype=np.float64)
-    if not np.all(np.isfinite(a)):
-        raise at.error(f"={v!r} has a non-finite component; give 3 finite numbers [x, y, z]")
-    a.setflags(write=False)
-    return a
-
-
-def _choice(v, at, choices):
-    if not isinstance(v, str) or v.lower() not in choices:
-        near = difflib.get_close_matches(str(v).lower(), choices, n=1)
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
-        raise at.error(f"={v!r} is not one of {' | '.join(choices)}{hint}")
-    return v.lower()
-
-
-def _path(v, at, base, suffixes=None):
-    """An existing file named by a string relative to ``base``."""
-    if not isinstance(v, str) or not v:
-        raise at.error(f"={v!r} is not a file name")
-    if suffixes and not v.lower().endswith(suffixes):
-        raise at.error(f"={v!r} is not a {' or '.join(suffixes)} file")
-    p = Path(v) if os.path.isabs(v) else base / v
-    if not p.is_file():
-        raise at.error(f"={v!r}: the file {p} does not exist")
-    return p
-
-
 # -- [render] and [camera] ------------------------------------------------------------------
 
 RENDER_KEYS = ("mode", "bands", "samples", "exposure")
@@ -470,11 +371,11 @@ RENDER_KEYS = ("mode", "bands", "samples", "exposure")
 
 def _render(d, at):
     """(mode, Bands or None, samples, exposure) of the [render] table."""
-    d = _table(d, at, RENDER_KEYS)
-    mode = _choice(d.get("mode", "rgb"), at["mode"], ("rgb", "spectral"))
-    n = _integer(d.get("bands", DEFAULT_BANDS), at["bands"], MIN_BANDS, 401)
-    samples = _integer(d.get("samples", 1), at["samples"], 1, MAX_SAMPLES)
-    exposure = _number(d.get("exposure", 0.0), at["exposure"], unit="stops")
+    d = table(d, at, RENDER_KEYS)
+    mode = choice(d.get("mode", "rgb"), at["mode"], ("rgb", "spectral"))
+    n = integer(d.get("bands", DEFAULT_BANDS), at["bands"], MIN_BANDS, 401)
+    samples = integer(d.get("samples", 1), at["samples"], 1, MAX_SAMPLES)
+    exposure = number(d.get("exposure", 0.0), at["exposure"], unit="stops")
     bands = None
     if mode == "spectral":
         from .spectra import Bands
@@ -486,15 +387,15 @@ CAMERA_KEYS = ("type", "eye", "target", "up", "fov_deg", "view_width", "width", 
 
 
 def _camera(d, at):
-    d = _table(d, at, CAMERA_KEYS)
-    kind = _choice(d.get("type", "perspective"), at["type"], ("perspective", "orthographic"))
+    d = table(d, at, CAMERA_KEYS)
+    kind = choice(d.get("type", "perspective"), at["type"], ("perspective", "orthographic"))
     own, other = ("fov_deg", "view_width") if kind == "perspective" else ("view_width", "fov_deg")
     if other in d:
         article = "an" if kind == "orthographic" else "a"
         raise at[other].error(f" is not used by {article} {kind} camera, which takes {own}")
-    eye = _vector(d.get("eye", [0.0, 0.0, 5.0]), at["eye"])
-    target = _vector(d.get("target", [0.0, 0.0, 0.0]), at["target"])
-    up = _vector(d.get("up", [0.0, 1.0, 0.0]), at["up"])
+    eye = vector(d.get("eye", [0.0, 0.0, 5.0]), at["eye"])
+    target = vector(d.get("target", [0.0, 0.0, 0.0]), at["target"])
+    up = vector(d.get("up", [0.0, 1.0, 0.0]), at["up"])
     view = target - eye
     if not np.any(view):
         raise at["target"].error(f"={target.tolist()} is the camera's eye; the camera needs a "
@@ -507,13 +408,13 @@ def _camera(d, at):
                              f"= {view.tolist()}; give an up direction across it")
     fov = view_width = None
     if kind == "perspective":
-        fov = _number(d.get("fov_deg", 30.0), at["fov_deg"], 0, 180, open_low=True,
+        fov = number(d.get("fov_deg", 30.0), at["fov_deg"], 0, 180, open_low=True,
                       open_high=True, unit="degrees")
     else:
-        view_width = _number(d.get("view_width", 3.0), at["view_width"], 0, open_low=True,
+        view_width = number(d.get("view_width", 3.0), at["view_width"], 0, open_low=True,
                              unit="world units")
-    width = _integer(d.get("width", 256), at["width"], 1, MAX_SIDE, "a whole number of pixels")
-    height = _integer(d.get("height", 256), at["height"], 1, MAX_SIDE, "a whole number of pixels")
+    width = integer(d.get("width", 256), at["width"], 1, MAX_SIDE, "a whole number of pixels")
+    height = integer(d.get("height", 256), at["height"], 1, MAX_SIDE, "a whole number of pixels")
     if width * height > MAX_PIXELS:
         raise at["width"].error(f" x height = {width} x {height} is {width * height} pixels; "
                                 f"at most {MAX_PIXELS} (8192 x 8192) are allowed")
@@ -635,7 +536,7 @@ def _material(spec, at, colours):
     spec = dict(spec)
     if "file" in spec:
         from .io import read_material
-        path = _path(spec.pop("file"), at["file"], colours.base, (".toml",))
+        path = file(spec.pop("file"), at["file"], colours.base, (".toml",))
         try:
             spec = {**read_material(path), **spec}
         except (InputError, ParameterError) as e:
@@ -689,7 +590,7 @@ def _objects(v, at, materials, colours):
     spheres, meshes = [], []
     for i, obj in enumerate(_array_of_tables(v, at, "objects")):
         o_at = at[i]
-        kind = _choice(obj.get("type"), o_at["type"], ("sphere", "mesh"))
+        kind = choice(obj.get("type"), o_at["type"], ("sphere", "mesh"))
         if kind == "sphere":
             spheres.append(_sphere(obj, o_at, materials, colours))
         else:
@@ -706,7 +607,7 @@ def _texture(obj, at, brdf, colours):
     if colours.mode != "rgb":
         raise at.error(f"={v!r}: textures are RGB; this scene's [render] mode is "
                        f"{colours.mode}")
-    path = _path(v, at, colours.base, TEXTURE_SUFFIXES)
+    path = file(v, at, colours.base, TEXTURE_SUFFIXES)
     from .raster.texture import diffuse_target, read_texture
     try:
         diffuse_target(brdf)
@@ -726,17 +627,17 @@ def _material_ref(obj, at, materials):
 
 
 def _sphere(obj, at, materials, colours):
-    _table(obj, at, SPHERE_KEYS)
+    table(obj, at, SPHERE_KEYS)
     name = _material_ref(obj, at, materials)
-    center = _vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"])
-    radius = _number(obj.get("radius", 1.0), at["radius"], 0, open_low=True, unit="world units")
+    center = vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"])
+    radius = number(obj.get("radius", 1.0), at["radius"], 0, open_low=True, unit="world units")
     return Sphere(center, radius, materials[name], name,
                   _texture(obj, at, materials[name], colours))
 
 
 def _mesh(obj, at, materials, colours):
     base = colours.base
-    _table(obj, at, MESH_KEYS)
+    table(obj, at, MESH_KEYS)
     name = _material_ref(obj, at, materials)
     if ("path" in obj) == ("shape" in obj):
         raise at.error(" needs exactly one of path (an .obj or .ply file) or shape "
@@ -745,14 +646,14 @@ def _mesh(obj, at, materials, colours):
     if "path" in obj:
         if "resolution" in obj:
             raise at["resolution"].error(" is for a mesh given by shape, not by path")
-        path = str(_path(obj["path"], at["path"], base, (".obj", ".ply")).resolve())
+        path = str(file(obj["path"], at["path"], base, (".obj", ".ply")).resolve())
     else:
-        shape = _choice(obj["shape"], at["shape"], tuple(MESH_SHAPES))
+        shape = choice(obj["shape"], at["shape"], tuple(MESH_SHAPES))
         low, high, default = MESH_SHAPES[shape]
-        resolution = _integer(obj.get("resolution", default), at["resolution"], low, high)
+        resolution = integer(obj.get("resolution", default), at["resolution"], low, high)
     return {"type": "mesh", "path": path, "shape": shape, "resolution": resolution,
-            "center": _vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"]),
-            "scale": _number(obj.get("scale", 1.0), at["scale"], 0, open_low=True),
+            "center": vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"]),
+            "scale": number(obj.get("scale", 1.0), at["scale"], 0, open_low=True),
             "material": name, "brdf": materials[name],
             "texture": _texture(obj, at, materials[name], colours)}
 
@@ -781,7 +682,7 @@ def _light_spectrum(d, at):
 def _light_params(d, at, cls, colours, skip=("type",)):
     """The light's parameters with its colour in channel values, checked for unknown keys."""
     names = [p.name for p in cls.PARAMS]
-    _table(d, at, (*skip, *names, *SPECTRUM_KEYS))
+    table(d, at, (*skip, *names, *SPECTRUM_KEYS))
     spectrum = _light_spectrum(d, at)
     params = {k: v for k, v in d.items() if k in names}
     for p in cls.PARAMS:
@@ -803,7 +704,7 @@ def _lights(v, at, colours):
     lights, ambient = [], None
     for i, d in enumerate(_array_of_tables(v, at, "lights")):
         l_at = at[i]
-        kind = _choice(d.get("type"), l_at["type"], tuple(LIGHTS))
+        kind = choice(d.get("type"), l_at["type"], tuple(LIGHTS))
         cls = LIGHTS[kind]
         light = _build_light(cls, _light_params(d, l_at, cls, colours), l_at)
         if kind == "ambient":

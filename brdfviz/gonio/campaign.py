@@ -78,14 +78,13 @@ brdfviz.gonio.campaign.CampaignError: x.toml: campaign.realisations is not a kno
 """
 
 from dataclasses import dataclass, field
-import difflib
 import hashlib
 import json
-import numbers
 import os
 import re
 
 from ..errors import InputError, ParameterError
+from ..tomlcheck import Place, did_you_mean, file, integer, is_number, table
 from .table import MERL_DIMS
 
 __all__ = ["CampaignError", "Campaign", "Material", "FitSpec", "Task", "load_campaign",
@@ -257,14 +256,11 @@ def load_campaign(path):
     >>> c.name, c.realizations, len(c.materials) > 1
     ('tiny', 2, True)
     """
-    from ..io import read_toml
+    from ..io import read_toml, reading
     path = os.fspath(path)
     data = read_toml(path, "campaign file")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as e:
-        raise InputError(f"campaign file {path} cannot be read: {e.strerror}") from None
+    with reading(f"campaign file {path}", ".toml"), open(path, encoding="utf-8") as fh:
+        text = fh.read()
     default_name = os.path.splitext(os.path.basename(path))[0]
     return campaign_from_dict(data, path, base_dir=os.path.dirname(os.path.abspath(path)),
                               text=text, default_name=default_name)
@@ -296,15 +292,15 @@ def campaign_from_dict(d, where="campaign", *, base_dir=None, text="", default_n
         Unknown keys, wrong types, non-finite numbers, bad ranges, unknown models, duplicate
         names, no materials, ... naming ``where`` and the key.
     """
-    at = _At(str(where))
+    at = Place(str(where), error=CampaignError)
     base = base_dir if base_dir is not None else os.getcwd()
-    d = _table(d, at, _TOP_KEYS, "a campaign")
-    top = _table(d.get("campaign", {}), at["campaign"], _CAMPAIGN_KEYS)
+    d = table(d, at, _TOP_KEYS, "a campaign")
+    top = table(d.get("campaign", {}), at["campaign"], _CAMPAIGN_KEYS)
     if "seed" not in top:
         raise at["campaign"]["seed"].error(" is missing; a campaign needs a seed (an integer "
                                            ">= 0) that every random draw derives from")
-    seed = _integer(top["seed"], at["campaign"]["seed"], 0, 2**63 - 1)
-    realizations = _integer(top.get("realizations", 1), at["campaign"]["realizations"], 1,
+    seed = integer(top["seed"], at["campaign"]["seed"], 0, 2**63 - 1)
+    realizations = integer(top.get("realizations", 1), at["campaign"]["realizations"], 1,
                             MAX_REALIZATIONS)
     name = top.get("name", default_name or os.path.splitext(os.path.basename(str(where)))[0])
     name = _name(name, at["campaign"]["name"])
@@ -329,8 +325,8 @@ def campaign_from_dict(d, where="campaign", *, base_dir=None, text="", default_n
     fits = tuple(_fit(f, at["fits"][i]) for i, f in
                  enumerate(_array_of_tables(d.get("fits", []), at["fits"], "fits")))
     _unique([f.name for f in fits], [f"fits[{i}]" for i in range(len(fits))], at, "fit")
-    out = _table(d.get("output", {}), at["output"], _OUTPUT_KEYS)
-    chunk_bins = _integer(out.get("chunk_bins", DEFAULT_CHUNK_BINS), at["output"]["chunk_bins"],
+    out = table(d.get("output", {}), at["output"], _OUTPUT_KEYS)
+    chunk_bins = integer(out.get("chunk_bins", DEFAULT_CHUNK_BINS), at["output"]["chunk_bins"],
                           1, MAX_CHUNK_BINS)
     export = _export(out.get("export", []), at["output"]["export"], instrument)
     return Campaign(name=name, seed=seed, realizations=realizations, instrument=instrument,
@@ -338,44 +334,7 @@ def campaign_from_dict(d, where="campaign", *, base_dir=None, text="", default_n
                     source=str(where), text=text)
 
 
-# -- places and plain values --------------------------------------------------------------------
-
-class _At:
-    """A place in a campaign file: the file and a dotted key (``sample[0].alpha``)."""
-
-    def __init__(self, file, key=""):
-        self.file, self.key = file, key
-
-    def __getitem__(self, name):
-        if isinstance(name, int):
-            return _At(self.file, f"{self.key}[{name}]")
-        return _At(self.file, f"{self.key}.{name}" if self.key else str(name))
-
-    def error(self, text):
-        """A CampaignError "FILE: KEY<text>" (text starts with '=' or a space)."""
-        return CampaignError(f"{self.file}: {self.key}{text}")
-
-    def __str__(self):
-        return f"{self.file}: {self.key}" if self.key else self.file
-
-
-def _is_number(v):
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-def _table(d, at, allowed, what=None):
-    if not isinstance(d, dict):
-        if not at.key:
-            raise CampaignError(f"{at.file}: must be a TOML table")
-        raise at.error(f"={d!r} must be a table ([{at.key}])")
-    for key in d:
-        if key not in allowed:
-            near = difflib.get_close_matches(str(key), allowed, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            place = f"[{at.key}]" if at.key else what
-            raise at[key].error(f" is not a known key{hint}; {place} takes {', '.join(allowed)}")
-    return d
-
+# -- plain values --------------------------------------------------------------------------------
 
 def _array_of_tables(v, at, name):
     if isinstance(v, dict) or not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
@@ -383,28 +342,11 @@ def _array_of_tables(v, at, name):
     return v
 
 
-def _integer(v, at, low, high):
-    if isinstance(v, bool) or not isinstance(v, numbers.Integral):
-        raise at.error(f"={v!r} is not an integer; allowed integers in [{low}, {high}]")
-    if not low <= v <= high:
-        raise at.error(f"={v!r} is out of range; allowed integers in [{low}, {high}]")
-    return int(v)
-
-
 def _name(v, at):
     if not isinstance(v, str) or not _NAME.match(v):
         raise at.error(f"={v!r} is not a name; use letters, digits and - _ . (starting with a "
                        f"letter or digit)")
     return v
-
-
-def _file(v, at, base):
-    if not isinstance(v, str) or not v:
-        raise at.error(f"={v!r} is not a file name")
-    path = v if os.path.isabs(v) else os.path.join(base, v)
-    if not os.path.isfile(path):
-        raise at.error(f"={v!r}: the file {path} does not exist")
-    return path
 
 
 def _unique(names, sources, at, what):
@@ -426,7 +368,7 @@ def _instrument(d, at, base):
     d = dict(d)
     spec = {}
     if "file" in d:
-        path = _file(d.pop("file"), at["file"], base)
+        path = os.fspath(file(d.pop("file"), at["file"], base))
         try:
             spec = load_instrument(path).as_dict()
         except (InputError, ParameterError) as e:
@@ -456,7 +398,7 @@ def _explicit(v, at, base):
         m = dict(m)
         name = _name(m.pop("name"), m_at["name"]) if "name" in m else None
         if "file" in m:
-            path = _file(m.pop("file"), m_at["file"], base)
+            path = os.fspath(file(m.pop("file"), m_at["file"], base))
             try:
                 m = {**read_material(path), **m}
             except (InputError, ParameterError) as e:
@@ -480,7 +422,7 @@ def _sampled(group, at, seed, g):
     if count is None:
         raise at["count"].error(" is missing; a [[sample]] group needs count, the number of "
                                 "materials to draw")
-    count = _integer(count, at["count"], 1, MAX_MATERIALS)
+    count = integer(count, at["count"], 1, MAX_MATERIALS)
     prefix = _name(group.pop("name"), at["name"]) if "name" in group else None
     model = group.get("model")
     if not isinstance(model, str):
@@ -493,10 +435,8 @@ def _sampled(group, at, seed, g):
     known = {p.name: p for p in cls.PARAMS}
     for key in group:
         if key != "model" and key not in known:
-            near = difflib.get_close_matches(str(key), known, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise at[key].error(f" is not a parameter of {cls.name}{hint}; its parameters are "
-                                f"{', '.join(known)}")
+            raise at[key].error(f" is not a parameter of {cls.name}{did_you_mean(key, known)}; "
+                                f"its parameters are {', '.join(known)}")
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0, g)))
     drawn = {}
     for p in cls.PARAMS:                      # the model's order: the draws are reproducible
@@ -520,8 +460,8 @@ def _bounds(v, at, p):
     import numpy as np
     colour = p.kind == "color"
     ok = isinstance(v, list) and len(v) == 2 and (
-        all(_is_number(x) for x in v) or (colour and all(
-            isinstance(x, list) and x and all(_is_number(y) for y in x) for x in v)))
+        all(is_number(x) for x in v) or (colour and all(
+            isinstance(x, list) and x and all(is_number(y) for y in x) for x in v)))
     if not ok:
         shape = "[lo, hi] (two numbers" + (", or two lists of one number per channel" if colour
                                             else "") + ")"
@@ -573,7 +513,7 @@ def _draw(v, p, at, rng, count):
 
 def _fit(d, at):
     from ..brdf import model_class
-    _table(d, at, _FIT_KEYS)
+    table(d, at, _FIT_KEYS)
     if "model" not in d:
         raise at["model"].error(" is missing; a [[fits]] table names the model to fit")
     model = d["model"]
@@ -609,9 +549,9 @@ def _fit(d, at):
                                      f"{', '.join(metrics)}")
         options["metric"] = d["metric"]
     if "starts" in d:
-        options["starts"] = _integer(d["starts"], at["starts"], 1, 1000)
+        options["starts"] = integer(d["starts"], at["starts"], 1, 1000)
     if "samples" in d:
-        options["samples"] = _integer(d["samples"], at["samples"], 1, 1 << 40)
+        options["samples"] = integer(d["samples"], at["samples"], 1, 1 << 40)
     return FitSpec(name, cls.name, options)
 
 

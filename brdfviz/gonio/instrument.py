@@ -42,11 +42,10 @@ Examples
 >>> Instrument(noise=-1)
 Traceback (most recent call last):
 ...
-brdfviz.errors.ParameterError: instrument: noise=-1 is out of range; allowed [0, 10]
+brdfviz.errors.ParameterError: instrument: noise=-1 is out of range [0, 10]
 """
 
 import dataclasses
-import difflib
 import math
 import numbers
 import os
@@ -54,6 +53,7 @@ import os
 import numpy as np
 
 from ..errors import InputError, ParameterError
+from ..tomlcheck import Place, choice, integer, number, table
 from .table import MERL_DIMS
 
 PATTERNS = ("merl", "regular", "anisotropic", "directions")
@@ -132,54 +132,36 @@ _RULES = {
 }
 
 
-def _range(low, high):
-    return f"[{low:g}, {'inf)' if high is None else f'{high:g}]'}"
-
-
 def _check(key, v, where):
+    """The value ``v`` of the setting ``key`` checked by its rule, or a ParameterError naming
+    ``where`` and the key."""
     kind, low, high = _RULES[key]
-
-    def bad(text):
-        return ParameterError(f"{where}: {key}={v!r} {text}")
+    at = Place(where)[key]
     if kind == "choice":
-        if not isinstance(v, str) or v.lower() not in low:
-            near = difflib.get_close_matches(str(v).lower(), low, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise bad(f"is not one of {' | '.join(low)}{hint}")
-        return v.lower()
+        return choice(v, at, low)
     if kind == "path":
         if v is None:
             return None
         if not isinstance(v, (str, os.PathLike)) or not os.fspath(v):
-            raise bad("is not a file name")
+            raise at.error(f"={v!r} is not a file name")
         return os.fspath(v)
     if kind == "dims":
         if isinstance(v, np.ndarray):
             v = v.tolist()
         if not (isinstance(v, (list, tuple)) and len(v) == 3
                 and all(isinstance(x, numbers.Integral) and not isinstance(x, bool) for x in v)):
-            raise bad("is not three integers nθh, nθd, nφd (e.g. [90, 90, 180])")
+            raise at.error(f"={v!r} is not three integers nθh, nθd, nφd (e.g. [90, 90, 180])")
         if not all(low <= x <= high for x in v):
-            raise bad(f"is out of range; each of nθh, nθd, nφd is in [{low}, {high}]")
+            raise at.error(f"={v!r} is out of range; each of nθh, nθd, nφd is in "
+                           f"[{low}, {high}]")
         return tuple(int(x) for x in v)
     if kind == "integer":
-        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
-            raise bad(f"is not an integer; allowed [{low}, {high}]")
-        if not low <= v <= high:
-            raise bad(f"is out of range; allowed [{low}, {high}]")
-        return int(v)
+        return integer(v, at, low, high)
     if kind == "optional" and v is None:
         return None
-    if isinstance(v, bool) or not isinstance(v, numbers.Real):
-        raise bad(f"is not a number; allowed {_range(low, high)}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise bad(f"is not finite; allowed {_range(low, high)}")
-    if x < low or (high is not None and x > high):
-        raise bad(f"is out of range; allowed {_range(low, high)}")
-    if key == "saturation" and x <= 0:
-        raise bad("is out of range; allowed (0, inf) 1/sr")
-    return x
+    if key == "saturation":
+        return number(v, at, low, high, open_low=True, unit="1/sr")
+    return number(v, at, low, high)
 
 
 def instrument_from_dict(d, where="instrument", *, base_dir=None):
@@ -188,13 +170,7 @@ def instrument_from_dict(d, where="instrument", *, base_dir=None):
     taken relative to ``base_dir``."""
     if not isinstance(d, dict):
         raise InputError(f"{where}: an instrument is a table of settings, got {d!r}")
-    known = list(_RULES)
-    for key in d:
-        if key not in _RULES:
-            near = difflib.get_close_matches(str(key), known, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise InputError(f"{where}: {key} is not a known key{hint}; an instrument takes "
-                             f"{', '.join(known)}")
+    table(d, Place(where, error=InputError), list(_RULES), what="an instrument")
     values = {k: _check(k, v, where) for k, v in d.items()}
     if values.get("directions") and base_dir is not None and not os.path.isabs(values["directions"]):
         values["directions"] = os.path.join(base_dir, values["directions"])

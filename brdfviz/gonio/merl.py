@@ -32,6 +32,7 @@ import struct
 import numpy as np
 
 from ..errors import InputError
+from ..io import reading
 from .table import MERL_DIMS, Table
 
 #: stored number × scale = f_r, per channel (red, green, blue)
@@ -166,7 +167,7 @@ def read_merl(path):
     """
     path = os.fspath(path)
     what = f"MERL file {path}"
-    try:
+    with reading(what, ".binary"):
         size = os.path.getsize(path)
         with open(path, "rb") as fh:
             header = fh.read(HEADER_BYTES)
@@ -182,12 +183,6 @@ def read_merl(path):
                 raise InputError(f"{what} is {kind}: {size} bytes; a MERL file has exactly "
                                  f"{MERL_BYTES} (12-byte header + 3 x 1458000 float64)")
             data = np.fromfile(fh, dtype="<f8", count=3 * MERL_BINS)
-    except FileNotFoundError:
-        raise InputError(f"{what} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} is a directory; give a .binary file") from None
-    except OSError as e:
-        raise InputError(f"{what} cannot be read: {e.strerror or e}") from None
     if len(data) != 3 * MERL_BINS:
         raise InputError(f"{what} is truncated while reading; a MERL file has {MERL_BYTES} bytes")
     stored = data.astype(np.float64).reshape(3, MERL_BINS).T
