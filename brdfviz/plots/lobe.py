@@ -611,7 +611,8 @@ class LobeWindow:
             self._apply[name] = log10
             col, row = i % columns, i // columns
             x0 = 0.05 + col * (width + 0.02)
-            y = 1 - (row + 0.62) / rows          # the strip's own normalized coordinates
+            y = 1 - (row + 0.4) / rows           # the strip's own normalized coordinates; the
+            #                                      title hangs below the bar
             widget = self.plotter.add_slider_widget(
                 lambda v, n=name: self._changed(n, v), [lo, hi], value=value, title=title,
                 pointa=(x0, y), pointb=(x0 + width - 0.04, y), style="modern",
