@@ -82,9 +82,11 @@ def stage_ms(rs, frames):
     """Median ms of each stage of one frame of ``rs`` (a RasterScene already rendered once,
     so numba's compilation is out): vertex transform and clipping, scan conversion (setup
     and z-buffer), per pixel: fragments (collecting the covered pixels, interpolation,
-    frames), BRDF (f_cos of the first light), writes (a zeroed image and the scatter); per
-    vertex / per face: the points' shading and the image pass. The stages are those of
+    frames), BRDF (f_cos of the first light), writes (a zeroed image and the scatter, or
+    on several threads one pass writing every pixel); per vertex / per face: the points'
+    shading and the image pass. The stages are those of
     ``RasterScene._render``, called one by one."""
+    import numba
     from brdfviz.raster import kernels as k, shade, transform
     cam, plan = rs.camera, rs.plans[0]
 
@@ -96,14 +98,18 @@ def stage_ms(rs, frames):
                                                      buffers=rs._buffers, alloc=rs._scratch))}
     ibuf = rs._buffers[1]
     out["fragments"] = med(lambda: rs._phong_fragments(tris, ibuf, False))
-    pixels, _, _, _, wo, wi = rs._phong_fragments(tris, ibuf, False)
+    pixels, _, _, _, wo, wi, start = rs._phong_fragments(tris, ibuf, False)
     fc = np.empty((len(wo), plan.channels))
     out["brdf"] = med(lambda: shade.f_cos_into(plan, wi[0], wo, fc))
     e, base = rs.light_info[0][1][None, :], np.zeros(plan.channels)
 
-    def write():
-        image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
-        k.add_scatter_kernel(image, pixels, fc, e, base)
+    def write():                          # as RasterScene._render (one pass on 2+ threads)
+        if numba.get_num_threads() > 1:
+            image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
+            k.first_light_image_kernel(ibuf, start, fc, e, base, image)
+        else:
+            image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
+            k.add_scatter_kernel(image, pixels, fc, e, base)
     out["writes"] = med(write)
     image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
     for strategy in ("gouraud", "flat"):

@@ -231,3 +231,35 @@ def test_texture_is_a_spatially_varying_kd():
     # what a texture cannot do
     with pytest.raises(ParameterError, match="texture coordinates"):
         rasterize(textured, meshes=[(icosphere(1), textured.materials["m"])], texture=const)
+
+
+@pytest.mark.parametrize("spec, expected", [
+    ({"model": "lambert"}, True), ({"model": "phong"}, True), ({"model": "oren-nayar"}, True),
+    ({"model": "blinn-phong-normalized"}, True),
+    ({"model": "cook-torrance", "alpha": 0.2}, True),
+    ({"model": "cook-torrance", "alpha_x": 0.1, "alpha_y": 0.3}, False),
+    ({"model": "ward", "alpha_x": 0.2, "alpha_y": 0.2}, True),
+    ({"model": "ward", "alpha_x": 0.3}, False),      # α_y defaults to α = 0.1
+    ({"model": "sum", "components": [{"model": "lambert", "reflectance": 0.2},
+                                     {"model": "ward", "alpha_x": 0.1, "alpha_y": 0.3}]}, False),
+])
+def test_isotropy_picks_the_tangent_frame(spec, expected):
+    # isotropic models may take any tangent frame (the cheap one, up = 0); an anisotropic one
+    # keeps camera-up x n so the rasterizer agrees with the analytic sphere
+    from brdfviz import brdf_from_dict, load_scene
+    from brdfviz.raster.shade import frame_up
+    from brdfviz.scene import default_scene_path
+    from brdfviz.shading import ShadingPlan
+    brdf = brdf_from_dict(spec)
+    assert brdf.isotropic is expected
+    # numerically: a rotation of both directions about the normal changes f exactly when not
+    rng = np.random.default_rng(3)
+    wi, wo = (np.abs(rng.normal(size=(200, 3))) for _ in range(2))
+    wi, wo = (w / np.linalg.norm(w, axis=1, keepdims=True) for w in (wi, wo))
+    c, s = np.cos(0.7), np.sin(0.7)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    changed = not np.allclose(brdf.f(wi, wo), brdf.f(wi @ rot.T, wo @ rot.T), rtol=1e-9)
+    assert changed is not expected
+    camera = load_scene(default_scene_path()).camera
+    up = frame_up([ShadingPlan(brdf, ())], camera)
+    assert (np.linalg.norm(up) > 0) is not expected

@@ -61,6 +61,10 @@ class BRDF(Parametrized):
 
     name = "brdf"
     COSINE_FORM = False
+    #: True when f_r is unchanged by rotating both directions about the normal, so that any
+    #: tangent frame gives the same value (the rasterizer then builds a cheaper one); False
+    #: when unknown. A model whose isotropy depends on its parameters makes this a property.
+    isotropic = False
 
     # -- evaluation -------------------------------------------------------------------------
     def f(self, wi, wo, *, backend="numba"):

@@ -27,6 +27,7 @@ class Lambert(BRDF):
     """
 
     name = "lambert"
+    isotropic = True
     PARAMS = (Param("reflectance", 0.5, "1", 0, 1, "color", doc="diffuse albedo ρ_d"),)
 
     def _f_numpy(self, wi, wo):

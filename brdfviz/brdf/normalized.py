@@ -67,6 +67,7 @@ class PhongNormalized(BRDF):
     """
 
     name = "phong-normalized"
+    isotropic = True
     PARAMS = (_RHO_D, _RHO_S, _N)
     _validate = check_energy
 
@@ -115,6 +116,7 @@ class BlinnPhongNormalized(BRDF):
     """
 
     name = "blinn-phong-normalized"
+    isotropic = True
     PARAMS = (_RHO_D, _RHO_S, _N,
               Param("normalization", "exact", "-", kind="choice",
                     choices=("exact", "approximate"), doc="exact at normal incidence, or (n+8)/8π"))

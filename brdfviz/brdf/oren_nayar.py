@@ -38,6 +38,7 @@ class OrenNayar(BRDF):
     """
 
     name = "oren-nayar"
+    isotropic = True
     PARAMS = (Param("reflectance", 0.5, "1", 0, 1, "color", doc="facet albedo ρ"),
               Param("sigma", 20.0, "degrees", 0, 90, doc="facet slope standard deviation σ"))
 

@@ -58,6 +58,7 @@ class Phong(BRDF):
     """
 
     name = "phong"
+    isotropic = True
     COSINE_FORM = True
     PARAMS = (_KD, _KS, _KA, Param("p", 20.0, "1", 0, 1e6, doc="Phong exponent p"))
 
@@ -97,6 +98,7 @@ class BlinnPhong(BRDF):
     """
 
     name = "blinn-phong"
+    isotropic = True
     COSINE_FORM = True
     PARAMS = (_KD, _KS, _KA, Param("s", 40.0, "1", 0, 1e6, doc="Blinn exponent s"))
 

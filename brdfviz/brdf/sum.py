@@ -36,6 +36,11 @@ class Sum(BRDF):
     """
 
     name = "sum"
+
+    @property
+    def isotropic(self):
+        """Every component is."""
+        return all(c.isotropic for c in self.params["components"])
     PARAMS = (Param("components", (), "-", kind="list", doc="models to add"),)
 
     def __init__(self, components=()):

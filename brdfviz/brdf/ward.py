@@ -47,6 +47,12 @@ class Ward(BRDF):
     _validate = check_energy
 
     @property
+    def isotropic(self):
+        """α_x = α_y: the lobe is the same in every azimuth."""
+        ax, ay = self.alphas
+        return ax == ay
+
+    @property
     def alphas(self):
         """(α_x, α_y) after defaulting each to ``alpha``."""
         p = self._params

@@ -116,6 +116,9 @@ class RasterScene:
                 self.texture_plans[m] = textured_plans(brdf, scene.lights, scene.ambient,
                                                        scene.channels)
         self.textured = any(p is not None for p in self.texture_plans)
+        from .shade import frame_up
+        self.frame_up = frame_up(self.plans + [p for pair in self.texture_plans if pair
+                                               for p in pair], self.camera)
 
     def _scratch(self, name, shape, dtype=np.float64):
         """An uninitialized array of ``shape``, kept from frame to frame (a fresh one each
@@ -193,11 +196,11 @@ class RasterScene:
     def _phong_fragments(self, tris, ibuf, need_points):
         """Collect the covered pixels and run the fragment kernel on them: (pixels, triangles,
         points, unit normals, wo in the tangent frames, the constant lights' wi in them
-        (K, F, 3)); points and normals only if ``need_points``. The arrays are kept from frame
-        to frame (:meth:`_scratch`)."""
+        (K, F, 3), the rows' first fragments (H + 1,)); points and normals only if
+        ``need_points``. The arrays are kept from frame to frame (:meth:`_scratch`)."""
         from .kernels import covered_per_row, fragment_kernel
         cam = self.camera
-        right, up, forward = cam.basis
+        forward, up = cam.basis[2], self.frame_up
         dirs = np.array([info[0] for info in self.light_info if info is not None],
                         dtype=np.float64).reshape(-1, 3)
         start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
@@ -212,7 +215,7 @@ class RasterScene:
                         tris["bary"], tris["face_extra"], self.faces, self.vertices,
                         self.normals, cam.eye, -forward, up, cam.type == "perspective", dirs,
                         pixels, tri, p, nn, wo, wi)
-        return pixels, tri, p, nn, wo, wi
+        return pixels, tri, p, nn, wo, wi, start
 
     def render(self, shading="phong", *, timings=None):
         """The image, (H, W, C) float32 linear radiance (0 where no triangle is drawn).
@@ -234,6 +237,7 @@ class RasterScene:
             numba.set_num_threads(threads)
 
     def _render(self, shading, timings):
+        import numba
         from .kernels import covered_pixels, interpolate_kernel, resolve, scatter_kernel
         from .shade import shade_fragments, shade_into, shade_local
         from .transform import face_of
@@ -241,6 +245,11 @@ class RasterScene:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
         t0 = time.perf_counter()
         cam, c = self.camera, self.scene.channels
+        # per pixel, several threads: the first light's pass writes every pixel (shade_into's
+        # rows); on one thread scattering into a zeroed image is faster (untouched pages of
+        # numpy.zeros cost nothing)
+        one_pass = (self.triangles and shading == "phong" and not self.textured
+                    and len(self.meshes) == 1 and numba.get_num_threads() > 1)
         t1 = t0
         if self.triangles and shading != "phong" and not self.textured:
             # one pass over the triangle buffer writes every pixel
@@ -254,6 +263,8 @@ class RasterScene:
                                      tris["bary"], tris["face_extra"], self.faces, colour, out)
             else:
                 flat_image_kernel(ibuf, tris["n_plain"], tris["face_extra"], colour, out)
+        elif one_pass:
+            out = np.empty((cam.height * cam.width, c), dtype=np.float32)
         else:
             out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
         if self.triangles and (shading == "phong" or self.textured):
@@ -261,8 +272,9 @@ class RasterScene:
             t1 = time.perf_counter()
             if shading == "phong":
                 need_points = self.textured or None in self.light_info
-                pixels, tri, p, nn, wo, wi = self._phong_fragments(tris, ibuf, need_points)
-                up = cam.basis[1]
+                pixels, tri, p, nn, wo, wi, start = self._phong_fragments(tris, ibuf,
+                                                                          need_points)
+                up = self.frame_up
             else:
                 pixels, tri = covered_pixels(ibuf, alloc=self._scratch)
             face = bary = None
@@ -279,7 +291,8 @@ class RasterScene:
                     shade_into(out, pixels[sel], self.plans[m], self.light_info,
                                wi if one else [w[sel] for w in wi], p[sel] if len(p) else p,
                                nn[sel] if len(nn) else nn, wo[sel], up,
-                               fc=self._scratch("fc", (len(pixels), c)) if one else None)
+                               fc=self._scratch("fc", (len(pixels), c)) if one else None,
+                               rows=(ibuf, start) if one_pass else None)
                     continue
 
                 def radiance(plan):

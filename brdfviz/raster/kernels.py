@@ -492,8 +492,28 @@ def classify_kernel(code, sxy, faces, clip_mask, sx, sy, depth, q, status):
 @jit(inline="always")
 def _frame(nx, ny, nz, up):
     """(s, t) of ShadingPlan.shade's tangent frame for the tangent up x n: that tangent
-    projected on the tangent plane and normalized, t = n x s; where it vanishes, the frame of
-    Duff et al. (2017), Listing 3 (brdfviz.geometry.frame)."""
+    projected on the tangent plane and normalized, t = n x s; where it vanishes, and for
+    ``up`` = (0, 0, 0) (no preferred tangent: an isotropic material, whose f_cos does not
+    depend on the frame's rotation about n), the frame of Duff et al. (2017), Listing 3
+    (brdfviz.geometry.frame), which needs no square root."""
+    if not (up[0] == 0.0 and up[1] == 0.0 and up[2] == 0.0):
+        return _tangent_frame(nx, ny, nz, up)
+    return _duff_frame(nx, ny, nz)
+
+
+@jit(inline="always")
+def _duff_frame(nx, ny, nz):
+    """(s, t) of the unit normal n: Duff et al. (2017), "Building an Orthonormal Basis,
+    Revisited", JCGT 6(1), Listing 3."""
+    sign = 1.0 if nz >= 0.0 else -1.0
+    a = -1.0 / (sign + nz)
+    b = nx * ny * a
+    return 1.0 + sign * nx * nx * a, sign * b, -sign * nx, b, sign + ny * ny * a, -ny
+
+
+@jit(inline="always")
+def _tangent_frame(nx, ny, nz, up):
+    """(s, t) for the tangent up x n (:func:`_frame`)."""
     gx, gy, gz = up[1] * nz - up[2] * ny, up[2] * nx - up[0] * nz, up[0] * ny - up[1] * nx
     tl2 = gx * gx + gy * gy + gz * gz
     d = gx * nx + gy * ny + gz * nz
@@ -503,10 +523,7 @@ def _frame(nx, ny, nz, up):
         inv = 1.0 / math.sqrt(g2)
         sx, sy, sz = gx * inv, gy * inv, gz * inv
         return sx, sy, sz, ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-    sign = 1.0 if nz >= 0.0 else -1.0
-    a = -1.0 / (sign + nz)
-    b = nx * ny * a
-    return 1.0 + sign * nx * nx * a, sign * b, -sign * nx, b, sign + ny * ny * a, -ny
+    return _duff_frame(nx, ny, nz)
 
 
 @jit(inline="always")
@@ -635,6 +652,28 @@ def add_scatter_kernel(image, pixels, fc, e, base):
         for c in range(fc.shape[1]):
             v = fc[f, c] * e[r, c]
             image[p, c] = (base[c] + v) if first else (image[p, c] + v)
+
+
+@jit(parallel=True)
+def first_light_image_kernel(ibuf, row_start, fc, e, base, image):
+    """The whole image (H W, C) float32 in one pass over the triangle buffer ``ibuf``
+    (H, W): base + fc[f] e[f] at the f-th covered pixel in row-major order (``row_start`` as
+    :func:`fragment_kernel`; the same sum as :func:`add_scatter_kernel`'s first light), 0
+    where no triangle is drawn. Rows in parallel."""
+    width = ibuf.shape[1]
+    step = 0 if e.shape[0] == 1 else 1
+    for i in prange(ibuf.shape[0]):
+        f = row_start[i]
+        for j in range(width):
+            p = i * width + j
+            if ibuf[i, j] >= 0:
+                r = f * step
+                for c in range(fc.shape[1]):
+                    image[p, c] = base[c] + fc[f, c] * e[r, c]
+                f += 1
+            else:
+                for c in range(fc.shape[1]):
+                    image[p, c] = 0.0
 
 
 @jit(parallel=True)

@@ -21,7 +21,9 @@ vertices or face centroids the scan conversion may draw (:func:`shade_points`), 
 pass over the triangle buffer that interpolates or copies the colours
 (:func:`brdfviz.raster.kernels.gouraud_image_kernel`, ``flat_image_kernel``). The view
 direction wo is toward the eye (perspective) or -forward (orthographic). Anisotropic materials get the tangent camera-up x n, as
-:mod:`brdfviz.sphere` does, so a tessellated sphere and the analytic one share their frame.
+:mod:`brdfviz.sphere` does, so a tessellated sphere and the analytic one share their frame;
+isotropic ones (:func:`isotropic`), whose radiance does not depend on the frame, get the
+cheaper frame of Duff et al. (2017) (:func:`frame_up`).
 
 References
 ----------
@@ -30,6 +32,8 @@ Graphics Presentations. CACM 13(9), 527-536.
 Gouraud, H. (1971). Continuous Shading of Curved Surfaces. IEEE Trans. Computers C-20(6),
 623-629.
 Phong, B. T. (1975). Illumination for Computer Generated Pictures. CACM 18(6), 311-317.
+Duff, T., Burgess, J., Christensen, P., Hery, C., Kensler, A., Liani, M. & Villemin, R.
+(2017). Building an Orthonormal Basis, Revisited. JCGT 6(1), 1-8.
 """
 
 import numpy as np
@@ -38,7 +42,7 @@ from ..errors import ParameterError
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
            "shade_local", "shade_into", "shade_points", "f_cos_into", "constant_lights",
-           "view_directions"]
+           "view_directions", "frame_up"]
 
 STRATEGIES = ("flat", "gouraud", "phong")
 
@@ -141,6 +145,16 @@ def shade_local(plan, points, normals, wo_local, up):
     return out
 
 
+def frame_up(plans, camera):
+    """The ``up`` the fragment kernels build tangent frames from: the camera's up (tangent
+    up x n, as :mod:`brdfviz.sphere`) when a material of ``plans`` may be anisotropic
+    (``BRDF.isotropic`` False: tabulated tables too, whose bins could flip with a rounding),
+    else (0, 0, 0): the cheaper frame of Duff et al. (2017) (:func:`brdfviz.raster.kernels._frame`)."""
+    if all(p.brdf.isotropic for p in plans if p is not None):
+        return np.zeros(3)
+    return np.asarray(camera.basis[1], dtype=np.float64)
+
+
 def constant_lights(plan):
     """Per light of ``plan``: (wi (3,), E (C,)) when it brings the same light to every point
     (its ``illuminate`` returns broadcast arrays: a directional light), else None. The
@@ -206,15 +220,20 @@ def shade_points(plan, lights, camera, vertices, normals, faces=None):
 
 
 def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local, up, *,
-               fc=None):
+               fc=None, rows=None):
     """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
     into the float32 image rows ``pixels`` (the one light loop of the fused paths).
     ``lights`` is :func:`constant_lights` of the plan, ``wi_const`` (K, F, 3)
     the local directions of its constant lights from the fragment kernel; ``points`` and
     ``normals`` are needed only for the other lights. ``fc``, an (F, C) float64 array, is
     reused for the BRDF values (:func:`f_cos_into`). ``image`` may also be (F, C) float64
-    with ``pixels`` = arange(F)."""
-    from .kernels import add_scatter_kernel, scatter_kernel, to_local_kernel
+    with ``pixels`` = arange(F). ``rows`` = (ibuf, row_start), when ``pixels`` are all the
+    covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
+    has the first light write the whole (uninitialized) image, 0 where nothing is drawn
+    (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
+    zeroed one."""
+    from .kernels import (add_scatter_kernel, first_light_image_kernel, scatter_kernel,
+                          to_local_kernel)
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
@@ -232,8 +251,14 @@ def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local,
             w, e = wi_const[k], info[1][None, :]
             k += 1
         fc = f_cos_into(plan, w, wo_local, fc)
-        add_scatter_kernel(image, pixels, fc, e, base if first else base[:0])
+        if first and rows is not None:
+            first_light_image_kernel(rows[0], rows[1], fc, e, base, image)
+        else:
+            add_scatter_kernel(image, pixels, fc, e, base if first else base[:0])
         first = False
-    if first:
+    if first and rows is not None:
+        first_light_image_kernel(rows[0], rows[1], np.zeros((len(pixels), plan.channels)),
+                                 np.zeros((1, plan.channels)), base, image)
+    elif first:
         scatter_kernel(image, pixels, np.ascontiguousarray(np.broadcast_to(
             base, (len(pixels), plan.channels))))
