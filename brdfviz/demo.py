@@ -304,18 +304,11 @@ def run_demo(outdir):
     Returns the list of paths written. Each file is written atomically.
     """
     import json
-    from .errors import InputError
-    from .io import format_model_table, jsonable, model_catalog, write_text_atomic
+    from .io import (format_model_table, jsonable, model_catalog, output_directory,
+                     write_text_atomic)
     from .plots.albedo import plot_albedo, save_figure
 
-    outdir = os.fspath(outdir)
-    try:
-        os.makedirs(outdir, exist_ok=True)
-    except FileExistsError:
-        raise InputError(f"cannot write into {outdir}: it exists and is not a directory") from None
-    except OSError as e:
-        raise InputError(f"cannot create the output directory {outdir}: "
-                         f"{e.strerror or e}") from None
+    outdir = output_directory(outdir, "demo directory")
     written = []
 
     def put(name, text):

@@ -82,6 +82,22 @@ def read_toml(path, what):
                              f"{' '.join(str(e).split())}") from None
 
 
+def output_directory(path, what="--out"):
+    """Create the directory ``path`` if needed and check that it can be written; its path as
+    a str. A file in the way, a directory that cannot be made or written is one
+    :class:`InputError` line naming ``what``."""
+    path = os.fspath(path)
+    try:
+        os.makedirs(path, exist_ok=True)
+    except FileExistsError:
+        raise InputError(f"{what} {path}: it exists and is not a directory") from None
+    except OSError as e:
+        raise InputError(f"{what} {path}: cannot create the directory: {_reason(e)}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {path}: the directory is not writable")
+    return path
+
+
 def _umask():
     mask = os.umask(0)
     os.umask(mask)

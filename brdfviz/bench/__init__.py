@@ -189,14 +189,15 @@ def run_bench(outdir, quick=False, only=None, progress=None, settings=None):
     >>> [(r["setting"], r["identical"]) for r in rep["studies"]["plan"]["panels"][0]["rows"]]
     [('plan (model only what the scene needs)', True), ('every term', True)]
     """
-    from .report import prepare_outdir, write_report
+    from ..io import output_directory
+    from .report import write_report
     from .timing import machine
     names = select_studies(only)
     settings = settings or {}
     unknown = set(settings) - set(STUDIES)
     if unknown:
         raise ParameterError(f"settings for unknown studies: {', '.join(sorted(unknown))}")
-    outdir = prepare_outdir(outdir)
+    outdir = output_directory(outdir)
     configs = {n: study_settings(n, quick, settings.get(n)) for n in names}
     counts = {n: _module(n).steps(configs[n]) for n in names}
     total = sum(counts.values())

@@ -19,28 +19,12 @@ Examples
 import math
 import os
 
-from ..errors import InputError
 
-__all__ = ["write_report", "markdown", "plot_study", "prepare_outdir", "time_unit",
+__all__ = ["write_report", "markdown", "plot_study", "time_unit",
            "short_label", "default_summary"]
 
 POSITION_TEXT = {"on": "on the front", "near": "near the front", "off": "OFF the front"}
 _UNITS = (("s", 1.0), ("ms", 1e3), ("µs", 1e6), ("ns", 1e9))
-
-
-def prepare_outdir(outdir):
-    """Create ``outdir`` if needed and check that it can be written; its path as a str."""
-    outdir = os.fspath(outdir)
-    try:
-        os.makedirs(outdir, exist_ok=True)
-    except FileExistsError:
-        raise InputError(f"--out {outdir}: it exists and is not a directory") from None
-    except OSError as e:
-        raise InputError(f"--out {outdir}: cannot create the directory: "
-                         f"{e.strerror or e}") from None
-    if not os.access(outdir, os.W_OK | os.X_OK):
-        raise InputError(f"--out {outdir}: the directory is not writable")
-    return outdir
 
 
 def time_unit(times):
