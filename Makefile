@@ -17,7 +17,7 @@ TEST_PACKAGES := xvfb xauth
 .PHONY: demo test venv clean
 
 demo: $(VENV)/.installed
-	$(BIN)/brdfviz demo $(OUT)/
+	$(BIN)/brdfviz demo --out $(OUT)/
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest

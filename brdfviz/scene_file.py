@@ -72,7 +72,7 @@ diffuse lobe); a material with neither is an error. The image is UV-mapped: u ac
 image (repeating), v down it; a sphere (a UV sphere in the rasterizer) has u = azimuth / 2π
 about +y and v = polar angle / π from +y (:func:`brdfviz.textures.sphere_uv`), so the
 image's top row is the north pole. The analytic renderer (:func:`brdfviz.sphere.
-render_sphere`: ``brdfviz sphere`` and the reference of ``brdfviz raster --compare``)
+render_sphere`: ``brdfviz sphere`` and the reference of ``brdfviz raster --compare-out``)
 textures its spheres the same way, at the exact (u, v) of each hit point
 (:class:`brdfviz.textures.SphereTexturePlan`); the rasterizer interpolates (u, v)
 across the triangles, so the two converge with the tessellation.
@@ -571,7 +571,7 @@ def _ambient(d, at, colours):
 # -- a loaded scene, changed --------------------------------------------------------------------
 
 def scene_with(scene, *, size=None, exposure=None, material=None, name="--material/-p"):
-    """``scene`` with the image size, the exposure and/or the material of every sphere changed.
+    """``scene`` with the image size, the exposure and/or the material of every object changed.
 
     Parameters
     ----------
@@ -581,9 +581,9 @@ def scene_with(scene, *, size=None, exposure=None, material=None, name="--materi
     exposure : float, optional
         Stops, for the PNG encoding.
     material : BRDF, optional
-        An RGB model for every sphere, named ``name``. In a spectral scene its colours are
-        first turned into spectra as a scene file's would be (see the module doc): an
-        ``[r, g, b]`` reflectance becomes its Mallett-Yuksel spectrum, a grey one a constant.
+        An RGB model for every sphere and mesh, named ``name``. In a spectral scene its
+        colours are first turned into spectra as a scene file's would be (see the module doc):
+        an ``[r, g, b]`` reflectance becomes its Mallett-Yuksel spectrum, a grey one a constant.
 
     Returns
     -------
@@ -615,6 +615,8 @@ def scene_with(scene, *, size=None, exposure=None, material=None, name="--materi
             material = _spectral_material(material, scene, name)
         changes["spheres"] = tuple(dataclasses.replace(s, brdf=material, material=name)
                                    for s in scene.spheres)
+        changes["meshes"] = tuple({**m, "brdf": material, "material": name}
+                                  for m in scene.meshes)
     return dataclasses.replace(scene, **changes) if changes else scene
 
 

@@ -2,33 +2,37 @@
 
 import click
 
-from .options import NumberList, build_models, json_option, models_options, output_check
+from .options import (NumberList, build_materials, json_option, material_options, output_check,
+                      renamed)
 
 THETAS = NumberList(what="angles in degrees", example="0,30,60,80")
 
 
-PLOT_THETAS = tuple(range(90))          # degrees: the curve of --plot when --theta is not given
+PLOT_THETAS = tuple(range(90))          # degrees: the curve of --out when --theta-i is not given
 
 
 @click.command("albedo", short_help="Directional albedo ρ(θi) by quadrature or Monte Carlo.")
-@models_options
-@click.option("--theta", "theta", type=THETAS, default="0,30,60,80", show_default=True,
+@material_options(many=True)
+@click.option("--theta-i", "theta", type=THETAS, default="0,30,60,80", show_default=True,
               metavar="DEG,DEG,...", help="Incidence angles θi in degrees, each in [0, 90].")
 @click.option("--method", type=click.Choice(["quadrature", "mc"]), default="quadrature",
               show_default=True, help="Numerical quadrature, or Monte Carlo with a standard error.")
-@click.option("--samples", type=click.IntRange(min=1), metavar="N",
+@click.option("--mc-samples", "samples", type=click.IntRange(min=1), metavar="N",
               help="Monte Carlo samples per angle (--method mc; default: the library's).")
 @click.option("--order", type=click.IntRange(min=1), metavar="N",
               help="Quadrature order (--method quadrature; default: the library's).")
 @click.option("--seed", type=int, default=0, show_default=True, metavar="S",
               help="Random seed (--method mc).")
-@click.option("--plot", "plot", metavar="FILE.png",
-              help="Also draw ρ(θi) of every model (MODEL/--material, further --material "
-                   "files, --compare) with the white-furnace line ρ = 1; at θi = 0, 1, ..., "
-                   "89° unless --theta is given.")
+@click.option("--out", "plot", metavar="FILE.png",
+              help="Also draw ρ(θi) of every material (MODEL, each --material) with the "
+                   "white-furnace line ρ = 1; at θi = 0, 1, ..., 89° unless --theta-i is given.")
+@renamed("--theta", "--theta-i", "the incidence angles, as in lobe and fit")
+@renamed("--samples", "--mc-samples", "Monte Carlo samples per angle (--samples is the K x K "
+         "pixel samples of sphere and raster)")
+@renamed("--plot", "--out", "the picture of ρ(θi), --out FILE.png")
 @json_option
 @click.pass_context
-def command(ctx, model, params, materials, compares, theta, method, samples, order, seed,
+def command(ctx, model, params, materials, theta, method, samples, order, seed,
             plot, as_json):
     """Directional albedo ρ(θi) = ∫ f_r cos θo dωo per incidence angle and channel.
 
@@ -38,24 +42,25 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
     \b
     Examples:
       brdfviz albedo lambert -p reflectance=0.8
-      brdfviz albedo cook-torrance -p alpha=0.3 --theta 0,30,60,80,89
-      brdfviz albedo phong --theta 0,45,85 --method mc --samples 100000 --seed 1
+      brdfviz albedo cook-torrance -p alpha=0.3 --theta-i 0,30,60,80,89
+      brdfviz albedo phong --theta-i 0,45,85 --method mc --mc-samples 100000 --seed 1
       brdfviz albedo --material data/materials/gold.toml --json
-      brdfviz albedo phong --compare phong-normalized --compare "cook-torrance alpha=0.3" \\
-          --plot albedo.png
+      brdfviz albedo phong --material phong-normalized --material "cook-torrance alpha=0.3" \\
+          --out albedo.png
     """
     bad = [t for t in theta if not 0 <= t <= 90]
     if bad:
         raise click.BadParameter(f"{bad[0]:g} is not an incidence angle; give degrees in [0, 90]",
-                                 param_hint="'--theta'")
+                                 param_hint="'--theta-i'")
     if method == "quadrature" and samples is not None:
-        raise click.BadParameter("--samples applies to --method mc; use --order for quadrature",
-                                 param_hint="'--samples'")
+        raise click.BadParameter("--mc-samples applies to --method mc; use --order for "
+                                 "quadrature", param_hint="'--mc-samples'")
     if method == "mc" and order is not None:
-        raise click.BadParameter("--order applies to --method quadrature; use --samples for mc",
+        raise click.BadParameter("--order applies to --method quadrature; use --mc-samples for "
+                                 "mc",
                                  param_hint="'--order'")
-    output_check(plot, (".png",), "--plot")
-    models = build_models(model, params, materials, compares)
+    output_check(plot, (".png",), "--out")
+    models = build_materials(model, params, materials)
 
     import numpy as np
     from brdfviz.radiometry import albedo
@@ -77,10 +82,10 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
         from brdfviz_cli.output import echo_json
         rows = [_json(brdf, r, theta, seed, method) for (_, brdf), r in zip(models, results)]
         if len(rows) == 1:
-            echo_json({**rows[0], **({"plot": plot} if plot else {})})
+            echo_json({**rows[0], **({"out": plot} if plot else {})})
         else:
             echo_json({"models": [{"label": label, **row}
-                                  for (label, _), row in zip(models, rows)], "plot": plot})
+                                  for (label, _), row in zip(models, rows)], "out": plot})
         return
     for k, ((_, brdf), result) in enumerate(zip(models, results)):
         if k:

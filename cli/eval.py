@@ -4,50 +4,53 @@ import math
 
 import click
 
-from .options import NumberList, build_model, json_option, model_options
+from .options import NumberList, build_material, json_option, material_options, renamed
 
 ANGLES = NumberList(count=2, what="THETA,PHI", example="30,0 (degrees)")
 
 
 @click.command("eval", short_help="f_r of a model for one direction pair or an .npy of pairs.")
-@model_options
+@material_options(many=False)
 @click.option("--wi", type=ANGLES, metavar="THETA,PHI",
               help="Direction toward the light: polar angle from the normal and azimuth, degrees.")
 @click.option("--wo", type=ANGLES, metavar="THETA,PHI",
               help="Direction toward the viewer, degrees.")
-@click.option("--dirs", "dirs", metavar="IN.npy",
+@click.option("--directions", "dirs", metavar="PAIRS.npy",
               help="(N, 6) float array: wi x y z then wo x y z per row, local frame (n = +z); "
                    "normalized on reading.")
 @click.option("--out", "out", metavar="OUT.npy",
-              help="Where --dirs writes its (N, C) array of f_r [1/sr] (no cosine).")
+              help="Where --directions writes its (N, C) array of f_r [1/sr] (no cosine).")
+@renamed("--dirs", "--directions", "the (N, 6) .npy of direction pairs, as in brdfviz gonio")
 @json_option
-def command(model, params, material, wi, wo, dirs, out, as_json):
+def command(model, params, materials, wi, wo, dirs, out, as_json):
     """Evaluate f_r [1/sr] of a model for directions given in degrees or in a .npy file.
 
-    With --wi and --wo: print f_r and f_r cos θi per channel. With --dirs and --out: write
-    f_r for every row of IN.npy to OUT.npy. Directions below the horizon give 0.
+    With --wi and --wo: print f_r and f_r cos θi per channel. With --directions and --out:
+    write f_r for every row of PAIRS.npy to OUT.npy. Directions below the horizon give 0.
+    MODEL is a model name or a table file (.binary, .csv, .npz).
 
     \b
     Examples:
       brdfviz eval lambert -p reflectance=0.8 --wi 0,0 --wo 45,90
       brdfviz eval cook-torrance -p alpha=0.3 -p fresnel=schlick -p f0=0.9 --wi 30,0 --wo 30,180
-      brdfviz eval --material data/materials/gold.toml --dirs pairs.npy --out f.npy
+      brdfviz eval --material data/materials/gold.toml --directions pairs.npy --out f.npy
+      brdfviz eval plastic.binary --wi 30,0 --wo 30,180
     """
     single = wi is not None or wo is not None
     table_mode = dirs is not None or out is not None
     if single and table_mode:
-        raise click.UsageError("give either --wi and --wo, or --dirs and --out, not both")
+        raise click.UsageError("give either --wi and --wo, or --directions and --out, not both")
     if single and (wi is None or wo is None):
         raise click.UsageError(f"--wi and --wo go together; {'--wo' if wo is None else '--wi'} "
                                f"is missing")
     if table_mode and (dirs is None or out is None):
-        raise click.UsageError(f"--dirs and --out go together; "
-                               f"{'--out' if out is None else '--dirs'} is missing")
+        raise click.UsageError(f"--directions and --out go together; "
+                               f"{'--out' if out is None else '--directions'} is missing")
     if not single and not table_mode:
         raise click.UsageError("give the directions: --wi THETA,PHI --wo THETA,PHI (degrees), "
-                               "or --dirs IN.npy --out OUT.npy")
+                               "or --directions PAIRS.npy --out OUT.npy")
 
-    brdf = build_model(model, params, material)
+    brdf = build_material(model, params, materials, "eval")
     if table_mode:
         _eval_table(brdf, dirs, out, as_json)
     else:
@@ -63,7 +66,7 @@ def _eval_table(brdf, dirs, out, as_json):
     f = brdf.f(wi, wo)
     write_npy_atomic(out, f)
     if as_json:
-        echo_json({"model": brdf, "dirs": dirs, "out": out, "quantity": "f_r", "unit": "1/sr",
+        echo_json({"model": brdf, "directions": dirs, "out": out, "quantity": "f_r", "unit": "1/sr",
                    "shape": list(f.shape), "dtype": str(f.dtype)})
     else:
         click.echo(f"wrote {out}: f_r [1/sr, no cosine] of {f.shape[0]} direction pairs x "

@@ -2,10 +2,11 @@
 
 import difflib
 import math
+import os
 
 import click
 
-from .options import NameValue, json_option, output_check, parse_value
+from .options import NameValue, json_option, output_check, parse_value, renamed
 
 METRICS = ("cbrt-cos", "log-cos", "linear-cos")    # brdfviz.gonio.fit.METRICS (not imported:
 DEFAULT_SAMPLES = 50_000                            # --help stays instant)
@@ -13,13 +14,15 @@ DEFAULT_SAMPLES = 50_000                            # --help stays instant)
 
 @click.command("fit", short_help="Fit analytic models to a table (MERL, CSV or NPZ).")
 @click.argument("table_path", metavar="TABLE")
-@click.option("--model", "models", multiple=True, required=True, metavar="NAME",
-              help="The model to fit (repeat to fit several), e.g. cook-torrance, "
-                   "blinn-phong-normalized, ward, oren-nayar, lambert (see 'brdfviz models').")
+@click.argument("models", nargs=-1, metavar="[MODEL]...")
 @click.option("-p", "--param", "params", multiple=True, type=NameValue(),
               help="Hold a parameter fixed, repeatable, e.g. -p fresnel=schlick -p "
                    "distribution=beckmann -p f0=0.04. Choices are always fixed (default: the "
-                   "model's default). With several --model, each takes the -p it has.")
+                   "model's default, or the --material's). With several models, each takes "
+                   "the -p it has.")
+@click.option("--material", "materials", multiple=True, metavar="FILE.toml",
+              help="A material to fit, repeatable: its model is fitted starting from its "
+                   "values, its choices (distribution, fresnel, ...) held fixed.")
 @click.option("--bound", "bounds", multiple=True, type=NameValue(), metavar="NAME=LO,HI",
               help="Narrow a fitted parameter's range, e.g. --bound alpha=0.01,0.5.")
 @click.option("--metric", type=click.Choice(METRICS), default="cbrt-cos", show_default=True,
@@ -27,8 +30,8 @@ DEFAULT_SAMPLES = 50_000                            # --help stays instant)
                    "of f_r cos θi, table against model.")
 @click.option("--starts", type=click.IntRange(1, 100), default=3, show_default=True,
               metavar="N", help="Starts of the optimizer, log-spaced in α, n, σ and η; the "
-                                "best wins.")
-@click.option("--samples", type=click.IntRange(min=0), default=DEFAULT_SAMPLES,
+                                "best wins (a --material is fitted from its own values).")
+@click.option("--subsample", "samples", type=click.IntRange(min=0), default=DEFAULT_SAMPLES,
               show_default=True, metavar="N",
               help="Fit on at most N valid samples drawn at random (0: all; the optimizer "
                    "needs about 1.5 kB per sample). The errors are reported on all valid "
@@ -38,14 +41,24 @@ DEFAULT_SAMPLES = 50_000                            # --help stays instant)
 @click.option("--delta-e/--no-delta-e", "delta_e", default=True, show_default=True,
               help="Render a lit sphere with the table (trilinear lookup) and with each fit and "
                    "report their CIEDE2000 difference (3-channel tables).")
-@click.option("--plot", "plot", metavar="OUT.png",
+@click.option("--out", "out", metavar="FILE.toml",
+              help="Write the fitted material (a material file every command takes, with the "
+                   "table, the errors and the settings of the fit in comments). Several "
+                   "models: FILE-MODEL.toml each.")
+@click.option("--plot-out", "plot", metavar="OUT.png",
               help="Write a figure of the table samples against the fitted lobes in the plane "
                    "of incidence.")
 @click.option("--theta-i", "theta_i", default="15,45,70", show_default=True,
-              metavar="DEG,DEG,...", help="Incidence angles of the --plot panels, degrees.")
+              metavar="DEG,DEG,...", help="Incidence angles of the --plot-out panels, degrees.")
+@renamed("--model", "MODEL", "give the models to fit after the table: brdfviz fit TABLE MODEL "
+         "[MODEL ...]")
+@renamed("--samples", "--subsample", "the valid samples the optimizer uses (--samples is the "
+         "K x K pixel samples of sphere and raster)")
+@renamed("--plot", "--plot-out", "the figure of the samples against the fits (--out writes "
+         "the fitted material FILE.toml)")
 @json_option
-def command(table_path, models, params, bounds, metric, starts, samples, seed, delta_e, plot,
-            theta_i, as_json):
+def command(table_path, models, params, materials, bounds, metric, starts, samples, seed,
+            delta_e, out, plot, theta_i, as_json):
     """Fit analytic BRDF models to a measured or emulated table.
 
     Minimizes the RMS of T(f_model cos θi) − T(f_table cos θi) over the table's valid samples
@@ -53,30 +66,32 @@ def command(table_path, models, params, bounds, metric, starts, samples, seed, d
     (scipy.optimize.least_squares), from several starts. Colour parameters are fitted per
     channel, scalars shared. Prints the fitted parameters, the errors (the metric, RMS of
     f_r in 1/sr, relative L2, and the ΔE2000 of spheres rendered with table and fit), the
-    evaluations and the time.
+    evaluations and the time. --out writes the fit as a material file: render it with
+    'brdfviz sphere --material FILE.toml'.
 
     \b
     Examples:
-      brdfviz fit plastic.binary --model cook-torrance -p fresnel=schlick
-      brdfviz fit t.csv --model cook-torrance -p fresnel=schlick --model lambert --plot fit.png
-      brdfviz fit t.npz --model ward --samples 0 --starts 5 --json
-      brdfviz fit t.npz --model cook-torrance -p fresnel=dielectric --bound alpha=0.01,0.5
+      brdfviz fit plastic.binary cook-torrance -p fresnel=schlick --out fitted.toml
+      brdfviz fit t.csv cook-torrance lambert -p fresnel=schlick --plot-out fit.png
+      brdfviz fit t.npz ward --subsample 0 --starts 5 --json
+      brdfviz fit t.npz cook-torrance -p fresnel=dielectric --bound alpha=0.01,0.5
+      brdfviz fit t.binary --material data/materials/gold.toml --out gold-fitted.toml
     """
-    import os
     # one BLAS thread: the optimizer's SVDs of tall, thin Jacobians gain nothing from more,
     # and OpenBLAS threads that spin on a busy machine made them ~15x slower (measured)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from brdfviz.brdf import model_class
-
-    classes = [model_class(m) for m in models]
-    fixed = _fixed(classes, params)
+    jobs = _jobs(models, materials)
+    classes = [cls for _, cls, _, _ in jobs]
+    fixed = [{**file_fixed, **given}
+             for (_, _, file_fixed, _), given in zip(jobs, _fixed(classes, params))]
     limits = _bounds(classes, bounds, fixed)
     thetas = _thetas(theta_i) if plot else None
-    output_check(plot, (".png",), "--plot")
+    output_check(plot, (".png",), "--plot-out")
+    paths = _material_paths(out, jobs)
 
     import time
     from brdfviz.tables import read_table
-    from brdfviz.gonio.fit import fit_table, sphere_delta_e
+    from brdfviz.gonio.fit import fit_table, fit_provenance, sphere_delta_e
 
     t0 = time.perf_counter()
     table = read_table(table_path)
@@ -84,12 +99,14 @@ def command(table_path, models, params, bounds, metric, starts, samples, seed, d
     reference, why_not = None, None
     if delta_e:
         reference, why_not = _reference(table)
-    fits, out = [], []
-    for cls in classes:
-        fit = fit_table(table, cls.name, metric=metric, starts=starts,
-                        samples=samples or None, seed=seed, fixed=fixed[cls.name],
-                        bounds=limits[cls.name])
+    fits, entries = [], []
+    for k, (name, cls, _, start) in enumerate(jobs):
+        fit = fit_table(table, cls.name, metric=metric,
+                        starts=[start] if start is not None else starts,
+                        samples=samples or None, seed=seed, fixed=fixed[k],
+                        bounds=limits[k])
         entry = fit.summary()
+        entry["label"] = name
         if reference is not None:
             t1 = time.perf_counter()
             entry["delta_e"] = sphere_delta_e(reference, fit.brdf)
@@ -97,14 +114,20 @@ def command(table_path, models, params, bounds, metric, starts, samples, seed, d
         else:
             entry["delta_e"] = None
         fits.append(fit)
-        out.append(entry)
+        entries.append(entry)
     if plot is not None:
         from brdfviz.images import save_figure
         from brdfviz.plots.fit import plot_fit
         save_figure(plot_fit(table, fits, theta_i_deg=thetas,
                              title=f"{table_path}: table samples against fitted lobes"), plot)
+    if paths:
+        from brdfviz.materials import write_material
+        for fit, entry, path in zip(fits, entries, paths):
+            write_material(path, fit.brdf, fit_provenance(fit, table_path, table,
+                                                           entry["delta_e"], seed=seed))
+            entry["out"] = path
     summary = {"table": _table_summary(table, table_path, t_read), "metric": metric,
-               "delta_e_note": why_not, "fits": out, "plot": plot}
+               "delta_e_note": why_not, "fits": entries, "plot": plot}
     if as_json:
         from brdfviz_cli.output import echo_json
         echo_json(summary)
@@ -112,22 +135,66 @@ def command(table_path, models, params, bounds, metric, starts, samples, seed, d
         _print(summary)
 
 
+def _jobs(models, materials):
+    """[(label, model class, fixed values of a material file, start values or None), ...]:
+    each MODEL, then each --material (its choices fixed, its numbers the start)."""
+    from brdfviz.brdf import model_class
+    from brdfviz.materials import is_table_path, read_material
+    jobs = []
+    for name in models:
+        if is_table_path(name):
+            raise click.UsageError(f"{name} is a table: give one TABLE (first), then the "
+                                   f"models to fit to it")
+        jobs.append((name, model_class(name), {}, None))
+    for path in materials:
+        spec = read_material(path)
+        cls = model_class(spec["model"])
+        known = {p.name: p for p in cls.PARAMS}
+        values = {k: v for k, v in spec.items() if k != "model"}
+        fixed = {k: v for k, v in values.items() if known[k].kind not in ("scalar", "color")}
+        start = {k: v for k, v in values.items() if k not in fixed}
+        jobs.append((os.path.basename(path), cls, fixed, start))
+    if not jobs:
+        raise click.UsageError("no model to fit: give them after the table, brdfviz fit TABLE "
+                               "MODEL [MODEL ...] (e.g. cook-torrance), or --material FILE.toml")
+    return jobs
+
+
+def _material_paths(out, jobs):
+    """The material file of each fit: ``out`` for one, FILE-NAME.toml for several."""
+    if out is None:
+        return None
+    from brdfviz.files import check_writable
+    if not out.lower().endswith(".toml"):
+        raise click.BadParameter(f"{out}: the fitted material is a TOML file; give "
+                                 f"FILE.toml", param_hint="'--out'")
+    if len(jobs) == 1:
+        paths = [out]
+    else:
+        stem = out[:-len(".toml")]
+        names = [os.path.splitext(label)[0] for label, *_ in jobs]
+        paths = [f"{stem}-{n}{'' if names.count(n) == 1 else f'-{k + 1}'}.toml"
+                 for k, n in enumerate(names)]
+    for path in paths:
+        check_writable(path)
+    return paths
+
+
 def _fixed(classes, params):
-    """{model name: {param: value}} from -p; a name no model has is an error. The values are
-    checked here, before the table is read and before any model is fitted (fit_table checks
-    them again, after reading the table, one model at a time)."""
-    out = {cls.name: {} for cls in classes}
+    """[{param: value}, ...] per model from -p; a name no model has is an error. The values
+    are checked here, before the table is read and before any model is fitted (fit_table
+    checks them again, after reading the table, one model at a time)."""
+    out = [{} for _ in classes]
     from brdfviz.errors import ParameterError
     for name, text in params:
         used = False
-        for cls in classes:
+        for k, cls in enumerate(classes):
             known = {p.name: p for p in cls.PARAMS}
             if name not in known:
                 continue
             used = True
             try:
-                out[cls.name][name] = known[name].validate(parse_value(known[name], text),
-                                                           cls.name)
+                out[k][name] = known[name].validate(parse_value(known[name], text), cls.name)
             except ParameterError as e:
                 raise click.BadParameter(str(e), param_hint="'-p'") from None
         if not used:
@@ -141,7 +208,8 @@ def _fixed(classes, params):
 
 
 def _bounds(classes, bounds, fixed):
-    out = {cls.name: {} for cls in classes}
+    """[{param: (low, high)}, ...] per model from --bound."""
+    out = [{} for _ in classes]
     for name, text in bounds:
         try:
             lo, hi = (float(v) for v in text.split(","))
@@ -151,10 +219,10 @@ def _bounds(classes, bounds, fixed):
         if math.isnan(lo) or math.isnan(hi) or lo > hi:
             raise click.BadParameter(f"{name}={text}: give LO <= HI", param_hint="'--bound'")
         used = False
-        for cls in classes:
+        for k, cls in enumerate(classes):
             known = {p.name: p for p in cls.PARAMS if p.kind in ("scalar", "color")}
-            if name in known and name not in fixed[cls.name]:
-                out[cls.name][name] = (lo, hi)
+            if name in known and name not in fixed[k]:
+                out[k][name] = (lo, hi)
                 used = True
         if not used:
             raise click.BadParameter(f"{name!r} is not a fitted (scalar or colour, not -p fixed) "
@@ -207,7 +275,9 @@ def _print(summary):
     for entry in summary["fits"]:
         e = entry["errors"]
         click.echo("")
-        click.echo(f"{entry['model']}: metric {entry['metric']}, {entry['samples']:,} samples, "
+        origin = "" if entry["label"] == entry["model"] else f" (from {entry['label']})"
+        click.echo(f"{entry['model']}{origin}: metric {entry['metric']}, "
+                   f"{entry['samples']:,} samples, "
                    f"{len(entry['starts'])} start(s), {entry['evaluations']} evaluations, "
                    f"{entry['time_s']:.2f} s")
         params = entry["params"]
@@ -238,5 +308,8 @@ def _print(summary):
             click.echo("  starts: " + "; ".join(parts))
     if summary["delta_e_note"]:
         click.echo(f"(no ΔE2000: {summary['delta_e_note']})")
+    for entry in summary["fits"]:
+        if entry.get("out"):
+            click.echo(f"wrote {entry['out']}: the fitted {entry['model']} as a material file")
     if summary["plot"]:
         click.echo(f"wrote {summary['plot']}")

@@ -1,86 +1,79 @@
 """``brdfviz gonio``: measure a model with the emulated gonioreflectometer into a table file."""
 
-import math
-import re
-
 import click
 
-from .options import build_model, json_option, model_options
+from .options import build_material, json_option, material_options, renamed
 
 PROGRESS_SECONDS = 2.0          # show a progress bar when the estimate is longer than this
 
+class Step(click.ParamType):
+    """One angular step in degrees (the old ``--step-deg DTHETA,DPHI`` names its successors)."""
 
-class Quantize(click.ParamType):
-    """``STEP`` (1/sr, a float > 0) or ``Nbit`` (an ADC of 2**N levels over [0, --saturate])."""
-
-    name = "STEP|Nbit"
+    name = "float"
 
     def convert(self, value, param, ctx):
-        if isinstance(value, tuple):
+        if isinstance(value, float):
             return value
-        text = str(value).strip().lower()
-        m = re.fullmatch(r"(\d+)\s*bits?", text)
-        if m:
-            return ("bits", int(m.group(1)))
-        try:
-            step = float(text)
-        except ValueError:
-            self.fail(f"{value!r} is neither a step in 1/sr (e.g. 0.001) nor a bit depth "
-                      f"(e.g. 12bit)", param, ctx)
-        if not (math.isfinite(step) and step > 0):
-            self.fail(f"{value!r}: the quantization step must be a finite number > 0 (1/sr)",
+        if "," in str(value):
+            self.fail(f"{value!r}: --step-deg takes one step (both axes); for two give "
+                      f"--step-theta-deg and --step-phi-deg, the instrument file's keys",
                       param, ctx)
-        return ("step", step)
+        try:
+            return float(value)
+        except ValueError:
+            self.fail(f"{value!r} is not a number of degrees", param, ctx)
 
 
-def _steps(text):
-    """--step-deg D or DTHETA,DPHI -> (step_theta, step_phi)."""
-    parts = [p.strip() for p in str(text).split(",")]
-    try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        raise click.BadParameter(f"{text!r} is not DEG or DTHETA,DPHI (degrees)",
-                                 param_hint="'--step-deg'") from None
-    if len(vals) not in (1, 2):
-        raise click.BadParameter(f"{text!r} has {len(vals)} values; give DEG or DTHETA,DPHI",
-                                 param_hint="'--step-deg'")
-    return (vals[0], vals[0]) if len(vals) == 1 else tuple(vals)
+#: the instrument settings that are flags: (flag, key of an instrument file, type, metavar,
+#: help); each flag is its key with '-' for '_' (brdfviz.gonio.instrument has every key)
+SETTINGS = (
+    ("--step-deg", "step_deg", Step(), "DEG",
+     "Angular step of the regular / anisotropic grid in θ and φ (default 5)."),
+    ("--step-theta-deg", "step_theta_deg", float, "DEG", "The θ step alone (default --step-deg)."),
+    ("--step-phi-deg", "step_phi_deg", float, "DEG", "The φ step alone (default --step-deg)."),
+    ("--noise", "noise", float, "REL", "Multiplicative sensor noise: relative standard deviation."),
+    ("--dark", "dark", float, "ABS", "Additive dark noise, 1/sr (std)."),
+    ("--jitter-deg", "jitter_deg", float, "DEG",
+     "Angular misalignment/jitter of each arm (std of each tangent component)."),
+    ("--aperture-deg", "aperture_deg", float, "DEG",
+     "Half-angle of the source and detector cones f_r is averaged over."),
+    ("--aperture-samples", "aperture_samples", int, "K",
+     "Direction pairs per sample for the aperture average (default 16)."),
+    ("--max-theta-deg", "max_theta_deg", float, "DEG",
+     "Grazing limit: samples with θi or θo beyond it are invalid."),
+    ("--quantization", "quantization", float, "STEP",
+     "Sensor quantization step in 1/sr (or give --bits)."),
+    ("--bits", "bits", int, "N",
+     "An ADC of 2**N levels over [0, --saturation] (instead of --quantization)."),
+    ("--saturation", "saturation", float, "MAX",
+     "Saturation level in 1/sr: readings above are clipped and marked invalid."),
+)
+
+
+def settings_options(f):
+    """One option per entry of :data:`SETTINGS`, each passed as ``setting_<key>``."""
+    for flag, key, kind, metavar, text in reversed(SETTINGS):
+        f = click.option(flag, f"setting_{key}", type=kind, metavar=metavar, help=text)(f)
+    return f
 
 
 @click.command("gonio", short_help="Measure a model with the emulated gonioreflectometer "
                                    "into a table (MERL .binary, CSV, NPZ).")
-@model_options
+@material_options(many=False)
 @click.option("--instrument", "instrument_file", metavar="FILE.toml",
-              help="Instrument settings, angles in degrees: keys grid, step_deg, "
-                   "step_theta_deg, step_phi_deg, dims, directions, noise, dark, jitter_deg, "
-                   "aperture_deg, aperture_samples, max_theta_deg, quantization (a step), "
-                   "bits, saturation. Flags given override the file.")
+              help="Instrument settings: a TOML file whose keys are the names of these flags "
+                   "with _ for - (grid, step_deg, dims, directions, noise, ..., quantization, "
+                   "bits, saturation; angles in degrees). Flags given override the file.")
 @click.option("--grid", type=click.Choice(["merl", "regular", "anisotropic", "directions"]),
               help="Sampling pattern: MERL half/difference grid (3D; default), regular "
                    "angular grid with φi = 0 (isotropic), anisotropic 4D angular grid, or the "
                    "pairs of --directions.")
-@click.option("--step-deg", "step", metavar="DEG|DTHETA,DPHI",
-              help="Angular step of the regular / anisotropic grid (default 5).")
 @click.option("--dims", metavar="NH,ND,NF",
               help="Resolution of the half/difference grid (default 90,90,180; a .binary "
                    "file needs that).")
 @click.option("--directions", metavar="PAIRS.npy",
               help="(N, 6) .npy of direction pairs (wi xyz, wo xyz) for --grid directions.")
-@click.option("--noise", type=float, metavar="REL",
-              help="Multiplicative sensor noise: relative standard deviation.")
-@click.option("--dark", type=float, metavar="ABS", help="Additive dark noise, 1/sr (std).")
-@click.option("--jitter-deg", "jitter", type=float, metavar="DEG",
-              help="Angular misalignment/jitter of each arm (std of each tangent component).")
-@click.option("--aperture-deg", "aperture", type=float, metavar="DEG",
-              help="Half-angle of the source and detector cones f_r is averaged over.")
-@click.option("--aperture-samples", "aperture_samples", type=int, metavar="K",
-              help="Direction pairs per sample for the aperture average (default 16).")
-@click.option("--max-theta-deg", "max_theta", type=float, metavar="DEG",
-              help="Grazing limit: samples with θi or θo beyond it are invalid.")
-@click.option("--quantize", type=Quantize(), metavar="STEP|Nbit",
-              help="Sensor quantization: a step in 1/sr, or Nbit over [0, --saturate].")
-@click.option("--saturate", type=float, metavar="MAX",
-              help="Saturation level in 1/sr: readings above are clipped and marked invalid.")
+@settings_options
 @click.option("--seed", type=click.IntRange(0, 2 ** 63 - 1), metavar="N",
               help="Seed of every random effect (default: a fresh one, recorded in the file).")
 @click.option("--truth", is_flag=True, help="Also record the noise-free f_r (CSV/NPZ).")
@@ -88,10 +81,12 @@ def _steps(text):
               help="The table file; the suffix picks the format.")
 @click.option("--force", is_flag=True,
               help="Write even if the estimate says it will not fit on disk or takes > 1 h.")
+@renamed("--quantize", "--quantization STEP or --bits N",
+         "the names of the instrument file's keys quantization and bits")
+@renamed("--saturate", "--saturation", "the name of the instrument file's key")
 @json_option
-def command(model, params, material, instrument_file, grid, step, dims, directions, noise,
-            dark, jitter, aperture, aperture_samples, max_theta, quantize, saturate, seed,
-            truth, out, force, as_json):
+def command(model, params, materials, instrument_file, grid, dims, directions, seed, truth,
+            out, force, as_json, **settings):
     """Measure a model (MODEL -p NAME=VALUE or --material FILE.toml) with an emulated
     gonioreflectometer and write the table to --out.
 
@@ -106,6 +101,7 @@ def command(model, params, material, instrument_file, grid, step, dims, directio
       brdfviz gonio --material data/materials/gold.toml --grid regular --step-deg 5 \\
           --noise 0.02 --seed 1 --truth --out gold.csv
       brdfviz gonio lambert --instrument lab.toml --jitter-deg 0.5 --out l.npz --json
+      brdfviz gonio ward --noise 0.01 --bits 12 --saturation 50 --seed 3 --out w.binary
     """
     import sys
     from brdfviz.gonio import Instrument, load_instrument
@@ -118,13 +114,11 @@ def command(model, params, material, instrument_file, grid, step, dims, directio
 
     fmt = table_format(out, "--out")
     check_writable(out)
-    brdf = build_model(model, params, material)
+    brdf = build_material(model, params, materials, "gonio")
     base = load_instrument(instrument_file) if instrument_file else Instrument()
     flags = {}
     if grid is not None:
         flags["grid"] = grid
-    if step is not None:
-        flags["step_theta_deg"], flags["step_phi_deg"] = _steps(step)
     if dims is not None:
         try:
             flags["dims"] = [int(x) for x in dims.split(",")]
@@ -134,17 +128,15 @@ def command(model, params, material, instrument_file, grid, step, dims, directio
     if directions is not None:
         flags["directions"] = directions
         flags.setdefault("grid", "directions")
-    for key, v in (("noise", noise), ("dark", dark), ("jitter_deg", jitter),
-                   ("aperture_deg", aperture), ("aperture_samples", aperture_samples),
-                   ("max_theta_deg", max_theta), ("saturation", saturate)):
-        if v is not None:
-            flags[key] = v
-    if quantize is not None:
-        kind, v = quantize
-        flags["bits" if kind == "bits" else "quantization"] = v
-        flags["quantization" if kind == "bits" else "bits"] = 0
-    settings = {**base.as_dict(), **flags}
-    inst = instrument_from_dict(settings, "command line" if not instrument_file
+    given = {key[len("setting_"):]: v for key, v in settings.items() if v is not None}
+    if "step_deg" in given:             # one step for both axes, over a file's per-axis ones
+        flags["step_theta_deg"] = flags["step_phi_deg"] = None
+    if "quantization" in given:         # a flag's quantization replaces a file's, either kind
+        flags["bits"] = 0
+    if "bits" in given:
+        flags["quantization"] = 0.0
+    flags.update(given)
+    inst = instrument_from_dict({**base.as_dict(), **flags}, "command line" if not instrument_file
                                 else f"{instrument_file} with flags")
     check_output(brdf, inst, out, truth=truth)
     est = estimate(brdf, inst, fmt, truth=truth)

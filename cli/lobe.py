@@ -2,12 +2,13 @@
 
 import click
 
-from .options import ANGLE, Channel, Size, build_models, json_option, models_options, output_check
+from .options import (ANGLE, Channel, Size, build_materials, json_option, material_options,
+                      output_check)
 
 
 @click.command("lobe", short_help="BRDF lobes: 3D (pyvista) or a polar slice, for one light "
                                   "direction.")
-@models_options
+@material_options(many=True)
 @click.option("--theta-i", "theta_i", type=float, default=45.0, show_default=True,
               metavar="DEG", help="Light direction: angle from the normal, in [0, 90].")
 @click.option("--phi-i", "phi_i", type=ANGLE, default=0.0, show_default=True, metavar="DEG",
@@ -39,7 +40,7 @@ from .options import ANGLE, Channel, Size, build_models, json_option, models_opt
               help="--3d: open a window with sliders for θi and each model parameter "
                    "(needs a display).")
 @json_option
-def command(model, params, materials, compares, theta_i, phi_i, view, phi_o, cos, log,
+def command(model, params, materials, theta_i, phi_i, view, phi_o, cos, log,
             channel, resolution, out, size, mesh_out, interactive, as_json):
     """Plot the BRDF of one or more models for a light from (θi, φi).
 
@@ -48,14 +49,16 @@ def command(model, params, materials, compares, theta_i, phi_i, view, phi_o, cos
     arrows for the normal, the light and the mirror direction and a ground disc, seen so that
     the light is on the right and the mirror direction on the left. --polar: f_r in the
     plane of incidence (or --phi-o) as a polar plot. A 'sum' shows its combined lobe.
-    Several models: MODEL/-p/--material is the first, then each further --material and each
-    --compare. No display is needed except for --interactive.
+    Several materials: MODEL (with -p) is the first, then each --material (a material file,
+    a table, or 'MODEL NAME=VALUE ...'). MODEL may be a table (.binary, .csv, .npz). No
+    display is needed except for --interactive.
 
     \b
     Examples:
       brdfviz lobe phong-normalized -p n=40 --theta-i 45 --out lobe.png
-      brdfviz lobe phong -p p=20 --polar --compare "phong-normalized n=20" \\
-          --compare "blinn-phong s=80" --out polar.png
+      brdfviz lobe phong -p p=20 --polar --material "phong-normalized n=20" \\
+          --material "blinn-phong s=80" --out polar.png
+      brdfviz lobe plastic.binary --theta-i 30 --out measured.png
       brdfviz lobe --material data/materials/plastic.toml --log --out plastic.png \\
           --mesh-out plastic.vtp
       brdfviz lobe cook-torrance -p alpha=0.2 --interactive
@@ -89,7 +92,7 @@ def command(model, params, materials, compares, theta_i, phi_i, view, phi_o, cos
     elif three_d and out:
         from brdfviz.plots.vtk import start_probe
         start_probe()                           # find the OpenGL window while we compute
-    models = build_models(model, params, materials, compares)
+    models = build_materials(model, params, materials)
     labels = [m[0] for m in models]
     brdfs = [m[1] for m in models]
     summary = {"view": view, "theta_i_deg": theta_i, "phi_i_deg": phi_i,

@@ -84,24 +84,29 @@ class BrdfvizGroup(click.Group):
 def cli():
     """brdfviz: BRDF and light models, their pictures, tables, fits and renderings.
 
-    Model parameters are given as repeated -p NAME=VALUE (a colour may be r,g,b; a choice is
-    a word such as ggx) or read from --material FILE.toml. Angles on the command line are in
-    degrees. Every command has --help with an example, and --json for machine-readable
-    output. Bad input ends with one line 'brdfviz: error: ...' and exit status 2.
+    A material is MODEL (a model name, or a table FILE.binary/.csv/.npz) with repeated
+    -p NAME=VALUE (a colour may be r,g,b; a choice is a word such as ggx), or --material
+    FILE (a material file, a table, or 'MODEL NAME=VALUE ...'; repeat it to draw several
+    side by side). Every file a command writes is --out (a second one --NAME-out). Angles on
+    the command line are in degrees. Every command has --help with an example, and --json
+    for machine-readable output. Bad input ends with one line 'brdfviz: error: ...' and exit
+    status 2; an option that was renamed says what replaced it.
 
     \b
     Examples:
       brdfviz models
       brdfviz eval cook-torrance -p alpha=0.3 -p fresnel=schlick -p f0=0.9 --wi 30,0 --wo 30,180
-      brdfviz albedo --material data/materials/gold.toml --theta 0,45,80
+      brdfviz albedo --material data/materials/gold.toml --theta-i 0,45,80
       brdfviz check phong -p p=50 --strict
       brdfviz sphere lambert -p reflectance=0.8 --sweep 16 --out sheet.png
       brdfviz lobe --material data/materials/plastic.toml --theta-i 45 --out lobe.png
       brdfviz gonio cook-torrance -p alpha=0.15 --noise 0.02 --seed 1 --out t.binary
-      brdfviz fit t.binary --model cook-torrance --plot fit.png
-      brdfviz raster --compare cmp.png --tessellation 12,48
+      brdfviz lobe t.binary --material data/materials/gold.toml --polar --out cmp.png
+      brdfviz fit t.binary cook-torrance --out fitted.toml --plot-out fit.png
+      brdfviz sphere --material fitted.toml --material t.binary --out pair.png
+      brdfviz raster --compare-out cmp.png --tessellation 12,48
       brdfviz bench --quick --out bench/
-      brdfviz demo out/
+      brdfviz demo --out out/
     """
 
 

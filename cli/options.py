@@ -1,10 +1,12 @@
-"""Options and click types shared by the commands, declared once, and the models they describe.
+"""Options and click types shared by the commands, declared once, and the materials they describe.
 
-``@model_options`` adds ``[MODEL]``, repeated ``-p NAME=VALUE`` and ``--material FILE.toml``;
-``@models_options`` the same for several models (``--material`` repeated, ``--compare``);
-``@json_option`` adds ``--json``. :func:`build_model` turns the flags into a BRDF: the file's
-table (if any) first, then each ``-p`` over it, checked once, by the library, as it builds the
-model. Only click is imported here; the library is imported when a command runs.
+The vocabulary (the README's "One vocabulary" table): ``[MODEL]`` (a model name or a table
+file), repeated ``-p NAME=VALUE`` and repeated ``--material SPEC`` are the materials of every
+command that shades (:func:`material_options`, :func:`build_materials`); ``--out`` is the file
+every command writes (``--NAME-out`` a second one); ``--json`` prints machine-readable
+output; an option that was renamed stays as a hidden trap that stops with one line naming
+its replacement (:func:`renamed`). Only click is imported here; the library is imported when
+a command runs.
 """
 
 import math
@@ -121,41 +123,67 @@ class Channel(click.ParamType):
 
 
 # -- options -------------------------------------------------------------------------------------
-COMPARE_HELP = ("Another model to overlay, repeatable: a quoted spec 'MODEL NAME=VALUE ...' "
-                "(e.g. --compare \"blinn-phong-normalized n=200 reflectance=0.2\") or a "
-                "material file, optionally with NAME=VALUE overrides (--compare "
-                "\"gold.toml alpha=0.3\").")
+def renamed(old, new, detail="", *, flag=False):
+    """A hidden option ``old`` (a name this command no longer has) that stops the command with
+    one line naming what replaced it: ``OLD was renamed NEW[: DETAIL]``. It is eager, so the
+    line comes before any other complaint about the arguments."""
+    def refuse(ctx, param, value):
+        if value not in (None, False, ()):
+            raise click.UsageError(f"{old} was renamed {new}" + (f": {detail}" if detail else ""),
+                                   ctx)
+    name = "renamed_" + old.lstrip("-").replace("-", "_")     # never a live option's name
+    return click.option(old, name, hidden=True, expose_value=False, is_eager=True,
+                        callback=refuse, is_flag=flag, multiple=not flag)
 
 
-def model_options(f):
-    """Add ``[MODEL]``, ``-p/--param NAME=VALUE`` (repeated) and ``--material FILE.toml``."""
-    f = click.option("--material", "material", metavar="FILE.toml",
-                     help="Read the model and its parameters from a TOML material file "
-                          "(model = \"...\" plus parameters; a sum has [[components]] tables). "
-                          "-p values override the file's.")(f)
-    f = click.option("-p", "--param", "params", multiple=True, type=NameValue(),
-                     help="A model parameter, repeatable. VALUE is a number, r,g,b (one number "
-                          "per channel) or a word (e.g. distribution=ggx, fresnel=schlick); "
-                          "'none' resets an optional one. See 'brdfviz models'.")(f)
-    f = click.argument("model", required=False, metavar="[MODEL]")(f)
-    return f
+class _Hidden(click.Argument):
+    """A positional argument not shown in the usage line."""
+
+    def get_usage_pieces(self, ctx):
+        return []
 
 
-def models_options(f):
-    """Add ``[MODEL]``, ``-p NAME=VALUE`` (repeated), ``--material FILE.toml`` (repeated) and
-    ``--compare SPEC`` (repeated); :func:`build_models` turns them into labelled BRDFs."""
-    f = click.option("--compare", "compares", multiple=True, metavar="SPEC",
-                     help=COMPARE_HELP)(f)
-    f = click.option("--material", "materials", multiple=True, metavar="FILE.toml",
-                     help="A TOML material file (model = \"...\" plus parameters; a sum has "
-                          "[[components]] tables), repeatable: the first is the main model "
-                          "(-p values override its values; MODEL, if given, must agree with "
-                          "it), every further file one more model.")(f)
-    f = click.option("-p", "--param", "params", multiple=True, type=NameValue(),
-                     help="A parameter of the main model, repeatable. VALUE is a number, "
-                          "r,g,b or a word (e.g. distribution=ggx). See 'brdfviz models'.")(f)
-    f = click.argument("model", required=False, metavar="[MODEL]")(f)
-    return f
+def legacy_argument(message):
+    """A hidden positional argument kept only to refuse it with ``message(value, params)``
+    (``params``: the arguments before it), e.g. the old ``demo OUTDIR``, now ``--out DIR``;
+    processed before the options it replaced, so the line names the new option instead of
+    "missing --out"."""
+    def refuse(ctx, param, value):
+        if value is not None:
+            raise click.UsageError(message(value, ctx.params), ctx)
+    return click.argument("legacy", required=False, cls=_Hidden, expose_value=False,
+                          callback=refuse)
+
+
+MATERIAL_HELP = ("A material, repeatable: a material file (FILE.toml), a table (FILE.binary, "
+                 ".csv or .npz: the tabulated model), or a quoted 'MODEL NAME=VALUE ...'; a "
+                 "file may be followed by NAME=VALUE overrides ('gold.toml alpha=0.3').")
+PARAM_HELP = ("A parameter of the first material (MODEL, else the first --material), "
+              "repeatable; it overrides that material's value. VALUE is a number, r,g,b (one "
+              "per channel) or a word (distribution=ggx); 'none' resets an optional one. See "
+              "'brdfviz models'.")
+
+
+COMPARE_RENAMED = ("--material", "give each further material as --material FILE or "
+                   "--material 'MODEL NAME=VALUE ...'")
+
+
+def material_options(many, compare=COMPARE_RENAMED):
+    """Add ``[MODEL]``, ``-p/--param NAME=VALUE`` and ``--material SPEC`` (both repeatable)
+    and the trap of the old ``--compare`` (:func:`renamed`; ``compare`` is (new name,
+    detail)). ``many``: the command draws several materials side by side (MODEL is the
+    first, then each ``--material``); else it takes one, and a second is an error
+    (:func:`build_materials`)."""
+    def decorate(f):
+        f = renamed("--compare", *compare)(f)
+        f = click.option("--material", "materials", multiple=True, metavar="SPEC",
+                         help=MATERIAL_HELP + (" Each one is drawn beside the others." if many
+                                               else " One material."))(f)
+        f = click.option("-p", "--param", "params", multiple=True, type=NameValue(),
+                         help=PARAM_HELP)(f)
+        f = click.argument("model", required=False, metavar="[MODEL]")(f)
+        return f
+    return decorate
 
 
 def json_option(f):
@@ -164,7 +192,7 @@ def json_option(f):
                         help="Print JSON instead of a table.")(f)
 
 
-def output_check(path, allowed, flag):
+def output_check(path, allowed, flag="--out"):
     """Check an output path now (suffix, writable directory) so no work is wasted; returns
     its suffix (None for no path)."""
     if path is None:
@@ -174,6 +202,36 @@ def output_check(path, allowed, flag):
     suffix = image_suffix(path, allowed, what=flag)
     check_writable(path)
     return suffix
+
+
+def looks_like_scene(text):
+    """A positional argument of ``sphere`` / ``raster`` is a scene file when it ends in
+    ``.toml`` (or names an existing file that is not a table); else it is the MODEL."""
+    from brdfviz.materials import is_table_path
+    if is_table_path(text):
+        return False
+    return text.lower().endswith(".toml") or os.path.isfile(text)
+
+
+def scene_and_model(first, second, scene_opt):
+    """(scene path or None for the default, MODEL or None) from ``[SCENE.toml] [MODEL]`` and
+    ``--scene``: the first argument is the scene if it names one (:func:`looks_like_scene`),
+    else it is the MODEL."""
+    if scene_opt is not None:
+        if first is not None and looks_like_scene(first):
+            raise click.UsageError(f"two scene files: {first} and --scene {scene_opt}; give one")
+        if second is not None:
+            raise click.UsageError(f"unexpected argument {second!r}: with --scene the only "
+                                   f"argument is MODEL")
+        return scene_opt, first
+    if first is not None and second is not None and looks_like_scene(second):
+        raise click.UsageError(f"two scene files: {first} and {second}; give one (then MODEL)")
+    if first is None or looks_like_scene(first):
+        return first, second
+    if second is not None:
+        raise click.UsageError(f"{first!r} is not a scene file (.toml) and {second!r} follows "
+                               f"it; give [SCENE.toml] [MODEL]")
+    return None, first
 
 
 # -- -p values and the models they describe ------------------------------------------------------
@@ -214,83 +272,108 @@ def parse_value(param, text):
     return _number(name, text, param, text)
 
 
-def build_model(model, params, material, flag="-p"):
-    """The BRDF described by ``MODEL``, ``-p`` values and ``--material`` (see the module doc).
+def _spec_of_head(head):
+    """The unbuilt material of a MODEL or --material head: a table file, a material file, or a
+    model name; and whether it came from a file."""
+    from brdfviz.materials import is_table_path, read_material
+    if is_table_path(head) or head.lower().endswith(".toml") or os.path.isfile(head):
+        return read_material(head), True
+    from brdfviz.brdf import model_class
+    return {"model": model_class(head).name}, False
 
-    Raises click.UsageError / click.BadParameter for misuse of the flags and the library's
-    ParameterError / InputError for bad models, values and files, naming the file or ``flag``.
-    """
-    return _model(model, params, material, flag)[1]
 
-
-def _model(model, params, material, flag):
-    """(the model's name as given, the BRDF) of :func:`build_model`."""
-    from brdfviz.brdf import BRDF_MODELS, brdf_from_dict, model_class
-
-    if material is not None:
-        from brdfviz.materials import read_material
-        spec = read_material(material)
-        cls = model_class(spec["model"])
-        if model is not None and model_class(model) is not cls:
-            raise click.UsageError(f"MODEL {model!r} disagrees with model = {spec['model']!r} "
-                                   f"in {material}; give the model once (or drop MODEL)")
-    elif model is None:
-        raise click.UsageError(f"no model: give MODEL (one of {', '.join(BRDF_MODELS)}) or "
-                               f"--material FILE.toml")
-    else:
-        cls = model_class(model)
-        spec = {"model": cls.name}
+def _material(head, params, where_head):
+    """(label, BRDF) of a head (a model name, a material file or a table) with ``params``,
+    ``(name, text, flag)`` triples written at ``flag``, over its values; messages name
+    ``where_head`` for the head's own values."""
+    from brdfviz.brdf import brdf_from_dict, model_class
+    spec, from_file = _spec_of_head(head)
+    cls = model_class(spec["model"])
     known = {p.name: p for p in cls.PARAMS}
-    given = {name: parse_value(known.get(name), text) for name, text in params}
-    origins = dict.fromkeys(given, flag)
-    if material is None:
-        where = flag
+    given = {name: parse_value(known.get(name), text) for name, text, _ in params}
+    origins = {name: flag for name, _, flag in params}
+    flags = " and ".join(dict.fromkeys(flag for _, _, flag in params if flag))
+    if from_file:
+        where = f"{where_head} with {flags}" if flags else where_head
+        origins = {**dict.fromkeys(spec, where_head), **origins}
     else:
-        where = f"{material} with {flag}" if given and flag else material
-        origins = {**dict.fromkeys(spec, material), **origins}
-    return spec["model"], brdf_from_dict({**spec, **given}, where, origins=origins)
+        where = flags or where_head
+    brdf = brdf_from_dict({**spec, **given}, where, origins=origins)
+    name = os.path.basename(head) + f" ({spec['model']})" if from_file else spec["model"]
+    return " ".join([name, *(f"{n}={v}" for n, v, _ in params)]), brdf
 
 
-def _label(name, params, material):
-    """A short legend label: the model (or file) and the parameters that were given."""
-    head = name if material is None else f"{os.path.basename(os.fspath(material))} ({name})"
-    return " ".join([head, *(f"{n}={v}" for n, v in params)]).strip()
-
-
-def parse_compare(spec):
-    """``(label, brdf)`` of one ``--compare`` spec: 'MODEL NAME=VALUE ...' or
-    'FILE.toml NAME=VALUE ...'. Every problem is a click.BadParameter naming the spec."""
+def parse_material(spec, extra=(), flag="--material"):
+    """``(label, brdf)`` of one ``--material`` value: a file (material or table) or a model
+    name, optionally followed by NAME=VALUE overrides in the same (quoted) value, then the
+    ``extra`` ``-p`` pairs. A problem is a click.BadParameter naming the value, or the
+    library's error naming the file."""
     from brdfviz.errors import BrdfvizError
-    try:
-        tokens = shlex.split(spec)
-    except ValueError as e:
-        raise click.BadParameter(f"{spec!r}: {e}", param_hint="'--compare'") from None
+    text = str(spec)
+    if os.path.isfile(text):
+        tokens = [text]                 # a path with spaces in it is a path
+    else:
+        try:
+            tokens = shlex.split(text)
+        except ValueError as e:
+            raise click.BadParameter(f"{text!r}: {e}", param_hint=f"'{flag}'") from None
     if not tokens:
-        raise click.BadParameter("an empty spec; give 'MODEL NAME=VALUE ...' or FILE.toml",
-                                 param_hint="'--compare'")
+        raise click.BadParameter("an empty material; give FILE.toml, a table or "
+                                 "'MODEL NAME=VALUE ...'", param_hint=f"'{flag}'")
     head, rest = tokens[0], tokens[1:]
-    is_file = head.lower().endswith(".toml") or os.path.isfile(head)
     try:
-        params = [NameValue().convert(t, None, None) for t in rest]
-        model, material = (None, head) if is_file else (head, None)
-        name, brdf = _model(model, params, material, flag="")
-        return _label(model or name, params, material), brdf
+        params = [(*NameValue().convert(t, None, None), "") for t in rest]   # placed below
+        return _material(head, [*params, *((n, v, "-p") for n, v in extra)], head)
     except click.UsageError as e:
-        raise click.BadParameter(f"{spec!r}: {e.format_message()}",
-                                 param_hint="'--compare'") from None
+        raise click.BadParameter(f"{text!r}: {e.format_message()}",
+                                 param_hint=f"'{flag}'") from None
     except BrdfvizError as e:
-        raise click.BadParameter(f"{spec!r}: {e}", param_hint="'--compare'") from None
+        if os.path.isfile(head) and not rest:
+            raise                       # the file's own error names the file
+        raise click.BadParameter(f"{text!r}: {e}", param_hint=f"'{flag}'") from None
 
 
-def build_models(model, params, materials, compares):
-    """``[(label, brdf), ...]``: the main model (MODEL, -p and the first --material, as
-    :func:`build_model`), then each further --material, then each --compare."""
-    first = materials[0] if materials else None
-    name, brdf = _model(model, params, first, "-p")
-    out = [(_label(model or name, params, first), brdf)]
-    for path in materials[1:]:
-        name, brdf = _model(None, (), path, "-p")
-        out.append((_label(name, (), path), brdf))
-    for spec in compares:
-        out.append(parse_compare(spec))
+def build_materials(model, params, materials, *, many=True, what="this command"):
+    """``[(label, brdf), ...]``: MODEL with ``-p`` (or, without MODEL, the first
+    ``--material`` with ``-p`` over it), then each (further) ``--material``.
+
+    ``many`` False: exactly one is allowed (a second is a UsageError). Bad models, values and
+    files raise the library's errors or click.BadParameter, naming the flag or the file.
+    """
+    from brdfviz.brdf import BRDF_MODELS
+    out = []
+    if model is not None:
+        out.append(_model_argument(model, params))
+    elif not materials:
+        raise click.UsageError(f"no material: give MODEL (one of {', '.join(BRDF_MODELS)}, or "
+                               f"a table FILE.binary/.csv/.npz) or --material FILE")
+    for i, spec in enumerate(materials):
+        out.append(parse_material(spec, params if model is None and i == 0 else ()))
+    if not many and len(out) > 1:
+        given = (["MODEL"] if model is not None else []) + ["--material"] * len(materials)
+        raise click.UsageError(f"{what} takes one material, got {len(out)} "
+                               f"({', '.join(given)}); give MODEL or one --material")
     return out
+
+
+def build_material(model, params, materials, what="this command"):
+    """The one BRDF of MODEL / ``-p`` / ``--material`` (:func:`build_materials`)."""
+    return build_materials(model, params, materials, many=False, what=what)[0][1]
+
+
+def _model_argument(model, params):
+    """(label, brdf) of the MODEL argument: a model name or a table file, with ``-p``."""
+    from brdfviz.brdf import BRDF_MODELS
+    from brdfviz.errors import ParameterError
+    from brdfviz.materials import is_table_path
+    if not is_table_path(model) and model.lower() not in BRDF_MODELS:
+        if model.lower().endswith(".toml") or os.path.isfile(model):
+            raise click.UsageError(f"MODEL {model!r} is a file: give a material file with "
+                                   f"--material {model}; MODEL is a model name or a table "
+                                   f"(.binary, .csv, .npz)")
+    try:
+        return _material(model, [(n, v, "-p") for n, v in params], model)
+    except ParameterError as e:
+        if "unknown model" in str(e):
+            raise ParameterError(f"{e}; or a table file (.binary, .csv, .npz)") from None
+        raise

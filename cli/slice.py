@@ -2,11 +2,12 @@
 
 import click
 
-from .options import ANGLE, Channel, Size, build_model, json_option, model_options, output_check
+from .options import (ANGLE, Channel, Size, build_material, json_option, material_options,
+                      output_check)
 
 
 @click.command("slice", short_help="The θh/θd image of a BRDF at one φd (log colour scale).")
-@model_options
+@material_options(many=False)
 @click.option("--phi-d", "phi_d", type=ANGLE, default=90.0, show_default=True, metavar="DEG",
               help="The difference azimuth φd of the slice (90: the light and the view on "
                    "either side of the half vector, across the plane; 0: in it).")
@@ -22,7 +23,7 @@ from .options import ANGLE, Channel, Size, build_model, json_option, model_optio
 @click.option("--size", type=Size(), default="900x760", show_default=True, metavar="WxH",
               help="Picture size in pixels.")
 @json_option
-def command(model, params, material, phi_d, phi_h, resolution, floor, channel, out, size,
+def command(model, params, materials, phi_d, phi_h, resolution, floor, channel, out, size,
             as_json):
     """The BRDF over θh (x) and θd (y) at a fixed φd: Rusinkiewicz's half/difference view.
 
@@ -38,7 +39,7 @@ def command(model, params, material, phi_d, phi_h, resolution, floor, channel, o
     """
     import math
     output_check(out, (".png",), "--out")
-    brdf = build_model(model, params, material)
+    brdf = build_material(model, params, materials, "slice")
     from brdfviz.images import save_figure
     from brdfviz.plots.slice import half_diff_slice, slice_figure
     from brdfviz_cli.output import describe, echo_json

@@ -5,11 +5,12 @@ import os
 
 import click
 
-from .options import STOPS, Size, build_model, json_option, model_options, output_check
+from .options import (STOPS, Size, build_materials, json_option, material_options, output_check,
+                      renamed, scene_and_model)
 
-OUT_SUFFIXES = (".png", ".exr", ".npy")
+OUT_SUFFIXES = (".png", ".exr", ".npy", ".gif")
 MAX_SWEEP = 360                 # directions of a sheet or frames of an animation
-ANIMATE_FRAMES = 36             # --animate without --sweep / --light-dirs: φ = 0, 10, ..., 350
+ANIMATE_FRAMES = 36             # a .gif without --sweep / --light-dirs: φ = 0, 10, ..., 350
 DEFAULT_RING_THETA = 60.0
 
 
@@ -51,17 +52,18 @@ class LightDirs(click.ParamType):
         return dirs
 
 
-@click.command("sphere", short_help="Render lit spheres: an image, a light-direction contact "
-                                    "sheet or a GIF.")
+@click.command("sphere", short_help="Render lit spheres: an image, a sheet of materials or "
+                                    "light directions, or a GIF.")
 @click.argument("scene_arg", required=False, metavar="[SCENE.toml]")
-@model_options
+@material_options(many=True)
 @click.option("--scene", "scene_opt", metavar="SCENE.toml",
               help="The scene file (the same as giving SCENE.toml as the first argument).")
-@click.option("--out", "out", metavar="FILE.{png,exr,npy}",
+@click.option("--out", "out", required=True, metavar="FILE.{png,exr,npy,gif}",
               help="Where to write. .png: 8-bit sRGB with --exposure; .exr: float32 linear "
                    "R, G, B (linear sRGB, also for spectral scenes); .npy: float32 (H, W, C) "
-                   "linear radiance, the raw channels (C bands for a spectral scene). "
-                   "With --sweep / --light-dirs: a PNG contact sheet.")
+                   "linear radiance, the raw channels (C bands for a spectral scene); .gif: a "
+                   "looping animation of the light going round. With several materials, "
+                   "--sweep or --light-dirs: a PNG contact sheet.")
 @click.option("--samples", type=click.IntRange(1, 16), metavar="K",
               help="K x K stratified samples per pixel (anti-aliasing); default: the scene's "
                    "[render] samples.")
@@ -79,27 +81,29 @@ class LightDirs(click.ParamType):
                    f"--sweep-theta, φ = 0, 360/N, ... degrees (N in [1, {MAX_SWEEP}]).")
 @click.option("--sweep-theta", "sweep_theta", type=float, default=DEFAULT_RING_THETA,
               show_default=True, metavar="DEG",
-              help="θ of the --sweep ring (and of the default --animate ring), in [0, 180].")
-@click.option("--animate", "animate", metavar="OUT.gif",
-              help=f"A looping GIF of the light going round the sphere: {ANIMATE_FRAMES} frames "
-                   f"of φ = 0, 10, ..., 350 at θ = --sweep-theta, or one frame per direction of "
-                   f"--sweep / --light-dirs.")
+              help="θ of the --sweep ring (and of the ring of a .gif), in [0, 180].")
 @click.option("--fps", type=click.FloatRange(1, 100), default=12.5, show_default=True,
               metavar="FPS",
-              help="Frames per second of --animate.")
+              help="Frames per second of a .gif.")
+@renamed("--animate", "--out FILE.gif",
+         f"a looping animation: {ANIMATE_FRAMES} frames of the light going round, or one per "
+         f"direction of --sweep / --light-dirs")
 @json_option
-def command(scene_arg, model, params, material, scene_opt, out, samples, size, exposure,
-            light_dirs, sweep, sweep_theta, animate, fps, as_json):
+def command(scene_arg, model, params, materials, scene_opt, out, samples, size, exposure,
+            light_dirs, sweep, sweep_theta, fps, as_json):
     """Render the spheres of a scene file as an image, a contact sheet or an animation.
 
     SCENE.toml defaults to the built-in data/scenes/default.toml. MODEL -p NAME=VALUE or
-    --material FILE.toml replaces the material of every sphere (in a spectral scene its
-    colours are turned into spectra as a scene file's [r, g, b] would be). Images are linear
-    radiance, row 0 at the top; PNG and GIF are sRGB-encoded with the exposure.
+    --material replaces the material of every sphere (in a spectral scene its colours are
+    turned into spectra as a scene file's [r, g, b] would be); MODEL may be a table
+    (.binary, .csv, .npz). Several materials (MODEL and each --material) make a PNG sheet
+    of one labelled tile per material under the same light. Images are linear radiance,
+    row 0 at the top; PNG and GIF are sRGB-encoded with the exposure.
 
     With --sweep N or --light-dirs the scene's lights are replaced by one directional light
     per tile, of the irradiance of the scene's first light (its ambient light is kept), and
-    --out is a PNG contact sheet of labelled tiles.
+    --out is a PNG contact sheet of labelled tiles (a row per material), or a .gif of one
+    frame per direction.
 
     \b
     Examples:
@@ -107,13 +111,16 @@ def command(scene_arg, model, params, material, scene_opt, out, samples, size, e
       brdfviz sphere data/scenes/three-lights.toml --samples 3 --out three.exr
       brdfviz sphere lambert -p reflectance=0.8 --sweep 16 --size 256x256 --out sheet.png
       brdfviz sphere --material data/materials/gold.toml --light-dirs "0,0;60,90;90,180" --out g.png
+      brdfviz sphere --material data/materials/gold.toml --material data/materials/clay.toml \\
+          --out pair.png
+      brdfviz sphere plastic.binary --out measured.png
       brdfviz sphere data/scenes/colorchecker-spectral.toml --out cc.npy --json
-      brdfviz sphere phong -p kd=0.15 -p ks=0.3 -p p=50 --animate spin.gif
+      brdfviz sphere phong -p kd=0.15 -p ks=0.3 -p p=50 --out spin.gif
     """
     import time
     t_start = time.perf_counter()
 
-    scene_path, model = _positionals(scene_arg, model, scene_opt)
+    scene_path, model = scene_and_model(scene_arg, model, scene_opt)
     if light_dirs is not None and sweep is not None:
         raise click.UsageError("give --sweep N or --light-dirs, not both")
     if sweep is not None and not 1 <= sweep <= MAX_SWEEP:
@@ -122,102 +129,91 @@ def command(scene_arg, model, params, material, scene_opt, out, samples, size, e
     if not (math.isfinite(sweep_theta) and 0 <= sweep_theta <= 180):
         raise click.BadParameter(f"{sweep_theta:g} is not an angle from the view axis in "
                                  f"[0, 180] degrees", param_hint="'--sweep-theta'")
-
-    if out is None and animate is None:
-        raise click.UsageError("nothing to write: give --out FILE.{png,exr,npy} and/or "
-                               "--animate OUT.gif")
-    sheet = light_dirs is not None or sweep is not None
     suffix = output_check(out, OUT_SUFFIXES, "--out")
-    if sheet and suffix not in (None, ".png"):
+    animate = suffix == ".gif"
+    sheet = (light_dirs is not None or sweep is not None) and not animate
+    if sheet and suffix != ".png":
         raise click.BadParameter(f"{out}: a contact sheet (--sweep / --light-dirs) is "
-                                 f"written as PNG; give a .png file", param_hint="'--out'")
-    output_check(animate, (".gif",), "--animate")
-    if exposure is not None and suffix != ".png" and animate is None:
+                                 f"written as PNG (or .gif, an animation); give a .png file",
+                                 param_hint="'--out'")
+    if exposure is not None and suffix not in (".png", ".gif"):
         raise click.BadParameter(f"applies to PNG and GIF output only; {out} is linear "
                                  f"{suffix.lstrip('.').upper()} (scale it yourself)",
                                  param_hint="'--exposure'")
 
-    scene, override = _scene(scene_path, model, params, material, size)
-    ev = scene.exposure if exposure is None else exposure
-    k = scene.samples if samples is None else samples
+    base, overrides = _scene(scene_path, model, params, materials, size)
+    several = len(overrides) > 1
+    if several and suffix != ".png":
+        raise click.BadParameter(f"{out}: {len(overrides)} materials make a PNG sheet, side by "
+                                 f"side under the same light; give a .png file",
+                                 param_hint="'--out'")
+    from brdfviz.scene_file import scene_with
+    scenes = [scene_with(base, material=b) for _, b in overrides] or [base]
+    ev = base.exposure if exposure is None else exposure
+    k = base.samples if samples is None else samples
     dirs = light_dirs
-    if sweep is not None:
+    if sweep is not None or (animate and not dirs):
         from brdfviz.plots.contact import ring_directions
-        dirs = ring_directions(sweep, sweep_theta)
-    cam = scene.camera
-    count = max(len(dirs) if dirs else 0, ANIMATE_FRAMES if animate and not dirs else 0)
+        dirs = ring_directions(sweep or ANIMATE_FRAMES, sweep_theta)
+    cam = base.camera
+    count = len(scenes) * (len(dirs) if dirs else 1)
     from brdfviz.scene import MAX_PIXELS
     if count * cam.width * cam.height > MAX_PIXELS:
         raise click.UsageError(f"{count} images of {cam.width}x{cam.height} are "
                                f"{count * cam.width * cam.height} pixels; at most {MAX_PIXELS} "
                                f"are allowed: use a smaller --size or fewer directions")
 
-    summary = {"scene": scene.source, "mode": scene.mode, "channels": scene.channels,
+    described = [_described(b, base) for _, b in overrides]
+    summary = {"scene": base.source, "mode": base.mode, "channels": base.channels,
                "size": [cam.width, cam.height], "samples": k, "exposure": ev,
-               "material": override, "outputs": []}
-    jobs = []                           # everything is rendered before anything is written
-    if out is not None and not sheet:
-        jobs.append(_render(scene, k, out, suffix, ev, summary))
-    if out is not None and sheet:
-        jobs.append(_sheet(scene, k, dirs, out, ev, override, summary))
-    if animate is not None:
-        from brdfviz.plots.contact import ring_directions
-        frames = dirs if dirs else ring_directions(ANIMATE_FRAMES, sweep_theta)
-        jobs.append(_animation(scene, k, frames, animate, ev, fps, summary))
-    stats = []
-    for write, stat in jobs:
-        write()
-        stats.append(stat)
+               "material": (described[0] if len(described) == 1 else described or None),
+               "outputs": []}
+    if animate:
+        write, stats = _animation(scenes[0], k, dirs, out, ev, fps, summary)
+    elif sheet or several:
+        write, stats = _sheet(scenes, [lab for lab, _ in overrides], k, dirs, out, ev,
+                              described, summary)
+    else:
+        write, stats = _render(scenes[0], k, out, suffix, ev, summary)
+    write()                             # everything is rendered before anything is written
     summary["light_dirs_deg"] = [list(d) for d in dirs] if dirs else None
-    summary["radiance"] = {"min": min(s["min"] for s in stats),
-                           "max": max(s["max"] for s in stats), "unit": "W/(m² sr)"}
-    summary["time_s"] = {"render": sum(s["render_s"] for s in stats),
-                         "total": time.perf_counter() - t_start}
+    summary["radiance"] = {"min": stats["min"], "max": stats["max"], "unit": "W/(m² sr)"}
+    summary["time_s"] = {"render": stats["render_s"], "total": time.perf_counter() - t_start}
     _report(summary, as_json)
 
 
-def _looks_like_scene(text):
-    return text.lower().endswith(".toml") or os.path.isfile(text)
-
-
-def _positionals(first, second, scene_opt):
-    """(scene path or None for the default, MODEL or None) from the arguments: the first is
-    the scene if it names a .toml file (or any existing file), else it is the MODEL."""
-    if scene_opt is not None:
-        if first is not None and _looks_like_scene(first):
-            raise click.UsageError(f"two scene files: {first} and --scene {scene_opt}; give one")
-        if second is not None:
-            raise click.UsageError(f"unexpected argument {second!r}: with --scene the only "
-                                   f"argument is MODEL")
-        return scene_opt, first
-    if first is not None and second is not None and _looks_like_scene(second):
-        raise click.UsageError(f"two scene files: {first} and {second}; give one (then MODEL)")
-    if first is None or _looks_like_scene(first):
-        return first, second
-    if second is not None:
-        raise click.UsageError(f"{first!r} is not a scene file (.toml) and {second!r} follows "
-                               f"it; give [SCENE.toml] [MODEL]")
-    return None, first
-
-
-def _scene(path, model, params, material, size):
-    """The scene (resized, its spheres' material replaced) and the description of the
-    replacing material, or None."""
+def _scene(path, model, params, materials, size):
+    """The scene (resized) and the replacing materials [(label, BRDF), ...] (none: the scene's
+    own), built before the scene is read so that their errors come first. A scene without
+    spheres is an error; one with meshes too, a warning (they are the rasterizer's)."""
+    import warnings
+    from brdfviz.errors import BrdfvizWarning
     from brdfviz.scene import default_scene_path
     from brdfviz.scene_file import load_scene, scene_with
-    from brdfviz_cli.output import describe
 
-    brdf = None
-    if model is not None or material is not None or params:
-        brdf = build_model(model, params, material)     # before the scene: quick errors first
-    scene = scene_with(load_scene(default_scene_path() if path is None else path), size=size,
-                       material=brdf)
-    if brdf is None:
-        return scene, None
+    overrides = []
+    if model is not None or materials or params:
+        overrides = build_materials(model, params, materials)
+    scene = scene_with(load_scene(default_scene_path() if path is None else path), size=size)
+    meshes = len(scene.meshes)
+    if not scene.spheres:
+        raise click.UsageError(f"{scene.source} has no spheres to ray-cast"
+                               + (f"; its {meshes} mesh object(s) are drawn by 'brdfviz raster'"
+                                  if meshes else ""))
+    if meshes:
+        warnings.warn(BrdfvizWarning(f"{scene.source}: its {meshes} mesh object(s) are not "
+                                     f"drawn; 'brdfviz sphere' ray-casts the spheres only "
+                                     f"('brdfviz raster' draws both)"))
+    return scene, overrides
+
+
+def _described(brdf, scene):
+    """The text of a replacing material: its model and parameters (and the bands it became)."""
+    from brdfviz_cli.output import describe
     text = describe(brdf)
     if scene.mode == "spectral":
         text += f" (as {scene.channels} spectral bands)"
-    return scene, text
+    return text
 
 
 def _render(scene, k, out, suffix, ev, summary):
@@ -235,9 +231,11 @@ def _render(scene, k, out, suffix, ev, summary):
     return write, {"min": float(image.min()), "max": float(image.max()), "render_s": t_render}
 
 
-def _title(scene, override):
-    if override is not None:
-        return f"material: {override}"
+def _title(scene, described):
+    if len(described) == 1:
+        return f"material: {described[0]}"
+    if described:
+        return f"{len(described)} materials, under the same light"
     from brdfviz_cli.output import describe
     names = {}
     for s in scene.spheres:
@@ -264,13 +262,35 @@ def _subtitle(scene, ev):
             f"exposure {ev:+g} EV")
 
 
-def _sheet(scene, k, dirs, out, ev, override, summary):
-    """(write, stats) of a contact sheet of ``dirs`` to ``out``."""
-    from brdfviz.images import write_png_atomic
+def _sheet(scenes, labels, k, dirs, out, ev, described, summary):
+    """(write, stats) of a contact sheet to ``out``: a row of tiles per scene (one per
+    material), one tile per direction of ``dirs`` (None: the scene's own lights)."""
+    import time
+    from brdfviz.images import encode_render, write_png_atomic
     from brdfviz.plots.contact import contact_sheet, direction_label, sweep_tiles
-    tiles, stats = sweep_tiles(scene, dirs, samples=k, exposure=ev)
-    sheet = contact_sheet(tiles, [direction_label(t, p) for t, p in dirs],
-                          title=_title(scene, override), subtitle=_subtitle(scene, ev))
+    from brdfviz.sphere import render_sphere
+    tiles, captions = [], []
+    stats = {"min": math.inf, "max": -math.inf, "render_s": 0.0}
+    for scene, label in zip(scenes, labels or [None]):
+        head = [label] if label and len(scenes) > 1 else []
+        if dirs:
+            row, st = sweep_tiles(scene, dirs, samples=k, exposure=ev)
+            captions += ["\n".join(head + [direction_label(t, p)]) for t, p in dirs]
+        else:
+            t0 = time.perf_counter()
+            image = render_sphere(scene, samples=k)
+            st = {"min": float(image.min()), "max": float(image.max()),
+                  "render_s": time.perf_counter() - t0}
+            row = [encode_render(image, scene, ev)]
+            captions += head
+        tiles += row
+        stats = {"min": min(stats["min"], st["min"]), "max": max(stats["max"], st["max"]),
+                 "render_s": stats["render_s"] + st["render_s"]}
+    subtitle = _subtitle(scenes[0], ev) if dirs else (
+        f"{os.path.basename(scenes[0].source)}: the scene's lights; exposure {ev:+g} EV")
+    sheet = contact_sheet(tiles, captions or None, title=_title(scenes[0], described),
+                          subtitle=subtitle, columns=len(dirs) if dirs and len(scenes) > 1
+                          else None)
     summary["outputs"].append({"path": out, "kind": "contact sheet", "format": "png",
                                "size": [sheet.shape[1], sheet.shape[0]], "tiles": len(tiles),
                                "contents": f"8-bit sRGB, exposure {ev:+g} EV"})

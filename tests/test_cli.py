@@ -95,13 +95,13 @@ def test_eval_single_pair_json_matches_the_library():
     assert data["channels"] == ["R", "G", "B"] and data["model"]["alpha"] == 0.3
 
 
-def test_eval_dirs_writes_f_r_of_normalized_directions(tmp_path):
+def test_eval_directions_writes_f_r_of_normalized_directions(tmp_path):
     rng = np.random.default_rng(3)
     pairs = rng.normal(size=(50, 6))
     pairs[:, 2] = np.abs(pairs[:, 2]) + 0.1          # wi above the horizon, wo anywhere
     np.save(tmp_path / "in.npy", pairs)
     out = tmp_path / "f.npy"
-    result = ok("eval", "oren-nayar", "-p", "sigma=30", "--dirs", tmp_path / "in.npy",
+    result = ok("eval", "oren-nayar", "-p", "sigma=30", "--directions", tmp_path / "in.npy",
                 "--out", out)
     assert "50 direction pairs" in result.output
     f = np.load(out)
@@ -113,9 +113,10 @@ def test_eval_dirs_writes_f_r_of_normalized_directions(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.npy", "in.npy"]   # no temp left
 
 
-def test_eval_dirs_float32_stays_float32(tmp_path):
+def test_eval_directions_float32_stays_float32(tmp_path):
     np.save(tmp_path / "in.npy", np.array([[0, 0, 2, 0, 0, 3]], dtype=np.float32))
-    ok("eval", "lambert", "--dirs", tmp_path / "in.npy", "--out", tmp_path / "o.npy", "--json")
+    ok("eval", "lambert", "--directions", tmp_path / "in.npy", "--out", tmp_path / "o.npy",
+       "--json")
     f = np.load(tmp_path / "o.npy")
     assert f.dtype == np.float32 and f.shape == (1, 3)
 
@@ -124,7 +125,7 @@ def test_material_file_and_p_override():
     gold = MATERIALS / "gold.toml"
     a = json.loads(ok("eval", "--material", gold, "--wi", "20,0", "--wo", "20,180",
                       "--json").output)
-    b = json.loads(ok("eval", "cook-torrance", "--material", gold, "-p", "alpha=0.5",
+    b = json.loads(ok("eval", "--material", gold, "-p", "alpha=0.5",
                       "--wi", "20,0", "--wo", "20,180", "--json").output)
     assert a["model"]["alpha"] == 0.2 and b["model"]["alpha"] == 0.5
     assert a["model"]["eta"] == b["model"]["eta"] == [0.143036, 0.375307, 1.44205]
@@ -146,36 +147,36 @@ def test_sum_warning_is_one_line_and_not_an_error(tmp_path):
 # -- albedo -----------------------------------------------------------------------------------
 def test_albedo_quadrature_lambert():
     data = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8,0.5,0.2",
-                         "--theta", "0,30,60,80", "--json").output)
+                         "--theta-i", "0,30,60,80", "--json").output)
     assert data["theta_i_deg"] == [0, 30, 60, 80] and data["method"] == "quadrature"
     np.testing.assert_allclose(data["albedo"], [[0.8, 0.5, 0.2]] * 4, rtol=1e-9)
     assert np.all(np.array(data["stderr"]) == 0)
 
 
 def test_albedo_table_text():
-    out = ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,45").output
+    out = ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta-i", "0,45").output
     assert "θi [deg]" in out and "ρ R" in out and "0.8" in out
     assert "±" not in out
 
 
 def test_albedo_monte_carlo_has_standard_error():
-    data = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,60",
-                         "--method", "mc", "--samples", "20000", "--seed", "7",
+    data = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta-i", "0,60",
+                         "--method", "mc", "--mc-samples", "20000", "--seed", "7",
                          "--json").output)
     value, err = np.array(data["albedo"]), np.array(data["stderr"])
     assert data["method"] == "mc" and np.all(err > 0) and np.all(err < 0.05)
     assert np.all(np.abs(value - 0.8) < 6 * err)
-    again = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,60",
-                          "--method", "mc", "--samples", "20000", "--seed", "7",
+    again = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta-i", "0,60",
+                          "--method", "mc", "--mc-samples", "20000", "--seed", "7",
                           "--json").output)
     assert again["albedo"] == data["albedo"]                     # the seed fixes the result
-    out = ok("albedo", "lambert", "--method", "mc", "--samples", "1000").output
+    out = ok("albedo", "lambert", "--method", "mc", "--mc-samples", "1000").output
     assert "±" in out and "standard error" in out
 
 
 def test_albedo_of_the_lecture_phong_exceeds_one_at_grazing():
     data = json.loads(ok("albedo", "--material", MATERIALS / "lecture-phong.toml",
-                         "--theta", "0,89", "--json").output)
+                         "--theta-i", "0,89", "--json").output)
     assert data["albedo"][0][0] < 1 < data["albedo"][1][0]
 
 
@@ -206,7 +207,7 @@ def test_check_strict_exit_status():
 # -- demo -------------------------------------------------------------------------------------
 def test_demo_writes_its_files(tmp_path):
     out = tmp_path / "out"
-    result = ok("demo", out)
+    result = ok("demo", "--out", out)
     core = {"README.md", "albedo.csv", "albedo.png", "lights.png", "models.json", "models.md",
             "rgb_vs_spectral.png", "sweep_glossy.png", "sweep_lambert.png"}
     wrote = [line.split("wrote ", 1)[1].strip() for line in result.output.splitlines()
@@ -260,18 +261,18 @@ PAIR = ("--wi", "30,0", "--wo", "30,180")
     (("eval", "lambert", "--wi", "a,b", "--wo", "0,0"), ("--wi", "THETA,PHI")),
     (("eval", "lambert", "--wi", "nan,0", "--wo", "0,0"), ("--wi", "finite")),
     (("eval", "lambert", "--wi", "30,0"), ("--wo",)),
-    (("eval", "lambert"), ("--wi", "--dirs")),
-    (("eval", *PAIR), ("no model", "--material")),
-    (("eval", "lambert", "--wi", "0,0", "--wo", "0,0", "--dirs", "x.npy", "--out", "y.npy"),
+    (("eval", "lambert"), ("--wi", "--directions")),
+    (("eval", *PAIR), ("no material", "MODEL", "--material")),
+    (("eval", "lambert", "--wi", "0,0", "--wo", "0,0", "--directions", "x.npy", "--out", "y.npy"),
      ("not both",)),
-    (("eval", "lambert", "--dirs", "x.npy"), ("--out",)),
+    (("eval", "lambert", "--directions", "x.npy"), ("--out",)),
     (("eval", "lambert", "--bogus"), ("--bogus",)),
     (("frobnicate",), ("frobnicate",)),
-    (("albedo", "lambert", "--theta", "0,95"), ("--theta", "[0, 90]")),
-    (("albedo", "lambert", "--theta", "0,a"), ("--theta",)),
-    (("albedo", "lambert", "--theta", "-5"), ("--theta",)),
-    (("albedo", "lambert", "--method", "mc", "--samples", "0"), ("--samples",)),
-    (("albedo", "lambert", "--samples", "100"), ("--samples", "--method mc")),
+    (("albedo", "lambert", "--theta-i", "0,95"), ("--theta-i", "[0, 90]")),
+    (("albedo", "lambert", "--theta-i", "0,a"), ("--theta-i",)),
+    (("albedo", "lambert", "--theta-i", "-5"), ("--theta-i",)),
+    (("albedo", "lambert", "--method", "mc", "--mc-samples", "0"), ("--mc-samples",)),
+    (("albedo", "lambert", "--mc-samples", "100"), ("--mc-samples", "--method mc")),
     (("albedo", "lambert", "--method", "mc", "--order", "8"), ("--order",)),
     (("albedo", "lambert", "--method", "simpson"), ("--method", "quadrature")),
     (("check", "lambert", "-p", "reflectance=-1"), ("reflectance=-1", "out of range")),
@@ -317,13 +318,13 @@ def bad_files(tmp_path):
 ])
 def test_bad_directions_file(bad_files, key, fragments):
     tmp_path, files = bad_files
-    result = run("eval", "lambert", "--dirs", files[key], "--out", tmp_path / "out.npy")
+    result = run("eval", "lambert", "--directions", files[key], "--out", tmp_path / "out.npy")
     assert_one_line_error(result, *fragments)
     assert not (tmp_path / "out.npy").exists()
 
 
 def test_missing_directions_file(tmp_path):
-    assert_one_line_error(run("eval", "lambert", "--dirs", tmp_path / "none.npy", "--out",
+    assert_one_line_error(run("eval", "lambert", "--directions", tmp_path / "none.npy", "--out",
                               tmp_path / "o.npy"), "none.npy", "does not exist")
 
 
@@ -335,14 +336,14 @@ def test_missing_directions_file(tmp_path):
 def test_unwritable_output(tmp_path, target, fragments):
     np.save(tmp_path / "in.npy", np.array([[0, 0, 1, 0, 0, 1.0]]))
     (tmp_path / "plain.txt").write_text("x")
-    result = run("eval", "lambert", "--dirs", tmp_path / "in.npy", "--out", tmp_path / target)
+    result = run("eval", "lambert", "--directions", tmp_path / "in.npy", "--out", tmp_path / target)
     assert_one_line_error(result, *fragments)
 
 
 def test_unwritable_demo_directory(tmp_path):
     (tmp_path / "plain.txt").write_text("x")
-    assert_one_line_error(run("demo", tmp_path / "plain.txt"), "plain.txt")
-    assert_one_line_error(run("demo", tmp_path / "plain.txt" / "sub"), "plain.txt")
+    assert_one_line_error(run("demo", "--out", tmp_path / "plain.txt"), "plain.txt")
+    assert_one_line_error(run("demo", "--out", tmp_path / "plain.txt" / "sub"), "plain.txt")
 
 
 @pytest.mark.parametrize("text, fragments", [
@@ -368,9 +369,10 @@ def test_bad_material_file(tmp_path, text, fragments):
     assert "m.toml" in line
 
 
-def test_model_disagreeing_with_the_material_file():
+def test_model_and_a_material_file_are_two_materials():
+    """MODEL and --material are two materials; a command that shades one says so."""
     assert_one_line_error(run("eval", "lambert", "--material", MATERIALS / "gold.toml", *PAIR),
-                          "'lambert' disagrees", "cook-torrance", "gold.toml")
+                          "eval takes one material, got 2", "MODEL, --material")
 
 
 def test_bad_p_over_a_material_file():
@@ -473,9 +475,9 @@ def test_a_p_value_is_checked_once_by_the_model(monkeypatch):
     assert calls.count(("alpha", 0.3)) == 1 and calls.count(("f0", [0.5, 0.6, 0.7])) == 1
 
 
-def test_compare_names_its_spec(tmp_path):
-    line = assert_one_line_error(run("albedo", "lambert", "--compare", "phong p=-3"))
-    assert "'--compare': 'phong p=-3': phong: p=-3 is out of range; allowed [0, 1e+06]" in line
+def test_a_material_spec_is_named_in_its_error(tmp_path):
+    line = assert_one_line_error(run("albedo", "lambert", "--material", "phong p=-3"))
+    assert "'--material': 'phong p=-3': phong: p=-3 is out of range; allowed [0, 1e+06]" in line
     assert "-p" not in line
 
 
@@ -484,7 +486,7 @@ def test_convert_to_merl_needs_three_channels(tmp_path):
     from brdfviz.tables import write_table
     four = make_brdf("lambert", reflectance=[0.1, 0.2, 0.3, 0.4])
     write_table(measure(four, Instrument(grid="regular", step_deg=45), seed=0), tmp_path / "t.npz")
-    assert_one_line_error(run("convert", tmp_path / "t.npz", tmp_path / "t.binary"),
+    assert_one_line_error(run("convert", tmp_path / "t.npz", "--out", tmp_path / "t.binary"),
                           "a MERL file holds 3 channels; the table has 4")
     assert not (tmp_path / "t.binary").exists()
 

@@ -244,9 +244,8 @@ def noisy_file(tmp_path_factory):
 
 def test_cli_fit_json(noisy_file, tmp_path):
     png = tmp_path / "fit.png"
-    res = ok("fit", noisy_file, "--model", "cook-torrance", "-p", "fresnel=schlick",
-             "--model", "lambert", "--starts", "2", "--samples", "5000", "--json",
-             "--plot", png)
+    res = ok("fit", noisy_file, "cook-torrance", "lambert", "-p", "fresnel=schlick",
+             "--starts", "2", "--subsample", "5000", "--json", "--plot-out", png)
     out = json.loads(res.stdout)
     ct, lam = out["fits"]
     assert ct["model"] == "cook-torrance" and ct["params"]["fresnel"] == "schlick"
@@ -260,33 +259,33 @@ def test_cli_fit_json(noisy_file, tmp_path):
 
 
 def test_cli_fit_text(noisy_file):
-    res = ok("fit", noisy_file, "--model", "ward", "--starts", "1", "--samples", "3000",
+    res = ok("fit", noisy_file, "ward", "--starts", "1", "--subsample", "3000",
              "--no-delta-e")
     text = res.stdout
     assert "ward" in text and "alpha" in text and "relative" in text and "ΔE2000" not in text
 
 
 def test_cli_bad_input(noisy_file, tmp_path):
-    assert_one_line_error(run("fit", noisy_file, "--model", "cook-torrence"), "unknown model",
+    assert_one_line_error(run("fit", noisy_file, "cook-torrence"), "unknown model",
                           "cook-torrance")
-    assert_one_line_error(run("fit", tmp_path / "missing.npz", "--model", "ward"),
-                          "does not exist")
+    assert_one_line_error(run("fit", tmp_path / "missing.npz", "ward"), "does not exist")
     garbage = tmp_path / "garbage.binary"
     garbage.write_bytes(b"\x00" * 100)
-    assert_one_line_error(run("fit", garbage, "--model", "ward"), "garbage.binary")
-    assert_one_line_error(run("fit", tmp_path / "t.txt", "--model", "ward"), "t.txt")
+    assert_one_line_error(run("fit", garbage, "ward"), "garbage.binary")
+    assert_one_line_error(run("fit", tmp_path / "t.txt", "ward"), "t.txt")
     empty = tmp_path / "empty.npz"
     w = np.array([[0, 0, 1.0], [0.6, 0, 0.8]])
     write_table(Table(w, w, np.zeros((2, 3)), np.zeros(2, bool)), empty)
-    assert_one_line_error(run("fit", empty, "--model", "lambert"), "no valid samples")
-    assert_one_line_error(run("fit", noisy_file, "--model", "ward", "-p", "beta=1"), "beta")
-    assert_one_line_error(run("fit", noisy_file, "--model", "ward", "-p", "alpha=-1"),
-                          "alpha")
-    assert_one_line_error(run("fit", noisy_file, "--model", "ward", "--bound", "alpha=1"),
-                          "--bound")
-    assert_one_line_error(run("fit", noisy_file, "--model", "ward", "--plot", tmp_path / "x.jpg"),
-                          "--plot")
-    assert_one_line_error(run("fit", noisy_file, "--model", "ward", "--plot",
+    assert_one_line_error(run("fit", empty, "lambert"), "no valid samples")
+    assert_one_line_error(run("fit", noisy_file, "ward", "-p", "beta=1"), "beta")
+    assert_one_line_error(run("fit", noisy_file, "ward", "-p", "alpha=-1"), "alpha")
+    assert_one_line_error(run("fit", noisy_file, "ward", "--bound", "alpha=1"), "--bound")
+    assert_one_line_error(run("fit", noisy_file, "ward", "--plot-out", tmp_path / "x.jpg"),
+                          "--plot-out")
+    assert_one_line_error(run("fit", noisy_file, "ward", "--plot-out",
                               tmp_path / "nodir" / "x.png"), "does not exist")
-    assert_one_line_error(run("fit", noisy_file), "--model")
+    assert_one_line_error(run("fit", noisy_file, "ward", "--out", tmp_path / "x.json"),
+                          "--out", "toml")
+    assert_one_line_error(run("fit", noisy_file), "no model to fit", "MODEL")
+    assert_one_line_error(run("fit", noisy_file, noisy_file), "is a table")
     assert not (tmp_path / "x.jpg").exists()

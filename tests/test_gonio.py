@@ -170,8 +170,9 @@ def test_instrument_file_and_errors(tmp_path):
 # -- the command ----------------------------------------------------------------------------------
 def test_gonio_cli_writes_tables(tmp_path):
     out = tmp_path / "g.csv"
-    r = ok("gonio", "cook-torrance", "-p", "alpha=0.3", "--grid", "regular", "--step-deg",
-           "15,30", "--noise", "0.01", "--seed", "9", "--truth", "--out", out, "--json")
+    r = ok("gonio", "cook-torrance", "-p", "alpha=0.3", "--grid", "regular", "--step-theta-deg",
+           "15", "--step-phi-deg", "30", "--noise", "0.01", "--seed", "9", "--truth", "--out",
+           out, "--json")
     summary = json.loads(r.stdout)
     assert summary["samples"] == 6 * 6 * 12 and summary["seed"] == 9
     assert summary["estimate"]["samples"] == summary["samples"]
@@ -201,8 +202,13 @@ def test_gonio_cli_merl_and_estimate(tmp_path):
     (["--grid", "regular", "--step-deg", "0.5", "--aperture-deg", "1", "--aperture-samples",
       "4096", "--out", "x.npz"], ["absurdly long", "--force"]),
     (["--noise", "-1", "--out", "x.csv"], ["noise=-1.0 is out of range"]),
-    (["--quantize", "fine", "--out", "x.csv"], ["12bit"]),
-    (["--quantize", "12bit", "--out", "x.csv"], ["needs a saturation"]),
+    (["--quantization", "fine", "--out", "x.csv"], ["--quantization", "fine"]),
+    (["--bits", "12", "--out", "x.csv"], ["needs a saturation"]),
+    (["--quantization", "0.1", "--bits", "12", "--saturation", "5", "--out", "x.csv"],
+     ["quantization", "bits", "not both"]),
+    (["--quantize", "12bit", "--out", "x.csv"], ["--quantize was renamed", "--bits"]),
+    (["--saturate", "5", "--out", "x.csv"], ["--saturate was renamed --saturation"]),
+    (["--step-deg", "5,10", "--out", "x.csv"], ["--step-theta-deg", "--step-phi-deg"]),
     (["--instrument", "missing.toml", "--out", "x.csv"], ["missing.toml", "does not exist"]),
     (["--out", "x.txt"], ["unknown table type"]),
     (["--grid", "directions", "--out", "x.csv"], ["needs directions"]),

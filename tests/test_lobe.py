@@ -144,7 +144,7 @@ def test_png_size_not_blank_and_the_brightest_colour_on_the_mirror_side(tmp_path
 def test_several_lobes_in_distinct_colours_and_the_mesh_file(tmp_path):
     import pyvista as pv
     png, vtp = tmp_path / "two.png", tmp_path / "two.vtp"
-    result = ok("lobe", "phong-normalized", "-p", "n=20", "--compare",
+    result = ok("lobe", "phong-normalized", "-p", "n=20", "--material",
                 "blinn-phong-normalized n=200 reflectance=0.2", "--resolution", 16, "--out",
                 png, "--size", "320x240", "--mesh-out", vtp, "--json")
     img = np.asarray(Image.open(png).convert("RGB")).astype(int)
@@ -178,9 +178,10 @@ def test_sum_shows_its_combined_lobe():
     (("--theta-i", -1), ("--theta-i",)),
     (("--resolution", 7), ("--resolution", "at least 8")),
     (("--resolution", 100000), ("--resolution", "GB")),
-    (("--compare", "phnog p=3"), ("--compare", "did you mean 'phong'")),
-    (("--compare", "phong q=3"), ("--compare", "unknown parameter 'q'")),
-    (("--compare", "'unclosed"), ("--compare",)),
+    (("--material", "phnog p=3"), ("--material", "did you mean 'phong'")),
+    (("--material", "phong q=3"), ("--material", "unknown parameter 'q'")),
+    (("--material", "'unclosed"), ("--material",)),
+    (("--compare", "phong"), ("--compare was renamed --material",)),
     (("--polar", "--mesh-out", "x.vtp"), ("--mesh-out", "--polar")),
     ((), ("nothing to do", "--out")),
     (("--out", "x.jpg"), ("--out", ".png")),
@@ -202,16 +203,16 @@ def test_unwritable_output_fails_before_work(tmp_path):
                           "does not exist")
 
 
-# -- albedo --plot (several models through the same options as lobe) ------------------------
+# -- albedo --out (several models through the same options as lobe) -------------------------
 def test_albedo_plot_of_several_models(tmp_path):
     import json
     out = tmp_path / "albedo.png"
-    data = json.loads(ok("albedo", "phong", "--compare", "phong-normalized n=20",
-                         "--compare", "cook-torrance alpha=0.3", "--theta", "0,60",
-                         "--plot", out, "--json").output)
+    data = json.loads(ok("albedo", "phong", "--material", "phong-normalized n=20",
+                         "--material", "cook-torrance alpha=0.3", "--theta-i", "0,60",
+                         "--out", out, "--json").output)
     assert [m["label"] for m in data["models"]] == ["phong", "phong-normalized n=20",
                                                    "cook-torrance alpha=0.3"]
-    assert data["plot"] == str(out)
+    assert data["out"] == str(out)
     rho = np.array([m["albedo"] for m in data["models"]])[:, :, 0]
     assert rho[0, 0] > 1 > rho[1, 0] > rho[1, 1]       # the lecture's Phong gains energy
     img = np.asarray(Image.open(out).convert("RGB"))
@@ -219,7 +220,7 @@ def test_albedo_plot_of_several_models(tmp_path):
     single = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.5", "--json").output)
     assert "models" not in single
     np.testing.assert_allclose(single["albedo"][0], 0.5, rtol=1e-12)
-    assert_one_line_error(run("albedo", "phong", "--compare", "lambrt", "--plot", out),
-                          "--compare", "did you mean 'lambert'")
-    assert_one_line_error(run("albedo", "phong", "--plot", tmp_path / "no" / "a.png"),
+    assert_one_line_error(run("albedo", "phong", "--material", "lambrt", "--out", out),
+                          "--material", "did you mean 'lambert'")
+    assert_one_line_error(run("albedo", "phong", "--out", tmp_path / "no" / "a.png"),
                           "does not exist")

@@ -54,8 +54,8 @@ def test_figure_size_and_not_blank(tmp_path):
 
 def test_polar_cli(tmp_path):
     out = tmp_path / "polar.png"
-    res = ok("lobe", "phong", "-p", "p=20", "--polar", "--compare", "phong-normalized n=20",
-             "--compare", "blinn-phong s=80", "--out", out, "--size", "500x400")
+    res = ok("lobe", "phong", "-p", "p=20", "--polar", "--material", "phong-normalized n=20",
+             "--material", "blinn-phong s=80", "--out", out, "--size", "500x400")
     assert "wrote" in res.output and "-45° from the normal" in res.output
     assert Image.open(out).size == (500, 400)
     res = ok("lobe", "phong", "--polar", "--phi-o", 90, "--out", out)

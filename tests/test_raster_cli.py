@@ -35,7 +35,8 @@ def test_all_side_by_side_png_and_npy(tmp_path):
 
 def test_compare_prints_numbers_and_writes_the_figure(tmp_path):
     out = tmp_path / "cmp.png"
-    r = ok("raster", "--compare", out, "--tessellation", "8,32", "--size", "128x128", "--json")
+    r = ok("raster", "--compare-out", out, "--tessellation", "8,32", "--size", "128x128",
+           "--json")
     summary = json.loads(r.output)
     rows = summary["outputs"][0]["errors"]
     assert [(e["tessellation"], e["shading"]) for e in rows] == [
@@ -47,7 +48,8 @@ def test_compare_prints_numbers_and_writes_the_figure(tmp_path):
         < by[(32, "flat")]["delta_e_mean"]
     img = _png(out)
     assert img.shape[1] > 1000 and img.std() > 10
-    r = ok("raster", "--compare", tmp_path / "c2.png", "--tessellation", "10", "--size", "64x64")
+    r = ok("raster", "--compare-out", tmp_path / "c2.png", "--tessellation", "10", "--size",
+           "64x64")
     assert "ΔE mean" in r.output and "gouraud" in r.output
 
 
@@ -100,7 +102,7 @@ def test_camera_inside_the_mesh(tmp_path):
     (["--size", "0x10"], ["--size", "0x10"]),
     (["--tessellation", "2"], ["--tessellation", "[3, 4096]"]),
     (["--tessellation", "8,x"], ["--tessellation"]),
-    (["--tessellation", "8,16"], ["--tessellation", "--compare"]),
+    (["--tessellation", "8,16"], ["--tessellation", "--compare-out"]),
     (["--shading", "smooth"], ["--shading"]),
     (["--samples", "0"], ["--samples"]),
 ])
@@ -111,6 +113,8 @@ def test_bad_flags(tmp_path, args, fragments):
 def test_nothing_to_write_and_bad_outputs(tmp_path):
     assert_one_line_error(run("raster"), "nothing to write")
     assert_one_line_error(run("raster", "--out", tmp_path / "x.jpg"), ".jpg")
-    assert_one_line_error(run("raster", "--compare", tmp_path / "x.npy"), "--compare")
+    assert_one_line_error(run("raster", "--compare-out", tmp_path / "x.npy"), "--compare-out")
+    assert_one_line_error(run("raster", "--compare", tmp_path / "c.png"),
+                          "--compare was renamed --compare-out")
     scene = _scene(tmp_path, 'shape = "icosphere"')
-    assert_one_line_error(run("raster", scene, "--compare", tmp_path / "c.png"), "sphere")
+    assert_one_line_error(run("raster", scene, "--compare-out", tmp_path / "c.png"), "sphere")

@@ -99,7 +99,7 @@ def test_sphere_help_has_examples_and_imports_nothing_heavy():
     text = ok("sphere", "--help").output
     assert "Examples:" in text and "brdfviz sphere --out sphere.png" in text
     for flag in ("--out", "--samples", "--size", "--exposure", "--light-dirs", "--sweep",
-                 "--animate", "--material", "-p", "--json"):
+                 "--fps", "--material", "-p", "--json"):
         assert flag in text
 
 
@@ -252,14 +252,15 @@ def test_contact_sheet_library_layout():
 
 # -- animations -----------------------------------------------------------------------------
 def test_animate_default_36_frames(out):
-    ok("sphere", "--size", "32x32", "--animate", out / "spin.gif")
+    ok("sphere", "--size", "32x32", "--out", out / "spin.gif")
     gif = Image.open(out / "spin.gif")
     assert gif.n_frames == 36 and gif.size == (32, 32) and gif.info.get("loop") == 0
 
 
-def test_animate_sweep_frames_and_sheet_together(out):
-    data = json.loads(ok("sphere", "--sweep", "5", "--size", "40x40", "--out", out / "s.png",
-                         "--animate", out / "s.gif", "--fps", "10", "--json").output)
+def test_animate_sweep_frames_and_the_sheet_of_the_same_sweep(out):
+    data = json.loads(ok("sphere", "--sweep", "5", "--size", "40x40", "--out", out / "s.gif",
+                         "--fps", "10", "--json").output)
+    ok("sphere", "--sweep", "5", "--size", "40x40", "--out", out / "s.png")
     gif = Image.open(out / "s.gif")
     assert gif.n_frames == 5 and gif.info["duration"] == 100
     frames = []
@@ -267,7 +268,7 @@ def test_animate_sweep_frames_and_sheet_together(out):
         gif.seek(i)
         frames.append(np.asarray(gif.convert("RGB")))
     assert len({f.tobytes() for f in frames}) == 5 and all(f.max() > 100 for f in frames)
-    assert [o["kind"] for o in data["outputs"]] == ["contact sheet", "animation"]
+    assert [o["kind"] for o in data["outputs"]] == ["animation"]
     assert len(tiles_of(out / "s.png")) == 5
 
 
@@ -295,17 +296,22 @@ BAD = [
     (("--samples", "17", "--out", "{out}/x.png"), ("--samples",)),
     (("--exposure", "nan", "--out", "{out}/x.png"), ("--exposure", "finite")),
     (("--exposure", "1", "--out", "{out}/x.npy"), ("--exposure", "PNG")),
-    (("--out", "{out}/x.jpg"), ("x.jpg", ".png, .exr, .npy")),
-    (("--out", "{out}/x"), ("unknown image type", ".png, .exr, .npy")),
+    (("--out", "{out}/x.jpg"), ("x.jpg", ".png, .exr, .npy, .gif")),
+    (("--out", "{out}/x"), ("unknown image type", ".png, .exr, .npy, .gif")),
     (("--sweep", "4", "--out", "{out}/x.exr"), ("contact sheet", "PNG")),
-    (("--animate", "{out}/x.mp4"), ("--animate", ".gif")),
+    (("--animate", "{out}/x.gif"), ("--animate was renamed --out FILE.gif",)),
+    (("--out", "{out}/x.mp4"), ("--out", ".gif")),
     (("--out", "{out}/missing/x.png"), ("cannot write", "does not exist")),
     (("--out", "{out}"), ("unknown image type",)),
-    (("--animate", "{out}/missing/x.gif"), ("cannot write", "does not exist")),
-    ((), ("nothing to write", "--out")),
+    (("--out", "{out}/missing/x.gif"), ("cannot write", "does not exist")),
+    ((), ("missing option", "--out")),
+    (("--material", str(MATERIALS / "gold.toml"), "--material", str(MATERIALS / "clay.toml"),
+      "--out", "{out}/x.npy"), ("2 materials", "PNG sheet")),
+    (("--material", str(MATERIALS / "gold.toml"), "lambert", "--out", "{out}/x.gif"),
+     ("2 materials",)),
     (("lamber", "--out", "{out}/x.png"), ("unknown model 'lamber'", "lambert")),
     (("lambert", "-p", "reflectance=2", "--out", "{out}/x.png"), ("reflectance=2",)),
-    (("-p", "reflectance=0.5", "--out", "{out}/x.png"), ("no model",)),
+    (("-p", "reflectance=0.5", "--out", "{out}/x.png"), ("no material", "--material")),
     (("--material", "{out}/none.toml", "--out", "{out}/x.png"), ("none.toml", "does not exist")),
     (("{out}/none.toml", "--out", "{out}/x.png"), ("scene file", "none.toml", "does not exist")),
     (("a.toml", "b.toml", "--out", "{out}/x.png"), ("two scene files",)),

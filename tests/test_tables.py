@@ -111,8 +111,8 @@ def test_foreign_merl_through_npz_and_csv_is_the_same_bytes(foreign_merl, tmp_pa
 
 
 def test_cli_convert_merl_npz_merl(merl_file, tmp_path):
-    ok("convert", merl_file, tmp_path / "a.npz")
-    r = ok("convert", tmp_path / "a.npz", tmp_path / "b.binary", "--json")
+    ok("convert", merl_file, "--out", tmp_path / "a.npz")
+    r = ok("convert", tmp_path / "a.npz", "--out", tmp_path / "b.binary", "--json")
     assert '"resampled": false' in r.output
     assert (tmp_path / "b.binary").read_bytes() == merl_file.read_bytes()
 
@@ -160,7 +160,7 @@ def test_csv_of_a_small_merl_grid_keeps_dims_and_directions(tmp_path):
 def test_convert_regular_grid_to_merl_resamples(tmp_path):
     m = make_brdf("lambert", reflectance=[0.2, 0.4, 0.6])
     write_table(measure(m, Instrument(grid="regular", step_deg=10), seed=0), tmp_path / "r.npz")
-    r = ok("convert", tmp_path / "r.npz", tmp_path / "r.binary", "--json")
+    r = ok("convert", tmp_path / "r.npz", "--out", tmp_path / "r.binary", "--json")
     assert '"resampled": true' in r.output
     t = read_table(tmp_path / "r.binary")
     np.testing.assert_allclose(t.value[t.valid], np.broadcast_to(m.reflectance / np.pi,
@@ -183,7 +183,7 @@ def _merl_bytes(dims=(90, 90, 180), n=1_458_000, fill=1.0):
 def test_bad_merl_files_exit_2(tmp_path, name, data, fragments):
     path = tmp_path / name
     path.write_bytes(data)
-    result = run("convert", path, tmp_path / "out.npz")
+    result = run("convert", path, "--out", tmp_path / "out.npz")
     assert_one_line_error(result, name, *fragments)
     assert not (tmp_path / "out.npz").exists()
     with pytest.raises(InputError):
@@ -208,7 +208,8 @@ GOOD_CSV = ("# brdfviz table 1\n# grid: \"directions\"\n"
 def test_bad_csv_exit_2(tmp_path, text, fragments):
     path = tmp_path / "bad.csv"
     path.write_text(text)
-    assert_one_line_error(run("convert", path, tmp_path / "o.npz"), "bad.csv", *fragments)
+    assert_one_line_error(run("convert", path, "--out", tmp_path / "o.npz"), "bad.csv",
+                          *fragments)
 
 
 def test_good_csv_reads(tmp_path):
@@ -229,18 +230,18 @@ def test_bad_npz_exit_2(tmp_path, rng):
     with np.load(tmp_path / "t.npz") as z:
         arrays = {k: z[k] for k in z.files if k != "value"}
     np.savez(tmp_path / "novalue.npz", **arrays)
-    assert_one_line_error(run("convert", tmp_path / "novalue.npz", tmp_path / "o.csv"),
+    assert_one_line_error(run("convert", tmp_path / "novalue.npz", "--out", tmp_path / "o.csv"),
                           "novalue.npz", "lacks the array(s) value")
     arrays["value"] = np.full((len(table), 3), np.nan)
     np.savez(tmp_path / "nan.npz", **arrays)
-    assert_one_line_error(run("convert", tmp_path / "nan.npz", tmp_path / "o.csv"),
+    assert_one_line_error(run("convert", tmp_path / "nan.npz", "--out", tmp_path / "o.csv"),
                           "'value' has nan")
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
-    assert_one_line_error(run("convert", tmp_path / "junk.npz", tmp_path / "o.csv"),
+    assert_one_line_error(run("convert", tmp_path / "junk.npz", "--out", tmp_path / "o.csv"),
                           "junk.npz", "not a readable .npz")
-    assert_one_line_error(run("convert", tmp_path / "t.npz", tmp_path / "o.txt"),
+    assert_one_line_error(run("convert", tmp_path / "t.npz", "--out", tmp_path / "o.txt"),
                           "unknown table type '.txt'")
-    assert_one_line_error(run("convert", tmp_path / "nothere.npz", tmp_path / "o.csv"),
+    assert_one_line_error(run("convert", tmp_path / "nothere.npz", "--out", tmp_path / "o.csv"),
                           "does not exist")
     assert not (tmp_path / "o.csv").exists()
 

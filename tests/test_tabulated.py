@@ -167,7 +167,7 @@ def test_tabulated_in_the_commands(merl_path, tmp_path):
     assert "tabulated" in r.stdout
     flat = np.array(_numbers(out, "f_r"))
     np.testing.assert_allclose(flat, np.array([0.2, 0.5, 0.8]) / np.pi, rtol=1e-12)
-    r = ok("albedo", "tabulated", "-p", f"path={merl_path}", "--theta", "0,40,70", "--json")
+    r = ok("albedo", "tabulated", "-p", f"path={merl_path}", "--theta-i", "0,40,70", "--json")
     alb = np.array(_numbers(json.loads(r.stdout), "albedo"))
     np.testing.assert_allclose(alb, np.tile([0.2, 0.5, 0.8], len(alb) // 3), rtol=0.02)
     ok("check", "tabulated", "-p", f"path={merl_path}")

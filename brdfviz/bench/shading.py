@@ -9,7 +9,7 @@ is :class:`brdfviz.raster.RasterScene` built once (the tessellation, listed apar
 and its ``render(shading)`` timed per frame.
 
 Two errors, two panels, both from :func:`brdfviz.raster.compare.error_maps` (the measure of
-``brdfviz raster --compare``):
+``brdfviz raster --compare-out``):
 
 * mean ΔE2000 over the pixels both images draw: CIE XYZ -> CIELAB (D65 white of Y = 1) ->
   CIEDE2000, through :mod:`brdfviz.spectra` (colour-science);

@@ -1,4 +1,4 @@
-"""A tour of what the toolkit can do so far, written to a directory (``brdfviz demo OUTDIR``).
+"""A tour of what the toolkit can do so far, written to a directory (``brdfviz demo --out DIR``).
 
 Files written:
 

@@ -1,7 +1,7 @@
 """The demo's measurement-and-fit section: a noisy emulated measurement of a glossy plastic,
 exported as MERL and CSV, read back, and two analytic models fitted to it.
 
-Files written by :func:`demo_fit` (``brdfviz demo OUTDIR``):
+Files written by :func:`demo_fit` (``brdfviz demo --out DIR``):
 
 - ``plastic_measured.binary``: the MERL file (90 x 90 x 180 bins, 3 channels, 34,992,012
   bytes) of GGX Cook-Torrance α = 0.15 with Schlick's Fresnel f0 = 0.04 over a Lambertian

@@ -25,5 +25,5 @@ def demo_raster(outdir):
     return [(path, f"the scanline rasterizer on the default scene's sphere tessellated with "
                    f"{' and '.join(map(str, DEMO_TESSELLATIONS))} UV-sphere segments: flat, "
                    f"Gouraud and per-pixel shading against the exact ray-cast sphere, with "
-                   f"ΔE2000 and relative radiance error maps (`brdfviz raster --compare`); "
+                   f"ΔE2000 and relative radiance error maps (`brdfviz raster --compare-out`); "
                    f"mean ΔE2000 and peak-highlight error: {numbers}")]

@@ -84,7 +84,8 @@ from ..sphere import render_sphere
 from ..tables.table import Table
 
 __all__ = ["METRICS", "START_RANGES", "DEFAULT_SAMPLES", "FitResult", "fit_table",
-           "metric_transform", "fit_errors", "sphere_renders", "sphere_delta_e"]
+           "metric_transform", "fit_errors", "fit_provenance", "sphere_renders",
+           "sphere_delta_e"]
 
 METRICS = ("cbrt-cos", "log-cos", "linear-cos")
 
@@ -473,6 +474,47 @@ class FitResult:
                          "evaluations": self.evaluations, "time_s": self.time_s,
                          "best_start": self.best, "starts": self.starts,
                          "bounds": self.bounds})
+
+
+def fit_provenance(fit, table_path, table, delta_e=None, *, seed=None):
+    """The provenance of a fit as lines of text, for the comments of the material file it is
+    written to (:func:`brdfviz.materials.write_material`): the table, the settings, the
+    errors (and ``delta_e``, a :func:`sphere_delta_e` result) and the version.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from brdfviz import make_brdf
+    >>> from brdfviz.geometry import spherical_to_cartesian
+    >>> rng = np.random.default_rng(0)
+    >>> w = spherical_to_cartesian(np.arccos(rng.uniform(0.1, 1, (2, 300))),
+    ...                            rng.uniform(0, 6.3, (2, 300)))
+    >>> table = Table(w[0], w[1], make_brdf("lambert").f(w[0], w[1]), np.ones(300, bool))
+    >>> lines = fit_provenance(fit_table(table, "lambert"), "t.npz", table)
+    >>> lines[0]
+    'lambert fitted to t.npz by brdfviz fit'
+    >>> lines[1]
+    'table: directions grid, 300 valid of 300 samples, 3 channels'
+    """
+    from ..version import __version__
+    grid = getattr(table, "grid", None)
+    dims = getattr(table, "dims", None)
+    where = (f"{grid} grid{' ' + 'x'.join(map(str, dims)) if dims else ''}, " if grid else "")
+    e = fit.errors
+    lines = [f"{fit.model} fitted to {table_path} by brdfviz fit",
+             f"table: {where}{int(np.count_nonzero(table.valid)):,} valid of {len(table):,} "
+             f"samples, {table.channels} channels",
+             f"fit: metric {fit.metric} on {fit.samples:,} valid samples"
+             + (f" (subsample seed {seed})" if seed is not None else "")
+             + f", {len(fit.starts)} start(s), {fit.evaluations} evaluations; fitted "
+             f"{', '.join(fit.free)}",
+             f"error on every valid sample: metric {e['metric']:.4g}, RMS {e['rms']:.4g} 1/sr, "
+             f"relative {100 * e['relative']:.3g} %"]
+    if delta_e is not None:
+        lines.append(f"ΔE2000 of lit spheres, table vs fit: mean {delta_e['mean']:.3g}, 95th "
+                     f"percentile {delta_e['p95']:.3g}, max {delta_e['max']:.3g}")
+    lines.append(f"brdfviz {__version__}")
+    return lines
 
 
 def _subsample(table, samples, seed):
