@@ -262,6 +262,14 @@ def _subtitle(scene, ev):
             f"exposure {ev:+g} EV")
 
 
+def _columns(dirs, materials):
+    """Columns of a sheet: a row per material of a direction each; several materials under
+    the scene's lights side by side (up to 6 a row); else the contact sheet's own layout."""
+    if materials == 1:
+        return None
+    return len(dirs) if dirs else min(materials, 6)
+
+
 def _sheet(scenes, labels, k, dirs, out, ev, described, summary):
     """(write, stats) of a contact sheet to ``out``: a row of tiles per scene (one per
     material), one tile per direction of ``dirs`` (None: the scene's own lights)."""
@@ -289,8 +297,7 @@ def _sheet(scenes, labels, k, dirs, out, ev, described, summary):
     subtitle = _subtitle(scenes[0], ev) if dirs else (
         f"{os.path.basename(scenes[0].source)}: the scene's lights; exposure {ev:+g} EV")
     sheet = contact_sheet(tiles, captions or None, title=_title(scenes[0], described),
-                          subtitle=subtitle, columns=len(dirs) if dirs and len(scenes) > 1
-                          else None)
+                          subtitle=subtitle, columns=_columns(dirs, len(scenes)))
     summary["outputs"].append({"path": out, "kind": "contact sheet", "format": "png",
                                "size": [sheet.shape[1], sheet.shape[0]], "tiles": len(tiles),
                                "contents": f"8-bit sRGB, exposure {ev:+g} EV"})

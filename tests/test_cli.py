@@ -578,3 +578,151 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert os.stat(tmp_path / "table").st_mode & 0o777 == 0o666 & ~umask   # not mkstemp's 0600
+
+
+# -- one vocabulary: renamed options, instrument keys, tables as materials, fit --out ---------------
+@pytest.mark.parametrize("args, fragments", [
+    (("albedo", "lambert", "--theta", "0,45"), ("--theta was renamed --theta-i",)),
+    (("albedo", "lambert", "--method", "mc", "--samples", "10"),
+     ("--samples was renamed --mc-samples",)),
+    (("albedo", "lambert", "--plot", "a.png"), ("--plot was renamed --out",)),
+    (("albedo", "lambert", "--compare", "phong"), ("--compare was renamed --material",)),
+    (("eval", "lambert", "--dirs", "x.npy", "--out", "y.npy"), ("--dirs was renamed --directions",)),
+    (("fit", "t.npz", "--model", "ward"), ("--model was renamed MODEL", "brdfviz fit TABLE MODEL")),
+    (("fit", "t.npz", "ward", "--samples", "10"), ("--samples was renamed --subsample",)),
+    (("fit", "t.npz", "ward", "--plot", "f.png"), ("--plot was renamed --plot-out",)),
+    (("gonio", "lambert", "--quantize", "12bit", "--out", "x.csv"),
+     ("--quantize was renamed --quantization STEP or --bits N",)),
+    (("gonio", "lambert", "--saturate", "5", "--out", "x.csv"),
+     ("--saturate was renamed --saturation",)),
+    (("sphere", "--animate", "x.gif"), ("--animate was renamed --out FILE.gif",)),
+    (("raster", "--compare", "c.png"), ("--compare was renamed --compare-out",)),
+    (("lobe", "lambert", "--compare", "phong"), ("--compare was renamed --material",)),
+    (("demo", "outdir"), ("--out DIR", "brdfviz demo --out outdir")),
+    (("convert", "a.npz", "b.csv"), ("--out", "brdfviz convert a.npz --out b.csv")),
+])
+def test_a_renamed_option_names_its_replacement(tmp_path, args, fragments):
+    os.chdir(tmp_path)                  # nothing is written, wherever the old name pointed
+    assert_one_line_error(run(*args), *fragments)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_every_instrument_flag_is_its_file_key(tmp_path):
+    """gonio's instrument flags are the keys of an instrument file (with - for _), and a file
+    with those keys measures the same table as the flags."""
+    import dataclasses
+    from brdfviz.gonio import Instrument
+    from brdfviz.tables import read_table
+    from brdfviz_cli.gonio import SETTINGS
+    fields = {f.name for f in dataclasses.fields(Instrument)}
+    for flag, key, *_ in SETTINGS:
+        assert flag == "--" + key.replace("_", "-") and key in fields, (flag, key)
+    settings = {"step_deg": 30, "noise": 0.05, "bits": 8, "saturation": 2.0}
+    (tmp_path / "lab.toml").write_text('grid = "regular"\n' + "".join(
+        f"{k} = {v}\n" for k, v in settings.items()))
+    ok("gonio", "lambert", "--instrument", tmp_path / "lab.toml", "--seed", "3",
+       "--out", tmp_path / "a.npz")
+    ok("gonio", "lambert", "--grid", "regular", "--seed", "3", "--out", tmp_path / "b.npz",
+       *(a for k, v in settings.items() for a in ("--" + k.replace("_", "-"), v)))
+    a, b = read_table(tmp_path / "a.npz"), read_table(tmp_path / "b.npz")
+    assert len(a) == len(b) == 3 * 3 * 12 and np.array_equal(a.value, b.value)
+    levels = np.unique(a.value) / (2.0 / 255)      # an 8-bit ADC over [0, 2]: whole levels
+    assert np.allclose(levels, np.round(levels))
+
+
+@pytest.fixture(scope="module")
+def plastic_table(tmp_path_factory):
+    """A small noise-free regular table of a glossy Cook-Torrance, as .npz."""
+    from brdfviz.gonio import Instrument, measure
+    from brdfviz.tables import write_table
+    path = tmp_path_factory.mktemp("tables") / "plastic.npz"
+    brdf = make_brdf("cook-torrance", alpha=0.25, fresnel="schlick", f0=[0.9, 0.6, 0.3])
+    write_table(measure(brdf, Instrument(grid="regular", step_deg=10), seed=0), path)
+    return path, brdf
+
+
+def test_a_table_is_a_material_wherever_a_model_is(plastic_table):
+    path, _ = plastic_table
+    pair = ("--wi", "30,0", "--wo", "40,180", "--json")
+    ref = json.loads(ok("eval", "tabulated", "-p", f"path={path}", *pair).output)["f_r"]
+    assert np.max(ref) > 0
+    for args in (("eval", path), ("eval", "--material", path)):
+        assert json.loads(ok(*args, *pair).output)["f_r"] == ref
+    rows = json.loads(ok("albedo", "--material", path, "lambert", "--theta-i", "0,60",
+                         "--json").output)
+    assert [m["label"] for m in rows["models"]] == ["plastic.npz (tabulated)", "lambert"] or \
+        [m["label"] for m in rows["models"]] == ["lambert", "plastic.npz (tabulated)"]
+    assert_one_line_error(run("eval", path.with_suffix(".csv"), *pair), "plastic.csv")
+
+
+def test_fit_out_is_a_material_every_command_takes(plastic_table, tmp_path):
+    path, truth = plastic_table
+    fitted = tmp_path / "fitted.toml"
+    summary = json.loads(ok("fit", path, "cook-torrance", "-p", "fresnel=schlick", "--starts",
+                            "1", "--subsample", "3000", "--no-delta-e", "--out", fitted,
+                            "--json").output)
+    (fit,) = summary["fits"]
+    assert fit["out"] == str(fitted)
+    text = fitted.read_text()
+    comments = [line for line in text.splitlines() if line.startswith("#")]
+    assert comments[0] == f"# cook-torrance fitted to {path} by brdfviz fit"
+    assert any(f"RMS {fit['errors']['rms']:.4g} 1/sr" in line for line in comments)
+    brdf = load_material(fitted)
+    assert brdf.to_dict() == make_brdf("cook-torrance", **{
+        k: v for k, v in fit["params"].items() if k != "model"}).to_dict()
+    assert brdf.alpha == pytest.approx(truth.alpha, rel=1e-3)     # noise-free: recovered
+    pair = ("--wi", "20,0", "--wo", "35,180", "--json")
+    f_file = json.loads(ok("eval", "--material", fitted, *pair).output)["f_r"]
+    wi, wo = (np.array([math.sin(math.radians(t)) * c, 0, math.cos(math.radians(t))])
+              for t, c in ((20, 1), (35, -1)))
+    assert np.allclose(f_file, brdf.f(wi, wo), rtol=1e-12)
+    r = json.loads(ok("sphere", "--material", fitted, "--size", "32x32", "--out",
+                      tmp_path / "s.png", "--json").output)
+    assert r["radiance"]["max"] > 0
+    assert_one_line_error(run("fit", path, "ward", "--out", tmp_path / "f.json"), "--out",
+                          "FILE.toml")
+
+
+def _png(path):
+    from PIL import Image
+    return np.asarray(Image.open(path).convert("RGB"))
+
+
+def _find(patch, image):
+    """Whether ``patch`` occurs in ``image`` exactly (both uint8 RGB)."""
+    from numpy.lib.stride_tricks import sliding_window_view
+    h, w, _ = patch.shape
+    windows = sliding_window_view(image, (h, w, 3))[..., 0, :, :, :]
+    return bool(np.any(np.all(windows == patch, axis=(-3, -2, -1))))
+
+
+@pytest.mark.parametrize("command", ["sphere", "raster"])
+def test_several_materials_make_one_labelled_sheet_under_the_same_light(command, tmp_path):
+    """Each tile of the sheet is the picture of that material alone, under the scene's light."""
+    gold, clay = MATERIALS / "gold.toml", MATERIALS / "clay.toml"
+    size = ("--size", "40x40")
+    r = json.loads(ok(command, "--material", gold, "--material", clay, *size, "--out",
+                      tmp_path / "sheet.png", "--json").output)
+    assert r["outputs"][0]["tiles"] == 2
+    sheet = _png(tmp_path / "sheet.png")
+    patches = []
+    for m in (gold, clay):
+        ok(command, "--material", m, *size, "--out", tmp_path / f"{m.stem}.png")
+        patches.append(_png(tmp_path / f"{m.stem}.png")[12:28, 12:28])
+        assert _find(patches[-1], sheet), m.name
+    assert not np.array_equal(*patches)
+    # the labels: dark text on the light caption strip below the tiles
+    assert sheet.shape[0] > 40 + 20 and (sheet < 100).any()
+    assert_one_line_error(run(command, "--material", gold, "--material", clay, *size,
+                              "--out", tmp_path / "x.npy"), "2 materials make a PNG sheet")
+
+
+def test_sphere_on_a_scene_of_meshes_only_says_so(tmp_path):
+    scene = tmp_path / "meshes.toml"
+    scene.write_text('[camera]\neye = [0, 0, 5]\nwidth = 16\nheight = 16\n[[objects]]\n'
+                     'type = "mesh"\nshape = "icosphere"\nmaterial = "m"\n[materials.m]\n'
+                     'model = "lambert"\n[[lights]]\ntype = "directional"\n')
+    assert_one_line_error(run("sphere", scene, "--out", tmp_path / "x.png"), "no spheres",
+                          "1 mesh", "brdfviz raster")
+    assert not (tmp_path / "x.png").exists()
+    ok("raster", scene, "--out", tmp_path / "r.png")
