@@ -24,36 +24,42 @@ class Step(click.ParamType):
             self.fail(f"{value!r} is not a number of degrees", param, ctx)
 
 
-#: the instrument settings that are flags: (flag, key of an instrument file, type, metavar,
-#: help); each flag is its key with '-' for '_' (brdfviz.gonio.instrument has every key)
+#: the instrument settings that are flags: (key of an instrument file, type, metavar, help);
+#: each flag is its key with '-' for '_' (brdfviz.gonio.instrument has every key)
 SETTINGS = (
-    ("--step-deg", "step_deg", Step(), "DEG",
+    ("step_deg", Step(), "DEG",
      "Angular step of the regular / anisotropic grid in θ and φ (default 5)."),
-    ("--step-theta-deg", "step_theta_deg", float, "DEG", "The θ step alone (default --step-deg)."),
-    ("--step-phi-deg", "step_phi_deg", float, "DEG", "The φ step alone (default --step-deg)."),
-    ("--noise", "noise", float, "REL", "Multiplicative sensor noise: relative standard deviation."),
-    ("--dark", "dark", float, "ABS", "Additive dark noise, 1/sr (std)."),
-    ("--jitter-deg", "jitter_deg", float, "DEG",
+    ("step_theta_deg", float, "DEG", "The θ step alone (default --step-deg)."),
+    ("step_phi_deg", float, "DEG", "The φ step alone (default --step-deg)."),
+    ("noise", float, "REL", "Multiplicative sensor noise: relative standard deviation."),
+    ("dark", float, "ABS", "Additive dark noise, 1/sr (std)."),
+    ("jitter_deg", float, "DEG",
      "Angular misalignment/jitter of each arm (std of each tangent component)."),
-    ("--aperture-deg", "aperture_deg", float, "DEG",
+    ("aperture_deg", float, "DEG",
      "Half-angle of the source and detector cones f_r is averaged over."),
-    ("--aperture-samples", "aperture_samples", int, "K",
+    ("aperture_samples", int, "K",
      "Direction pairs per sample for the aperture average (default 16)."),
-    ("--max-theta-deg", "max_theta_deg", float, "DEG",
+    ("max_theta_deg", float, "DEG",
      "Grazing limit: samples with θi or θo beyond it are invalid."),
-    ("--quantization", "quantization", float, "STEP",
+    ("quantization", float, "STEP",
      "Sensor quantization step in 1/sr (or give --bits)."),
-    ("--bits", "bits", int, "N",
+    ("bits", int, "N",
      "An ADC of 2**N levels over [0, --saturation] (instead of --quantization)."),
-    ("--saturation", "saturation", float, "MAX",
+    ("saturation", float, "MAX",
      "Saturation level in 1/sr: readings above are clipped and marked invalid."),
 )
 
 
+def flag_of(key):
+    """The flag of an instrument file's key: ``max_theta_deg`` -> ``--max-theta-deg``."""
+    return "--" + key.replace("_", "-")
+
+
 def settings_options(f):
     """One option per entry of :data:`SETTINGS`, each passed as ``setting_<key>``."""
-    for flag, key, kind, metavar, text in reversed(SETTINGS):
-        f = click.option(flag, f"setting_{key}", type=kind, metavar=metavar, help=text)(f)
+    for key, kind, metavar, text in reversed(SETTINGS):
+        f = click.option(flag_of(key), f"setting_{key}", type=kind, metavar=metavar,
+                         help=text)(f)
     return f
 
 

@@ -613,10 +613,11 @@ def test_every_instrument_flag_is_its_file_key(tmp_path):
     import dataclasses
     from brdfviz.gonio import Instrument
     from brdfviz.tables import read_table
-    from brdfviz_cli.gonio import SETTINGS
+    from brdfviz_cli.gonio import SETTINGS, command
     fields = {f.name for f in dataclasses.fields(Instrument)}
-    for flag, key, *_ in SETTINGS:
-        assert flag == "--" + key.replace("_", "-") and key in fields, (flag, key)
+    flags = {o for p in command.params for o in p.opts}
+    for key, *_ in SETTINGS:
+        assert key in fields and "--" + key.replace("_", "-") in flags, key
     settings = {"step_deg": 30, "noise": 0.05, "bits": 8, "saturation": 2.0}
     (tmp_path / "lab.toml").write_text('grid = "regular"\n' + "".join(
         f"{k} = {v}\n" for k, v in settings.items()))

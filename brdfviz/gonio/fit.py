@@ -483,18 +483,14 @@ def fit_provenance(fit, table_path, table, delta_e=None, *, seed=None):
 
     Examples
     --------
-    >>> import numpy as np
     >>> from brdfviz import make_brdf
-    >>> from brdfviz.geometry import spherical_to_cartesian
-    >>> rng = np.random.default_rng(0)
-    >>> w = spherical_to_cartesian(np.arccos(rng.uniform(0.1, 1, (2, 300))),
-    ...                            rng.uniform(0, 6.3, (2, 300)))
-    >>> table = Table(w[0], w[1], make_brdf("lambert").f(w[0], w[1]), np.ones(300, bool))
+    >>> from brdfviz.gonio import Instrument, measure
+    >>> table = measure(make_brdf("lambert"), Instrument(grid="regular", step_deg=30), seed=0)
     >>> lines = fit_provenance(fit_table(table, "lambert"), "t.npz", table)
     >>> lines[0]
     'lambert fitted to t.npz by brdfviz fit'
     >>> lines[1]
-    'table: directions grid, 300 valid of 300 samples, 3 channels'
+    'table: regular grid, 108 valid of 108 samples, 3 channels'
     """
     from ..version import __version__
     grid = getattr(table, "grid", None)

@@ -358,7 +358,8 @@ def rasterize(scene, shading="phong", *, tessellation=None, samples=None, cull=T
     shading : {"phong", "gouraud", "flat"}, optional
         Per pixel (default), per vertex or per triangle (:mod:`brdfviz.raster.shade`).
     tessellation : int, optional
-        UV-sphere segments of the scene's spheres (default 64).
+        UV-sphere segments of the scene's spheres (default
+        :data:`brdfviz.raster.mesh.DEFAULT_TESSELLATION`, 128).
     samples : int, optional
         k x k samples per pixel (default the scene's).
     cull : bool, optional

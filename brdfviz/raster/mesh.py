@@ -277,7 +277,8 @@ def read_mesh(path):
 def scene_meshes(scene, tessellation=None):
     """The scene's objects as (Mesh, BRDF) pairs, for the rasterizer.
 
-    Each sphere becomes a :func:`uv_sphere` of ``tessellation`` segments (default 64); each
+    Each sphere becomes a :func:`uv_sphere` of ``tessellation`` segments (default
+    :data:`DEFAULT_TESSELLATION`, 128); each
     mesh object its file (``path``) or its ``shape`` at its ``resolution`` (``tessellation``,
     when given, replaces the resolution of the uv-sphere shapes), scaled by ``scale`` and moved
     to ``center``.
