@@ -9,6 +9,7 @@ its replacement (:func:`renamed`). Only click is imported here; the library is i
 a command runs.
 """
 
+import functools
 import math
 import os
 import re
@@ -184,6 +185,24 @@ def material_options(many, compare=COMPARE_RENAMED):
         f = click.argument("model", required=False, metavar="[MODEL]")(f)
         return f
     return decorate
+
+
+def model_options(f):
+    """:func:`material_options` of a command that shades one material, for a command whose
+    function takes the ``--material`` values as ``material`` (pass them to
+    :func:`build_model`)."""
+    @functools.wraps(f)
+    def command(*args, materials=(), **kwargs):
+        return f(*args, material=materials, **kwargs)
+    return material_options(many=False)(command)
+
+
+def build_model(model, params, material, what="this command"):
+    """:func:`build_material` of MODEL, ``-p`` and ``material`` (the ``--material`` values of
+    :func:`model_options`, or one path, or None)."""
+    if material is None or isinstance(material, (str, os.PathLike)):
+        material = () if material is None else (os.fspath(material),)
+    return build_material(model, params, tuple(material), what)
 
 
 def json_option(f):
