@@ -102,12 +102,13 @@ def cli():
       brdfviz raster --compare cmp.png --tessellation 12,48
       brdfviz bench --quick --out bench/
       brdfviz demo out/
+      brdfviz explore data/materials/gold.toml --tables out/
     """
 
 
 #: the commands, in the order of DESIGN.md; each is ``brdfviz_cli.<name>.command``
 COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
-            "convert", "raster", "bench", "campaign", "demo")
+            "convert", "raster", "bench", "campaign", "demo", "explore")
 
 for _name in COMMANDS:
     cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)

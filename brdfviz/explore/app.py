@@ -1,0 +1,482 @@
+"""The explorer as a trame application: the page (Vue 3 and Vuetify 3, through trame-vuetify),
+its state, and the work that redraws the views when the state changes.
+
+Threads: trame runs an asyncio event loop; the page's messages, the VTK window of the 3D
+lobe (:class:`~brdfviz.explore.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
+server renders, the page shows the image and sends the mouse back) and the state all live on
+that loop's thread. Everything else (lobes, spheres, rasterizer, plots, albedo) is computed on
+one worker thread, so the loop keeps reading the page while a view is computed, and numba's
+parallel kernels are never entered from two threads at once (its default threading layer
+does not allow that).
+
+Redraws: a change marks the views that depend on it; one task draws the marked views in the
+order of :data:`ORDER` (the lit sphere and the lobe first, the albedo curve last), each from
+the values of the moment it starts, so a slider dragged faster than the views can follow
+costs one redraw per view, with the latest values, not one per message.
+
+Files: the page can read nothing but the tables of the start-up directory
+(:class:`~brdfviz.explore.tables.TableDirectory`), chosen by name; a material and the views
+are saved through the browser (a download), not on the server.
+"""
+
+import asyncio
+import base64
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+import math
+import sys
+import time
+import traceback
+import warnings
+
+from ..errors import BrdfvizError, ParameterError
+from . import controls as ctl
+from .tables import TableDirectory
+from .views import ALBEDO_THETA_DEG, LIGHT_TYPES, SHADINGS, SphereLight
+
+__all__ = ["Explorer", "ORDER", "LOBE_RESOLUTION", "SPHERE_SIZE"]
+
+#: the views, in the order they are redrawn
+ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
+         "slice_b", "albedo")
+LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
+SPHERE_SIZE = 256           #: pixels per side of the lit spheres
+LOBE_SIZE = (560, 440)
+
+#: which views a change of each state variable redraws
+DEPENDS = {
+    "theta_i": ("lobe", "polar", "read_a", "read_b", "albedo"),
+    "phi_i": ("lobe", "polar", "read_a", "read_b"),
+    "lobe_log": ("lobe", "polar"), "lobe_cos": ("lobe", "polar"), "lobe_res": ("lobe",),
+    "light_kind": ("sphere_a", "sphere_b", "raster"),
+    "light_theta": ("sphere_a", "sphere_b", "raster"),
+    "light_phi": ("sphere_a", "sphere_b", "raster"),
+    "light_distance": ("sphere_a", "sphere_b", "raster"),
+    "light_cone": ("sphere_a", "sphere_b", "raster"),
+    "light_exponent": ("sphere_a", "sphere_b", "raster"),
+    "exposure": ("sphere_a", "sphere_b", "raster"),
+    "shading": ("raster",), "tessellation": ("raster",),
+    "phi_d": ("slice_a", "slice_b"),
+}
+MATERIAL_VIEWS = {"a": ("sphere_a", "lobe", "raster", "polar", "read_a", "slice_a", "albedo"),
+                  "b": ("sphere_b", "lobe", "polar", "read_b", "slice_b", "albedo")}
+
+#: (state variable, default, low, high) of the numeric controls that are not a model's
+NUMBERS = (("theta_i", 45.0, 0.0, 90.0), ("phi_i", 0.0, 0.0, 360.0),
+           ("lobe_res", LOBE_RESOLUTION, 8, 128),
+           ("light_theta", 40.0, 0.0, 180.0), ("light_phi", 135.0, 0.0, 360.0),
+           ("light_distance", 4.0, 1.1, 20.0), ("light_cone", 25.0, 1.0, 90.0),
+           ("light_exponent", 2.0, 0.0, 1000.0), ("exposure", 0.0, -8.0, 8.0),
+           ("tessellation", 16, 3, 256), ("phi_d", 90.0, 0.0, 180.0))
+
+
+def data_url(png):
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+def _label(spec):
+    """A short label of a material dict: the model and a few of its values."""
+    if spec["model"] == "sum":
+        return " + ".join(_label(c) for c in spec["components"])
+    if spec["model"] == "tabulated":
+        import os
+        return f"table {os.path.basename(str(spec.get('path')))}"
+    keys = [k for k in ("distribution", "alpha", "n", "p", "s", "sigma", "fresnel")
+            if spec.get(k) is not None]
+    return " ".join([spec["model"]] + [f"{k}={_fmt(spec[k])}" for k in keys[:3]])
+
+
+def _fmt(v):
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _numbers(values, unit=""):
+    return ", ".join(f"{v:.6g}" for v in values) + (f" {unit}" if unit else "")
+
+
+class Explorer:
+    """The explorer's server and page.
+
+    Parameters
+    ----------
+    materials : sequence of dict
+        Material dicts (:func:`brdfviz.io.read_material`): the first is material A, a second
+        one material B (shown for comparison). Default: the default scene's plastic.
+    tables : path or None
+        The directory whose tables the page may load (None: no tables).
+    name : str, optional
+        The trame server's name (one explorer per name).
+    """
+
+    def __init__(self, materials=(), tables=None, name="brdfviz-explore"):
+        from trame.app import get_server
+        self.tables = TableDirectory(tables)
+        specs = [dict(m) for m in materials] or [self._default_material()]
+        self.specs = {"a": specs[0], "b": specs[1] if len(specs) > 1 else
+                      ctl.default_spec("cook-torrance")}
+        self.brdfs = {k: self._build(v) for k, v in self.specs.items()}
+        self.server = get_server(name, client_type="vue3")
+        self.state = self.server.state
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="brdfviz-explore")
+        self._dirty, self._task = set(), None
+        self._pngs = {}                 # view -> the PNG bytes shown
+        self._albedo = {}               # material key -> Albedo curve (cached per material)
+        self._scene = None
+        self._lobe = None
+        self.timings = {}
+        self.address = None             # (host, port) the server listens on, once started
+        self._init_state(compare=len(specs) > 1)
+        self._init_lobe()
+        self._build_ui()
+        self.server.controller.on_server_bind.add(self._on_bind)
+        self.server.controller.on_server_ready.add(lambda **_: self.invalidate(*ORDER))
+
+    # -- materials ----------------------------------------------------------------------------
+    @staticmethod
+    def _default_material():
+        from ..io import read_toml
+        from ..scene import default_scene_path
+        return read_toml(default_scene_path(), "scene file")["materials"]["plastic"]
+
+    @staticmethod
+    def _build(spec):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return ctl.build(spec)
+
+    def _set_material(self, key, spec):
+        """Build ``spec`` as material ``key`` (a refused value keeps the previous one and says
+        why under the material's controls)."""
+        notes = []
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                brdf = ctl.build(spec)
+            notes = [str(w.message) for w in caught]
+        except BrdfvizError as e:
+            self.state[f"msg_{key}"] = f"not applied: {e}"
+            self._controls(key)
+            return False
+        self.specs[key], self.brdfs[key] = spec, brdf
+        self.state[f"msg_{key}"] = "; ".join(notes)
+        self._controls(key)
+        views = MATERIAL_VIEWS[key]
+        if key == "b" and not self.state.compare:
+            views = ()
+        self.invalidate(*views)
+        return True
+
+    def _controls(self, key):
+        self.state[f"ctl_{key}"] = ctl.controls(self.specs[key], tables=self.tables.listing())
+        self.state[f"label_{key}"] = _label(self.specs[key])
+
+    # -- page events --------------------------------------------------------------------------
+    def on_control(self, key, path, value):
+        """A control of material ``key`` moved to ``value`` (see :func:`controls.apply_edit`)."""
+        if key not in self.specs:
+            return
+        try:
+            spec = ctl.apply_edit(self.specs[key], str(path), value,
+                                  tables=self.tables.listing(), resolve=self.tables.resolve)
+        except BrdfvizError as e:
+            self.state[f"msg_{key}"] = f"not applied: {e}"
+            self._controls(key)
+            return
+        self._set_material(key, spec)
+
+    def on_component(self, key, action, path):
+        """Add a component to a sum, or remove one (``path`` c1, c2...)."""
+        if key not in self.specs:
+            return
+        try:
+            spec = (ctl.add_component(self.specs[key]) if action == "add" else
+                    ctl.remove_component(self.specs[key], str(path)))
+        except BrdfvizError as e:
+            self.state[f"msg_{key}"] = f"not applied: {e}"
+            return
+        self._set_material(key, spec)
+
+    def load_table(self, key, name):
+        """Material ``key`` becomes the table ``name`` of the start-up directory; any other
+        name is refused (and said so on the page)."""
+        if key not in self.specs:
+            return False
+        try:
+            path = self.tables.resolve(name)
+        except BrdfvizError as e:
+            self.state.notice = f"refused: {e}"
+            return False
+        self.state.notice = ""
+        return self._set_material(key, {"model": "tabulated", "path": path,
+                                        "lookup": "trilinear"})
+
+    def material_toml(self, key):
+        """The text of the material file of material ``key``."""
+        spec = self.specs.get(key)
+        if spec is None:
+            return ""
+        return ctl.material_toml(spec, header=f"material {key.upper()} saved by brdfviz "
+                                              f"explore: {_label(spec)}")
+
+    def view_png(self, name):
+        """The PNG bytes of view ``name`` as shown (the lobe rendered now)."""
+        if name == "lobe":
+            from .views import encode_png
+            return self.server.protocol.addAttachment(encode_png(self._lobe.screenshot()))
+        png = self._pngs.get(name)
+        return self.server.protocol.addAttachment(png) if png is not None else None
+
+    # -- state --------------------------------------------------------------------------------
+    def _init_state(self, compare):
+        s = self.state
+        for name, default, _, _ in NUMBERS:
+            s[name] = default
+        s.update({"compare": compare, "lobe_log": False, "lobe_cos": False,
+                  "light_kind": "directional", "light_kinds": list(LIGHT_TYPES),
+                  "shading": "phong", "shadings": [{"title": v, "value": k}
+                                                   for k, v in SHADINGS.items()],
+                  "notice": "", "msg_a": "", "msg_b": "", "light_drag": None,
+                  "table_names": self.tables.names(), "table_pick": None,
+                  "table_root": self.tables.root or "", "timings": {}, "ver": {},
+                  "read_a": {}, "read_b": {}, "tab": "a"})
+        for v in ORDER:
+            if v != "lobe":
+                s[f"img_{v}"] = ""
+        for key in self.specs:
+            self._controls(key)
+        for name in DEPENDS:
+            s.change(name)(self._changed(name))
+        s.change("compare")(self._on_compare)
+        s.change("light_drag")(self._on_drag)
+
+    def _changed(self, name):
+        def changed(**_):
+            self._check_number(name)
+            self.invalidate(*DEPENDS[name])
+        return changed
+
+    def _check_number(self, name):
+        """Numbers from the page are clamped to their range (the page could send anything)."""
+        for n, default, low, high in NUMBERS:
+            if n == name:
+                v = self.state[name]
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    v = default
+                v = min(max(v, low), high)
+                if v != self.state[name]:
+                    self.state[name] = v
+        if name == "light_kind" and self.state.light_kind not in LIGHT_TYPES:
+            self.state.light_kind = "directional"
+        if name == "shading" and self.state.shading not in SHADINGS:
+            self.state.shading = "phong"
+
+    def _on_compare(self, compare, **_):
+        self.invalidate("lobe", "polar", "albedo", "sphere_b", "slice_b", "read_b")
+
+    def _on_drag(self, light_drag, **_):
+        from .views import drag_direction
+        try:
+            x, y = (float(v) for v in light_drag)
+        except (TypeError, ValueError):
+            return
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return
+        self.state.light_theta, self.state.light_phi = drag_direction(x, y)
+
+    def _light(self):
+        s = self.state
+        return SphereLight(kind=s.light_kind, theta=float(s.light_theta), phi=float(s.light_phi),
+                           distance=float(s.light_distance), cone_deg=float(s.light_cone),
+                           exponent=float(s.light_exponent), exposure=float(s.exposure))
+
+    # -- redraws ------------------------------------------------------------------------------
+    def invalidate(self, *views):
+        """Mark ``views`` for redrawing and make sure the drawing task runs."""
+        self._dirty.update(views)
+        if self._task is None or self._task.done():
+            from trame.app import asynchronous
+            self._task = asynchronous.create_task(self._work())
+
+    async def _work(self):
+        loop = asyncio.get_running_loop()
+        await asyncio.sleep(0)                  # take in the rest of the page's message
+        while self._dirty:
+            name = min(self._dirty, key=ORDER.index)
+            self._dirty.discard(name)
+            if name.endswith("_b") and not self.state.compare:
+                continue
+            t0 = time.perf_counter()
+            try:
+                job = self._job(name)
+                result = await loop.run_in_executor(self.pool, job)
+                with self.state:
+                    self._show(name, result)
+            except BrdfvizError as e:
+                with self.state:
+                    self.state.notice = f"{name}: {e}"
+            except Exception as e:               # noqa: BLE001 - keep serving; say what broke
+                traceback.print_exc(file=sys.stderr)
+                with self.state:
+                    self.state.notice = f"{name}: internal error {type(e).__name__}: {e}"
+            ms = 1e3 * (time.perf_counter() - t0)
+            self.timings.setdefault(name, []).append(ms)
+            with self.state:
+                self.state.timings = {**self.state.timings, name: round(ms, 2)}
+                self.state.ver = {**self.state.ver, name: self.state.ver.get(name, 0) + 1}
+
+    def _materials(self):
+        keys = ["a", "b"] if self.state.compare else ["a"]
+        return [self.brdfs[k] for k in keys], [_label(self.specs[k]) for k in keys]
+
+    def _job(self, name):
+        """A function computing view ``name`` from the values of now (run on the worker)."""
+        from . import views
+        s = self.state
+        if self._scene is None:
+            self._scene = views.sphere_scene(SPHERE_SIZE)
+        scene, light = self._scene, self._light()
+        theta_i, phi_i = float(s.theta_i), float(s.phi_i)
+        brdfs, labels = self._materials()
+        if name in ("sphere_a", "sphere_b"):
+            brdf = self.brdfs[name[-1]]
+            return lambda: views.sphere_png(scene, brdf, light)
+        if name == "raster":
+            brdf, shading, n = self.brdfs["a"], s.shading, int(s.tessellation)
+            return lambda: views.raster_png(scene, brdf, light, shading, n)
+        if name == "lobe":
+            from ..plots.lobe import lobe_mesh
+            res, cos, log = int(s.lobe_res), bool(s.lobe_cos), bool(s.lobe_log)
+            return lambda: [lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
+                            for b in brdfs]
+        if name == "polar":
+            cos, log = bool(s.lobe_cos), bool(s.lobe_log)
+            return lambda: views.polar_png(brdfs, labels, theta_i, phi_i, cos=cos, log=log)
+        if name in ("slice_a", "slice_b"):
+            key, phi_d = name[-1], float(s.phi_d)
+            brdf, label = self.brdfs[key], _label(self.specs[key])
+            return lambda: views.slice_png(brdf, label, phi_d)
+        if name in ("read_a", "read_b"):
+            brdf = self.brdfs[name[-1]]
+            return lambda: views.readout(brdf, theta_i, phi_i)
+        if name == "albedo":
+            keys = ["a", "b"] if s.compare else ["a"]
+            pairs = [(ctl.material_toml(self.specs[k]), self.brdfs[k], _label(self.specs[k]))
+                     for k in keys]
+            cache = self._albedo
+
+            def albedo():
+                curves = []
+                for text, brdf, label in pairs:
+                    if text not in cache:
+                        if len(cache) > 16:
+                            cache.clear()
+                        cache[text] = views.albedo_curve(brdf, ALBEDO_THETA_DEG)
+                    curves.append((label, cache[text]))
+                return views.albedo_png(curves, theta_i)
+            return albedo
+        raise ParameterError(f"no view {name!r}")
+
+    def _show(self, name, result):
+        s = self.state
+        if name == "lobe":
+            labels = self._materials()[1]
+            peaks = self._lobe.update(result, labels, float(s.phi_i))
+            self.lobe_view.update()
+            import numpy as np
+            info = []
+            for lab, m in zip(labels, result):
+                k = int(np.argmax(m.value))
+                w = m.wo[k]
+                theta = math.degrees(math.atan2(math.hypot(w[0], w[1]), w[2]))
+                phi = math.degrees(math.atan2(w[1], w[0])) % 360
+                info.append(f"{lab}: peak {m.value[k]:.6g} at θo = {theta:.4g}°, "
+                            f"φo = {phi:.4g}°")
+            s.lobe_info = info
+            s.lobe_scale = peaks
+            return
+        if name in ("read_a", "read_b"):
+            s[name] = {"f_mirror": _numbers(result["f_mirror"], "1/sr"),
+                       "albedo": _numbers(result["albedo"])}
+            return
+        png, stats = result if isinstance(result, tuple) else (result, None)
+        self._pngs[name] = png
+        s[f"img_{name}"] = data_url(png)
+        if stats is not None:
+            s[f"max_{name}"] = _numbers(stats["max"], "W/(m² sr)")
+
+    # -- the 3D lobe --------------------------------------------------------------------------
+    def _init_lobe(self):
+        from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
+        from vtkmodules.vtkRenderingCore import vtkRenderWindowInteractor
+        from .lobe3d import LiveLobe
+        self._lobe = LiveLobe(LOBE_SIZE)
+        window = self._lobe.render_window
+        if window.GetInteractor() is None:
+            iren = vtkRenderWindowInteractor()
+            iren.SetRenderWindow(window)
+            iren.SetInteractorStyle(vtkInteractorStyleTrackballCamera())
+            iren.EnableRenderOff()
+            self._iren = iren
+        from ..plots.lobe import lobe_mesh
+        labels = [_label(self.specs["a"])]
+        self._lobe.update([lobe_mesh(self.brdfs["a"], 45.0, resolution=LOBE_RESOLUTION)],
+                          labels)
+
+    def reset_lobe_camera(self):
+        self._lobe.reset_camera()
+        self.invalidate("lobe")
+
+    # -- the page -----------------------------------------------------------------------------
+    def _build_ui(self):
+        from . import page
+        self.layout, self.lobe_view = page.build(self)
+
+    # -- the server ---------------------------------------------------------------------------
+    def _on_bind(self, wslink_server):
+        from aiohttp import web
+
+        async def launcher(request):
+            # trame's page first asks a session launcher (POST /paraview/) where to connect;
+            # there is none: answer with this server's own WebSocket, so the page connects at
+            # once (and logs no failed request)
+            return web.json_response({"sessionURL": "ws://USE_HOST/ws"})
+        wslink_server.app.router.add_post("/paraview/", launcher)
+        self._wslink = wslink_server
+
+    def url(self):
+        """The page's URL, with the WebSocket secret (once the server is started)."""
+        from urllib.parse import urlencode
+        host, port = self.address
+        query = urlencode(self.server.url_query_params)
+        shown = f"[{host}]" if ":" in host else host
+        return f"http://{shown}:{port}/" + (f"?{query}" if query else "")
+
+    def bound_addresses(self):
+        """The (host, port) pairs the server's listening sockets are bound to."""
+        return [tuple(a[:2]) for a in self._wslink.runner.addresses]
+
+    def start(self, host="127.0.0.1", port=0, *, ready=None, thread=False):
+        """Serve the page on ``host``:``port`` (0: a free port) until the server stops.
+        ``ready(explorer)`` is called once the socket listens (:attr:`address` is set then).
+        ``thread``: running in a thread other than the main one (no signal handlers; give the
+        thread its own event loop first)."""
+        parser = self.server.cli
+        original = parser.parse_known_args
+        # trame reads its options from sys.argv; the explorer's options are its own, and the
+        # WebSocket gets a new random secret on every start (the URL carries it)
+        parser.parse_known_args = lambda args=None, namespace=None: original(
+            ["--authKey", "auto"] if args is None else args, namespace)
+
+        def on_ready(**_):
+            self.loop = asyncio.get_running_loop()
+            self.address = self.bound_addresses()[0]
+            if ready is not None:
+                ready(self)
+        self.server.controller.on_server_ready.add(on_ready)
+        return self.server.start(host=host, port=port, open_browser=False,
+                                 show_connection_info=False, disable_logging=True,
+                                 exec_mode="main", timeout=0, thread=thread)
+
+    async def stop(self):
+        await self.server.stop()
+        self.pool.shutdown(wait=False, cancel_futures=True)
