@@ -10,9 +10,10 @@ BIN    := $(VENV)/bin
 OUT    ?= out
 
 # Debian packages for offscreen OpenGL (VTK through pyvista: EGL, with OSMesa as the fallback)
-# and, for the tests, a virtual X display for the interactive lobe window.
+# and, for the tests, a virtual X display for the interactive lobe window and a headless
+# browser for `brdfviz explore` (Playwright drives Debian's chromium; it downloads none).
 GL_PACKAGES   := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
-TEST_PACKAGES := xvfb xauth
+TEST_PACKAGES := xvfb xauth chromium
 
 .PHONY: demo test venv clean
 

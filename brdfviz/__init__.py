@@ -7,7 +7,8 @@ scanline rasterizer, on one numeric core.
 (3,)
 
 ``load_scene`` and ``render_sphere`` are imported on first use (``brdfviz.scene`` and
-``brdfviz.sphere``), so ``import brdfviz`` loads neither numba nor colour-science.
+``brdfviz.sphere``), so ``import brdfviz`` loads neither numba nor colour-science; so is
+``explore`` (``brdfviz.explorer``: the BRDF Explorer in a browser or a notebook).
 """
 
 __version__ = "0.1.0"
@@ -18,7 +19,7 @@ from .brdf import BRDF_MODELS, brdf_from_dict, make_brdf  # noqa: F401
 #: attribute -> module of the names imported on first use (see the module docstring)
 _LAZY = {"load_scene": ".scene", "scene_from_dict": ".scene", "render_sphere": ".sphere",
          "render_light_sweep": ".sphere", "rasterize": ".raster",
-         "read_table": ".gonio.io", "write_table": ".gonio.io"}
+         "read_table": ".gonio.io", "write_table": ".gonio.io", "explore": ".explorer"}
 
 __all__ = ["BrdfvizError", "BrdfvizWarning", "InputError", "ParameterError", "BRDF_MODELS",
            "brdf_from_dict", "make_brdf", *_LAZY]

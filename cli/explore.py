@@ -70,8 +70,8 @@ def command(materials, tables, host, port, no_browser):
     _check_port_free(host, port)
     from brdfviz.plots.vtk import window_class
     window_class()                      # no OpenGL: one clear error line, before the server
-    from brdfviz.explore import materials_from_args
-    from brdfviz.explore.app import Explorer
+    from brdfviz.explorer import materials_from_args
+    from brdfviz.explorer.app import Explorer
     explorer = Explorer(materials_from_args(materials), tables=tables)
 
     def ready(ex):

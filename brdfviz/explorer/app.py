@@ -2,7 +2,7 @@
 its state, and the work that redraws the views when the state changes.
 
 Threads: trame runs an asyncio event loop; the page's messages, the VTK window of the 3D
-lobe (:class:`~brdfviz.explore.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
+lobe (:class:`~brdfviz.explorer.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
 server renders, the page shows the image and sends the mouse back) and the state all live on
 that loop's thread. Everything else (lobes, spheres, rasterizer, plots, albedo) is computed on
 one worker thread, so the loop keeps reading the page while a view is computed, and numba's
@@ -15,7 +15,7 @@ the values of the moment it starts, so a slider dragged faster than the views ca
 costs one redraw per view, with the latest values, not one per message.
 
 Files: the page can read nothing but the tables of the start-up directory
-(:class:`~brdfviz.explore.tables.TableDirectory`), chosen by name; a material and the views
+(:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
 are saved through the browser (a download), not on the server.
 """
 
@@ -65,7 +65,7 @@ MATERIAL_VIEWS = {"a": ("sphere_a", "lobe", "raster", "polar", "read_a", "slice_
 NUMBERS = (("theta_i", 45.0, 0.0, 90.0), ("phi_i", 0.0, 0.0, 360.0),
            ("lobe_res", LOBE_RESOLUTION, 8, 128),
            ("light_theta", 40.0, 0.0, 180.0), ("light_phi", 135.0, 0.0, 360.0),
-           ("light_distance", 4.0, 1.1, 20.0), ("light_cone", 25.0, 1.0, 90.0),
+           ("light_distance", 4.0, 1.1, 20.0), ("light_cone", 10.0, 1.0, 90.0),
            ("light_exponent", 2.0, 0.0, 1000.0), ("exposure", 0.0, -8.0, 8.0),
            ("tessellation", 16, 3, 256), ("phi_d", 90.0, 0.0, 180.0))
 
@@ -154,8 +154,7 @@ class Explorer:
                 brdf = ctl.build(spec)
             notes = [str(w.message) for w in caught]
         except BrdfvizError as e:
-            self.state[f"msg_{key}"] = f"not applied: {e}"
-            self._controls(key)
+            self._refused(key, e)
             return False
         self.specs[key], self.brdfs[key] = spec, brdf
         self.state[f"msg_{key}"] = "; ".join(notes)
@@ -166,23 +165,71 @@ class Explorer:
         self.invalidate(*views)
         return True
 
-    def _controls(self, key):
-        self.state[f"ctl_{key}"] = ctl.controls(self.specs[key], tables=self.tables.listing())
+    def _refused(self, key, error):
+        """Say why a value was not applied, and put the page's controls back (a slider the
+        user moved returns to the value in force)."""
+        self.state[f"msg_{key}"] = f"not applied: {error}"
+        self._controls(key, force=True)
+
+    def _controls(self, key, force=False):
+        """The controls of material ``key`` for the page. While only values change (a slider
+        moves), just the values shown are replaced: the page's sliders keep the positions
+        the user gives them (replacing them under a dragged slider would make it jump back to
+        the last position the server had seen)."""
+        listing = self.tables.listing()
+        new = ctl.controls(self.specs[key], tables=listing)
+        old = self.state[f"ctl_{key}"] or []
+        shape = [(c["path"], c["type"], c.get("items"), c.get("enabled")) for c in new]
+        if force or shape != [(c["path"], c["type"], c.get("items"), c.get("enabled"))
+                              for c in old] or any(c["type"] in ("select", "table") and
+                                                   c["value"] != o.get("value")
+                                                   for c, o in zip(new, old)):
+            self.state[f"ctl_{key}"] = new
+            self.state[f"pos_{key}"] = {c["path"]: c["pos"] for c in new if "pos" in c}
+            self.state.dirty(f"ctl_{key}", f"pos_{key}")
+        self.state[f"vals_{key}"] = {c["path"]: c["text"] for c in new if "text" in c}
         self.state[f"label_{key}"] = _label(self.specs[key])
 
     # -- page events --------------------------------------------------------------------------
-    def on_control(self, key, path, value):
-        """A control of material ``key`` moved to ``value`` (see :func:`controls.apply_edit`)."""
+    async def on_control(self, key, path, value):
+        """A control of material ``key`` moved to ``value`` (see :func:`controls.apply_edit`).
+        A table not read yet is read on the worker first, while the page shows it is busy."""
         if key not in self.specs:
+            return
+        table = None
+        if isinstance(value, str) and value in self.tables.listing() and (
+                str(path).endswith("path") or value == "tabulated"):
+            table = value
+        elif value == "tabulated" and str(path).endswith("model"):
+            table = next(iter(self.tables.listing()), None)
+        if table is not None and not await self._read_table(key, table):
             return
         try:
             spec = ctl.apply_edit(self.specs[key], str(path), value,
                                   tables=self.tables.listing(), resolve=self.tables.resolve)
         except BrdfvizError as e:
-            self.state[f"msg_{key}"] = f"not applied: {e}"
-            self._controls(key)
+            self._refused(key, e)
             return
         self._set_material(key, spec)
+
+    async def _read_table(self, key, name):
+        """Read the table ``name`` on the worker (once: :func:`controls.table_model` keeps it);
+        False, with the reason on the page, if it is refused or unreadable."""
+        try:
+            path = self.tables.resolve(name)
+        except BrdfvizError as e:
+            self.state.notice = f"refused: {e}"
+            return False
+        with self.state:
+            self.state.busy = True              # sent now: the page waits for the table
+        try:
+            await asyncio.get_running_loop().run_in_executor(self.pool, ctl.table_model, path)
+        except BrdfvizError as e:
+            with self.state:
+                self.state.notice = f"table {name}: {e}"
+                self.state.busy = bool(self._dirty)
+            return False
+        return True
 
     def on_component(self, key, action, path):
         """Add a component to a sum, or remove one (``path`` c1, c2...)."""
@@ -196,18 +243,13 @@ class Explorer:
             return
         self._set_material(key, spec)
 
-    def load_table(self, key, name):
+    async def load_table(self, key, name):
         """Material ``key`` becomes the table ``name`` of the start-up directory; any other
         name is refused (and said so on the page)."""
-        if key not in self.specs:
-            return False
-        try:
-            path = self.tables.resolve(name)
-        except BrdfvizError as e:
-            self.state.notice = f"refused: {e}"
+        if key not in self.specs or not await self._read_table(key, name):
             return False
         self.state.notice = ""
-        return self._set_material(key, {"model": "tabulated", "path": path,
+        return self._set_material(key, {"model": "tabulated", "path": self.tables.resolve(name),
                                         "lookup": "trilinear"})
 
     def material_toml(self, key):
@@ -238,7 +280,10 @@ class Explorer:
                   "notice": "", "msg_a": "", "msg_b": "", "light_drag": None,
                   "table_names": self.tables.names(), "table_pick": None,
                   "table_root": self.tables.root or "", "timings": {}, "ver": {},
-                  "read_a": {}, "read_b": {}, "tab": "a"})
+                  "read_a": {}, "read_b": {}, "tab": "a", "busy": False,
+                  "max_sphere_a": "", "max_sphere_b": "", "max_raster": "", "lobe_info": [],
+                  "lobe_scale": 1.0, "ctl_a": None, "ctl_b": None, "pos_a": {}, "pos_b": {},
+                  "vals_a": {}, "vals_b": {}, "label_a": "", "label_b": ""})
         for v in ORDER:
             if v != "lobe":
                 s[f"img_{v}"] = ""
@@ -293,6 +338,7 @@ class Explorer:
     def invalidate(self, *views):
         """Mark ``views`` for redrawing and make sure the drawing task runs."""
         self._dirty.update(views)
+        self.state.busy = True
         if self._task is None or self._task.done():
             from trame.app import asynchronous
             self._task = asynchronous.create_task(self._work())
@@ -323,6 +369,8 @@ class Explorer:
             with self.state:
                 self.state.timings = {**self.state.timings, name: round(ms, 2)}
                 self.state.ver = {**self.state.ver, name: self.state.ver.get(name, 0) + 1}
+        with self.state:
+            self.state.busy = False
 
     def _materials(self):
         keys = ["a", "b"] if self.state.compare else ["a"]
@@ -478,5 +526,7 @@ class Explorer:
                                  exec_mode="main", timeout=0, thread=thread)
 
     async def stop(self):
+        if self._task is not None:
+            self._task.cancel()
         await self.server.stop()
         self.pool.shutdown(wait=False, cancel_futures=True)

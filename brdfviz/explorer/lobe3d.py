@@ -130,7 +130,7 @@ class LiveLobe:
             self._bar_title.SetInput(f"log10(1 + {q})\n{q} in 1/sr" if meshes[0].log
                                      else f"{q}\nin 1/sr")
         for text, label in zip(self._texts, labels):
-            text.SetInput(f"— {label}")
+            text.SetInput(f"— {label if len(label) <= 48 else label[:47] + '…'}")
         self._place(meshes, scale, float(phi_i), labels, title)
         return scale
 
@@ -165,7 +165,7 @@ class LiveLobe:
                 color = LOBE_COLORS[k % len(LOBE_COLORS)]
                 actor = pl.add_mesh(poly, color=color, opacity=0.55, specular=0.2,
                                     reset_camera=False, render=False)
-                text = pl.add_text(" ", position=(12, h - 70 - 22 * k), font_size=10,
+                text = pl.add_text(" ", position=(12, h - 60 - 18 * k), font_size=8,
                                    color=color, font_file=FONT, render=False)
                 self._texts.append(text)
             actor.prop.interpolation = "gouraud"

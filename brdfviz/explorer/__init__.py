@@ -6,8 +6,8 @@ or two side by side, the 3D lobe, the polar plot in the plane of incidence, the 
 the tessellated sphere of the rasterizer (flat, Gouraud or per-pixel shading), the θh/θd
 slice and the albedo curve with the white-furnace line, all redrawn from the library's own
 functions as the controls move. The controls are built from each model's declared parameters
-(:mod:`brdfviz.explore.controls`); tables are loaded by name from one directory fixed at
-start-up (:mod:`brdfviz.explore.tables`); a material is saved as a TOML material file and
+(:mod:`brdfviz.explorer.controls`); tables are loaded by name from one directory fixed at
+start-up (:mod:`brdfviz.explorer.tables`); a material is saved as a TOML material file and
 each view as PNG, through the browser.
 
 The server listens on the loopback address (127.0.0.1) unless told otherwise, and the page's
@@ -107,7 +107,7 @@ def explore(*materials, tables=None, host="127.0.0.1", port=0, height=900, timeo
     forwarded)::
 
         import brdfviz
-        brdfviz.explore("data/materials/gold.toml", "cook-torrance", tables="out")
+        brdfviz.explorer("data/materials/gold.toml", "cook-torrance", tables="out")
     """
     import asyncio
     from ..errors import InputError

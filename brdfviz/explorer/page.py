@@ -2,7 +2,7 @@
 views (the 3D lobe, the polar plot, the exact and the tessellated lit sphere, the θh/θd
 slices, the albedo curve), built with trame-vuetify's Vuetify 3 components.
 
-A material's controls are data (the list :func:`brdfviz.explore.controls.controls` makes,
+A material's controls are data (the list :func:`brdfviz.explorer.controls.controls` makes,
 in the state as ``ctl_a`` / ``ctl_b``), drawn by one template, so changing the model redraws
 its controls without rebuilding the page. Elements that tests and scripts look for have
 ids: ``view-<name>`` for each view, ``read-<a|b>-<quantity>`` for the numbers shown.
@@ -34,7 +34,7 @@ def _material_panel(v3, html, ex, key):
             with html.Div(v_if="c.type === 'slider' || c.type === 'optional'", title=("c.doc",)):
                 with html.Div(classes="d-flex align-center text-body-2 mt-1"):
                     html.Span("{{ c.label }} = ", classes="mr-1")
-                    html.Span("{{ c.text }}", id=(f"'val-{key}-' + c.path",))
+                    html.Span("{{ vals_" + key + "[c.path] }}", id=(f"'val-{key}-' + c.path",))
                     html.Span("{{ c.unit !== '1' && c.unit !== '-' ? ' ' + c.unit : '' }}",
                               classes="ml-1 text-medium-emphasis")
                     html.Span("{{ c.scale !== 'linear' ? '(log slider)' : '' }}",
@@ -44,18 +44,23 @@ def _material_panel(v3, html, ex, key):
                                density="compact", hide_details=True, color="primary",
                                inset=True, id=(f"'opt-{key}-' + c.path",),
                                update_modelValue=(on_control, f"['{key}', c.path, $event]"))
-                v3.VSlider(v_if="c.type === 'slider' || c.enabled", model_value=("c.pos",),
+                # the position is the page's own (pos_a / pos_b, set here as the slider
+                # moves); the server sends it only when the controls change or a value is
+                # refused, so a dragged slider never jumps back to a position already past
+                v3.VSlider(v_if="c.type === 'slider' || c.enabled",
+                           model_value=(f"pos_{key}[c.path]",),
                            min=("c.min",), max=("c.max",), step=("c.step",),
                            density="compact", hide_details=True, color="primary",
                            id=(f"'{key}-' + c.path",),
-                           update_modelValue=(on_control, f"['{key}', c.path, $event]"))
+                           update_modelValue=f"pos_{key} = {{...pos_{key}, [c.path]: $event}}; "
+                                             f"trigger('on_control', ['{key}', c.path, $event])")
             with html.Div(v_if="c.type === 'color'", classes="d-flex align-center mt-1",
                           title=("c.doc",)):
                 html.Span("{{ c.label }}", classes="text-body-2 mr-2")
                 html.Input(type="color", value=("c.hex",), id=(f"'{key}-' + c.path",),
                            style="width: 42px; height: 26px; border: none; padding: 0",
                            input=(on_control, f"['{key}', c.path, $event.target.value]"))
-                html.Span("{{ c.text }}", classes="ml-2 text-caption",
+                html.Span("{{ vals_" + key + "[c.path] }}", classes="ml-2 text-caption",
                           id=(f"'val-{key}-' + c.path",))
         html.Div("{{ msg_" + key + " }}", v_if=f"msg_{key}", classes="text-caption text-error",
                  id=f"msg-{key}")
@@ -87,11 +92,10 @@ def _light_panel(v3, html, ex):
         html.Div("Lobe, polar plot and albedo: light direction", classes="text-subtitle-2")
         _slider(v3, html, "θi", "theta_i", 0, 90, 0.5, "°")
         _slider(v3, html, "φi", "phi_i", 0, 360, 1, "°")
-        with html.Div(classes="d-flex"):
-            v3.VSwitch(v_model=("lobe_log",), label="log10(1 + f)", density="compact",
-                       hide_details=True, color="primary", id="lobe_log")
-            v3.VSwitch(v_model=("lobe_cos",), label="× cos θo", density="compact",
-                       hide_details=True, color="primary", id="lobe_cos")
+        v3.VSwitch(v_model=("lobe_log",), label="log scale: log10(1 + value)",
+                   density="compact", hide_details=True, color="primary", id="lobe_log")
+        v3.VSwitch(v_model=("lobe_cos",), label="times cos θo (reflected radiance)",
+                   density="compact", hide_details=True, color="primary", id="lobe_cos")
         _slider(v3, html, "lobe resolution", "lobe_res", 8, 128, 1, "rings")
         html.Div("Lit spheres: light (camera frame; or drag on a sphere)",
                  classes="text-subtitle-2 mt-4")
@@ -158,6 +162,7 @@ def build(ex):
             " $event.offsetY / $event.target.clientHeight])")
     with SinglePageWithDrawerLayout(server, full_height=True) as layout:
         layout.title.set_text("brdfviz explore")
+        layout.footer.hide()
         with layout.toolbar:
             v3.VSpacer()
             html.Div("{{ notice }}", classes="text-body-2 text-error mr-4", id="notice")

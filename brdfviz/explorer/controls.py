@@ -49,6 +49,7 @@ __all__ = ["SLIDER_STEPS", "slider_scale", "to_slider", "from_slider", "slider_v
 
 SLIDER_STEPS = 400          #: positions of a slider between its ends
 DECADES = 3                 #: a range spanning this many decades gets a log slider
+LN10 = math.log(10)
 #: the components a new ``sum`` starts with: a diffuse base under a glossy coat
 DEFAULT_SUM = ({"model": "lambert", "reflectance": 0.5},
                {"model": "cook-torrance", "alpha": 0.15, "fresnel": "dielectric", "eta": 1.5})
@@ -70,12 +71,16 @@ def slider_scale(low, high):
 
 def to_slider(scale, x):
     """A value as a slider position on ``scale``."""
-    return math.log10(x) if scale == "log" else math.log10(1 + x) if scale == "log1p" else x
+    if scale == "log":
+        return math.log10(x)
+    return math.log1p(x) / LN10 if scale == "log1p" else x     # log1p: exact for small x
 
 
 def from_slider(scale, s):
     """A slider position on ``scale`` as a value (the inverse of :func:`to_slider`)."""
-    return 10 ** s if scale == "log" else 10 ** s - 1 if scale == "log1p" else s
+    if scale == "log":
+        return 10 ** s
+    return math.expm1(s * LN10) if scale == "log1p" else s
 
 
 def slider_value(control, position):

@@ -51,7 +51,7 @@ class SphereLight:
     theta: float = 40.0
     phi: float = 135.0
     distance: float = 4.0
-    cone_deg: float = 25.0
+    cone_deg: float = 10.0
     exponent: float = 2.0
     irradiance: float = math.pi
     exposure: float = 0.0
