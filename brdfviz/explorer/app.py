@@ -42,6 +42,8 @@ ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", 
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
 LOBE_SIZE = (560, 440)
+STALE_POLL_S = 0.004        #: how often to ask VTK for a lobe image still being encoded
+STALE_POLLS = 60
 
 #: which views a change of each state variable redraws
 DEPENDS = {
@@ -357,6 +359,8 @@ class Explorer:
                 result = await loop.run_in_executor(self.pool, job)
                 with self.state:
                     self._show(name, result)
+                if name == "lobe":
+                    await self._deliver_lobe()
             except BrdfvizError as e:
                 with self.state:
                     self.state.notice = f"{name}: {e}"
@@ -469,6 +473,29 @@ class Explorer:
         labels = [_label(self.specs["a"])]
         self._lobe.update([lobe_mesh(self.brdfs["a"], 45.0, resolution=LOBE_RESOLUTION)],
                           labels)
+
+    async def _deliver_lobe(self):
+        """Send the new lobe image as soon as VTK has encoded it. VTK encodes the JPEG on a
+        thread of its own, so the push right after the render finds it still being encoded
+        and sends nothing; trame-vtk asks again only after 0.5 s (each change reached the page
+        0.6-0.8 s late, measured with benchmarks/bench_explore.py). Asking its image delivery
+        again every few milliseconds, without a new render, hands the image over once it is
+        there; the worker waits meanwhile, since a numba kernel on it would hold the GIL."""
+        protocol = self.server.protocol
+        if protocol is None:
+            return
+        app = protocol.getSharedObject("app")
+        window = self._lobe.render_window
+        delivery = next((p for p in protocol.getLinkProtocols() if hasattr(p, "push_render")),
+                        None)
+        if app is None or delivery is None:
+            return
+        view_id = str(delivery.get_global_id(window))
+        for _ in range(STALE_POLLS):
+            if not app.GetHasImagesBeingProcessed(window):
+                return
+            await asyncio.sleep(STALE_POLL_S)
+            delivery.push_render(view_id)
 
     def reset_lobe_camera(self):
         self._lobe.reset_camera()

@@ -109,6 +109,11 @@ def hex_of_linear(rgb):
     >>> hex_of_linear([1.0, 0.5, 0.0])
     '#ffbc00'
     """
+    return _hex(tuple(float(v) for v in np.broadcast_to(np.asarray(rgb, np.float64), (3,))))
+
+
+@functools.lru_cache(maxsize=1024)
+def _hex(rgb):
     from ..spectra import encode_srgb8
     r, g, b = (int(v) for v in encode_srgb8(np.asarray(rgb, dtype=np.float64)))
     return f"#{r:02x}{g:02x}{b:02x}"
@@ -222,32 +227,37 @@ def controls(spec, prefix="", tables=None):
         out.append({"path": prefix + "components", "type": "add", "label": "add a component"})
         return out
     for p in cls.PARAMS:
-        value = spec.get(p.name, p.default)
-        path = prefix + p.name
-        if p.kind == "choice":
-            out.append({"path": path, "type": "select", "label": p.name, "items": list(p.choices),
-                        "value": value, "unit": p.unit, "doc": p.doc})
-        elif p.kind == "path":
-            out.append({"path": path, "type": "table", "label": "table", "items": list(tables),
-                        "value": _table_name(value, tables), "unit": "", "doc": p.doc})
-        elif p.kind == "color":
-            rgb = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
-            text = ", ".join(f"{v:.4g}" for v in rgb)
-            if p.low == 0 and p.high == 1:
-                out.append({"path": path, "type": "color", "label": p.name, "unit": p.unit,
-                            "doc": p.doc, "hex": hex_of_linear(rgb), "text": text})
-            else:
-                for k, ch in enumerate("RGB"):
-                    out.append(_slider(f"{path}.{k}", f"{p.name} {ch}", p, float(rgb[k])))
-        elif p.kind == "optional":
-            base = spec.get(p.name.split("_")[0], p.low) if value is None else value
-            c = _slider(path, p.name, p, float(base))
-            c.update(type="optional", enabled=value is not None,
-                     text=f"{value:.6g}" if value is not None else "derived")
-            out.append(c)
-        elif p.kind == "scalar":
-            out.append(_slider(path, p.name, p, float(value)))
+        out += _param_controls(spec, p, prefix, tables)
     return out
+
+
+def _param_controls(spec, p, prefix, tables):
+    """The controls of one parameter ``p`` of the material dict ``spec``."""
+    value = spec.get(p.name, p.default)
+    path = prefix + p.name
+    if p.kind == "choice":
+        return [{"path": path, "type": "select", "label": p.name, "items": list(p.choices),
+                 "value": value, "unit": p.unit, "doc": p.doc}]
+    if p.kind == "path":
+        return [{"path": path, "type": "table", "label": "table", "items": list(tables),
+                 "value": _table_name(value, tables), "unit": "", "doc": p.doc}]
+    if p.kind == "color":
+        rgb = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
+        text = ", ".join(f"{v:.4g}" for v in rgb)
+        if p.low == 0 and p.high == 1:
+            return [{"path": path, "type": "color", "label": p.name, "unit": p.unit,
+                     "doc": p.doc, "hex": hex_of_linear(rgb), "text": text}]
+        return [_slider(f"{path}.{k}", f"{p.name} {ch}", p, float(rgb[k]))
+                for k, ch in enumerate("RGB")]
+    if p.kind == "optional":
+        base = spec.get(p.name.split("_")[0], p.low) if value is None else value
+        c = _slider(path, p.name, p, float(base))
+        c.update(type="optional", enabled=value is not None,
+                 text=f"{value:.6g}" if value is not None else "derived")
+        return [c]
+    if p.kind == "scalar":
+        return [_slider(path, p.name, p, float(value))]
+    return []
 
 
 def _table_name(path, tables):
@@ -280,10 +290,15 @@ def _component(spec, index, path):
 
 
 def _find(spec, path, tables):
-    """The control at ``path`` (the controls are the only edits accepted)."""
-    for c in controls(spec, tables=tables):
-        if c["path"] == path:
-            return c
+    """The control at ``path`` of a model that is not a sum (the controls are the only edits
+    accepted); only that parameter's controls are made."""
+    if path == "model":
+        return controls(spec, tables=tables)[0]
+    for p in _cls(spec["model"]).PARAMS:
+        if path == p.name or path.startswith(p.name + "."):
+            for c in _param_controls(spec, p, "", tables):
+                if c["path"] == path:
+                    return c
     raise ParameterError(f"explorer: {spec['model']} has no control {path!r}")
 
 

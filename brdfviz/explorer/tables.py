@@ -29,6 +29,7 @@ __all__ = ["TableDirectory", "PathRefused", "TABLE_SUFFIXES", "MAX_TABLES", "MAX
 TABLE_SUFFIXES = (".binary", ".csv", ".npz")
 MAX_TABLES = 500            #: tables listed at most
 MAX_DEPTH = 3               #: folders below the directory that are searched
+LISTING_AGE_S = 2.0         #: a listing is reused for this long (seconds)
 
 
 class PathRefused(InputError):
@@ -39,6 +40,7 @@ class TableDirectory:
     """The tables under ``root`` (see the module docstring); ``root=None``: no tables."""
 
     def __init__(self, root):
+        self._listed = None             # (time, listing) of the last look
         if root is None:
             self.root = None
             return
@@ -53,10 +55,18 @@ class TableDirectory:
         """Sorted names (relative paths with '/') of the tables, as the page shows them."""
         return sorted(self.listing())
 
-    def listing(self):
-        """``{name: absolute real path}`` of the tables."""
+    def listing(self, max_age=LISTING_AGE_S):
+        """``{name: absolute real path}`` of the tables (the directory is looked at again
+        when the last look is older than ``max_age`` seconds)."""
         if self.root is None:
             return {}
+        import time
+        now = time.monotonic()
+        if self._listed is None or now - self._listed[0] > max_age:
+            self._listed = (now, self._walk())
+        return dict(self._listed[1])
+
+    def _walk(self):
         out = {}
         for top, dirs, files in os.walk(self.root):
             depth = os.path.relpath(top, self.root).count(os.sep) + (top != self.root)
@@ -80,7 +90,7 @@ class TableDirectory:
         where = self.root or "(none: start with --tables DIR)"
         if not isinstance(name, str) or self.root is None:
             raise PathRefused(f"{name!r} is not a table of the explorer's directory {where}")
-        real = self.listing().get(name)
+        real = self.listing(max_age=0).get(name)     # what is there now
         if real is None or not self._inside(os.path.realpath(real)):
             raise PathRefused(f"{name!r} is not a table of the explorer's directory {where}; "
                               f"choose one of its {TABLE_SUFFIXES} files")

@@ -1,0 +1,252 @@
+"""Milliseconds from a slider step in the browser to the redrawn lit sphere and 3D lobe of
+``brdfviz explore``, against the same work done by the library directly.
+
+    python benchmarks/bench_explore.py [--repeat 15] [--material FILE.toml] [--cold]
+                                       [--json out.json]
+
+1. Starts the real command (``brdfviz explore --no-browser``, listening on 127.0.0.1, a free
+   port) and opens its page in headless Chromium (Debian's ``chromium``, driven by
+   Playwright), as a user's browser would.
+2. For each light type (directional, point, spot) it moves a slider of the material (the
+   ``alpha`` of its glossy lobe, one keyboard step, the browser's own keydown) ``repeat``
+   times, waiting for every view to be drawn between steps (each step is a warm redraw, not
+   one of a burst). In the page it times, from the keydown, the moment the new sphere image
+   (256², a PNG) has loaded and the moment the new lobe image (the remote view's JPEG of the
+   off-screen VTK window) has loaded. The server's own time for each view (the worker's
+   computation and the update of the state) is read from the page's state.
+3. The peer, in this process: :func:`brdfviz.explorer.views.sphere_png` (``render_sphere``,
+   sRGB encoding, PNG) and ``lobe_mesh`` + :class:`~brdfviz.explorer.lobe3d.LiveLobe`
+   update + render for the same material, light and sizes: what the page adds is the ratio.
+4. ``--cold``: the command's start-up with an empty ``NUMBA_CACHE_DIR`` (every kernel
+   compiled) and with the cache warm: seconds to the printed URL and to a page with every
+   view drawn.
+
+Medians (and the 90th percentile) over the steps; the load average is printed before and
+after (the machine is shared: a busy core slows the parallel kernels most).
+"""
+
+import argparse
+import json
+import os
+import queue
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--disable-extensions"]
+
+# in the page: time from the next keydown to the load of the next sphere and lobe images
+WATCH = """() => {
+  const out = window.__bench = {t0: null, sphere: null, lobe: null};
+  const watch = (img, key) => {
+    const obs = new MutationObserver(() => {
+      obs.disconnect();
+      img.addEventListener('load', () => { out[key] = performance.now(); }, {once: true});
+    });
+    obs.observe(img, {attributes: true, attributeFilter: ['src']});
+  };
+  watch(document.querySelector('#view-sphere_a'), 'sphere');
+  watch(document.querySelector('#view-lobe img'), 'lobe');
+  document.addEventListener('keydown', () => { if (out.t0 === null) out.t0 = performance.now(); },
+                            {capture: true, once: true});
+}"""
+DONE = "() => window.__bench.sphere !== null && window.__bench.lobe !== null"
+IDLE = "() => window.trame && window.trame.state && window.trame.state.get('busy') === false"
+
+
+def brdfviz_command():
+    exe = Path(sys.executable).with_name("brdfviz")
+    return [str(exe)] if exe.exists() else [sys.executable, "-c",
+                                             "from brdfviz_cli.main import cli; cli()"]
+
+
+def start_server(args, env=None):
+    """(process, url, seconds to the URL) of ``brdfviz explore ARGS``."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(brdfviz_command() + ["explore", "--no-browser", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env=env)
+    lines = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
+    deadline = time.monotonic() + 900
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            m = re.match(r"open (http://\S+)", lines.get(timeout=0.5))
+        except queue.Empty:
+            continue
+        if m:
+            return proc, m.group(1), time.perf_counter() - t0
+    proc.kill()
+    raise SystemExit("brdfviz explore did not start")
+
+
+def open_page(p, url, profile):
+    context = p.chromium.launch_persistent_context(
+        profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+        viewport={"width": 1680, "height": 1400})
+    page = context.new_page()
+    page.set_default_timeout(600000)
+    page.goto(url)
+    page.wait_for_selector("#view-lobe img", state="attached")
+    wait_idle(page)
+    return context, page
+
+
+def wait_idle(page):
+    page.wait_for_timeout(300)
+    page.wait_for_function(IDLE)
+
+
+def slider_thumb(page, ident):
+    return page.locator(f"[id='{ident}']").locator(
+        "xpath=ancestor::div[contains(@class,'v-slider')][1]//div[@role='slider']")
+
+
+def alpha_path(spec):
+    if spec["model"] == "sum":
+        for i, c in enumerate(spec["components"]):
+            if "alpha" in c or c["model"] in ("cook-torrance", "ward"):
+                return f"c{i + 1}.alpha"
+    return "alpha"
+
+
+def browser_steps(page, ident, repeat, direction):
+    """[(sphere ms, lobe ms, server sphere ms, server lobe ms)] of ``repeat`` slider steps."""
+    thumb = slider_thumb(page, ident)
+    out = []
+    for k in range(repeat):
+        page.evaluate(WATCH)
+        thumb.focus()
+        page.keyboard.press(direction if k % 2 == 0 else
+                            {"ArrowRight": "ArrowLeft", "ArrowLeft": "ArrowRight"}[direction])
+        page.wait_for_function(DONE)
+        r = page.evaluate("window.__bench")
+        wait_idle(page)
+        server = page.evaluate("window.trame.state.get('timings')")
+        out.append((r["sphere"] - r["t0"], r["lobe"] - r["t0"], server["sphere_a"],
+                    server["lobe"]))
+    return out
+
+
+def peer_times(spec, kind, repeat):
+    """(sphere ms, lobe ms) medians of the library doing a view's work directly."""
+    from brdfviz.explorer import controls, views
+    from brdfviz.explorer.app import LOBE_RESOLUTION, LOBE_SIZE, SPHERE_SIZE
+    from brdfviz.explorer.lobe3d import LiveLobe
+    from brdfviz.plots.lobe import lobe_mesh
+    brdf = controls.build(spec)
+    scene = views.sphere_scene(SPHERE_SIZE)
+    light = views.SphereLight(kind=kind)
+    live = LiveLobe(LOBE_SIZE)
+    times = []
+    for k in range(repeat + 1):
+        b = brdf.replace() if k % 2 else brdf
+        t0 = time.perf_counter()
+        views.sphere_png(scene, b, light)
+        t1 = time.perf_counter()
+        live.update([lobe_mesh(b, 45.0 + (k % 2), resolution=LOBE_RESOLUTION)], ["m"])
+        live.plotter.render()
+        t2 = time.perf_counter()
+        if k:
+            times.append((1e3 * (t1 - t0), 1e3 * (t2 - t1)))
+    live.close()
+    return np.median(np.array(times), axis=0)
+
+
+def cold_start(tables, material):
+    out = {}
+    from playwright.sync_api import sync_playwright
+    for label, cache in (("empty NUMBA_CACHE_DIR", tempfile.mkdtemp()), ("warm cache", None)):
+        env = dict(os.environ)
+        if cache:
+            env["NUMBA_CACHE_DIR"] = cache
+        t0 = time.perf_counter()
+        proc, url, to_url = start_server(["--tables", tables, material], env)
+        with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+            context, page = open_page(p, url, profile)
+            page.wait_for_function("() => (window.trame.state.get('ver') || {}).albedo >= 1")
+            wait_idle(page)
+            out[label] = {"url_s": to_url, "page_s": time.perf_counter() - t0}
+            context.close()
+        proc.terminate()
+        proc.wait(timeout=30)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--material", default=str(ROOT / "data" / "materials" / "plastic.toml"))
+    ap.add_argument("--cold", action="store_true")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+    from brdfviz.io import read_material
+    spec = read_material(a.material)
+    ident = f"a-{alpha_path(spec)}"
+    load = [os.getloadavg()]
+    tables = tempfile.mkdtemp()
+    print(f"brdfviz explore {os.path.relpath(a.material, ROOT)}: {a.repeat} slider steps "
+          f"({ident}) per light; load average {load[0][0]:.2f} {load[0][1]:.2f}")
+    result = {"material": os.path.basename(a.material), "repeat": a.repeat, "lights": {}}
+    proc, url, _ = start_server(["--tables", tables, a.material])
+    try:
+        with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+            context, page = open_page(p, url, profile)
+            page.click("#tab-a")
+            for kind in ("directional", "point", "spot"):
+                page.evaluate("(k) => window.trame.state.set('light_kind', k)", kind)
+                wait_idle(page)
+                steps = np.array(browser_steps(page, ident, a.repeat, "ArrowRight"))
+                result["lights"][kind] = {
+                    "browser_sphere_ms": float(np.median(steps[:, 0])),
+                    "browser_sphere_p90_ms": float(np.percentile(steps[:, 0], 90)),
+                    "browser_lobe_ms": float(np.median(steps[:, 1])),
+                    "browser_lobe_p90_ms": float(np.percentile(steps[:, 1], 90)),
+                    "server_sphere_ms": float(np.median(steps[:, 2])),
+                    "server_lobe_ms": float(np.median(steps[:, 3]))}
+            context.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    for kind, r in result["lights"].items():
+        r["peer_sphere_ms"], r["peer_lobe_ms"] = (float(v) for v in peer_times(spec, kind, a.repeat))
+    load.append(os.getloadavg())
+    head = (f"{'light':<12} {'sphere (browser)':>17} {'p90':>6} {'server':>7} {'library':>8} "
+            f"{'ratio':>6} | {'lobe (browser)':>15} {'p90':>6} {'server':>7} {'library':>8} "
+            f"{'ratio':>6}")
+    print(head)
+    for kind, r in result["lights"].items():
+        print(f"{kind:<12} {r['browser_sphere_ms']:>14.1f} ms {r['browser_sphere_p90_ms']:>6.1f} "
+              f"{r['server_sphere_ms']:>7.1f} {r['peer_sphere_ms']:>8.1f} "
+              f"{r['browser_sphere_ms'] / r['peer_sphere_ms']:>6.2f} | "
+              f"{r['browser_lobe_ms']:>12.1f} ms {r['browser_lobe_p90_ms']:>6.1f} "
+              f"{r['server_lobe_ms']:>7.1f} {r['peer_lobe_ms']:>8.1f} "
+              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f}")
+    print("browser: keydown to the new image loaded in the page (the lobe after the sphere: "
+          "both redrawn for one step); server: the view's own time on the server; library: "
+          "the same work called directly (median ms)")
+    if a.cold:
+        result["start"] = cold_start(tables, a.material)
+        for label, r in result["start"].items():
+            print(f"start-up, {label}: URL after {r['url_s']:.1f} s, every view drawn after "
+                  f"{r['page_s']:.1f} s")
+    load.append(os.getloadavg())
+    result["load_average"] = [list(x) for x in load]
+    print(f"load average after: {load[-1][0]:.2f} {load[-1][1]:.2f}")
+    if a.json:
+        Path(a.json).write_text(json.dumps(result, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
