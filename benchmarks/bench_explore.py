@@ -155,7 +155,7 @@ def peer_times(spec, kind, repeat):
         views.sphere_png(scene, b, light)
         t1 = time.perf_counter()
         live.update([lobe_mesh(b, 45.0 + (k % 2), resolution=LOBE_RESOLUTION)], ["m"])
-        live.plotter.render()
+        live.render_window.Render()         # (pyvista's render() skips a window not shown)
         t2 = time.perf_counter()
         if k:
             times.append((1e3 * (t1 - t0), 1e3 * (t2 - t1)))

@@ -694,9 +694,8 @@ def test_notebook_explore(browser):
             frame.locator("#label-a").wait_for(timeout=TIMEOUT_MS)
             assert frame.locator("#label-a").inner_text().startswith("lambert")
             inner = page.frames[-1]
-            inner.wait_for_function("() => window.trame.state.get('busy') === false && "
-                                    "(document.querySelector('#view-sphere_b')?.src || '')"
-                                    ".startsWith('data:image/png')", timeout=TIMEOUT_MS)
+            inner.wait_for_function("() => (document.querySelector('#view-sphere_b')?.src || "
+                                    "'').startsWith('data:image/png')", timeout=TIMEOUT_MS)
             assert inner.evaluate("window.trame.state.get('label_b')").startswith(
                 "cook-torrance")
         finally:

@@ -4,15 +4,21 @@ its state, and the work that redraws the views when the state changes.
 Threads: trame runs an asyncio event loop; the page's messages, the VTK window of the 3D
 lobe (:class:`~brdfviz.explorer.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
 server renders, the page shows the image and sends the mouse back) and the state all live on
-that loop's thread. Everything else (lobes, spheres, rasterizer, plots, albedo) is computed on
-one worker thread, so the loop keeps reading the page while a view is computed, and numba's
+that loop's thread, which therefore computes nothing else. The views are computed in two
+lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres,
+the rasterizer, the lobe's geometry) runs every numba kernel of the explorer, so numba's
 parallel kernels are never entered from two threads at once (its default threading layer
-does not allow that).
+does not allow it); the slow lane (the polar plot, the slices and the albedo curve, drawn by
+matplotlib, and the numbers, all with the models' numpy references) waits while the fast lane
+has work, so that a slow plot does not hold back the next sphere (a matplotlib figure with
+its constrained layout takes 0.1-0.5 s here; the albedo curve is computed three angles at a
+time).
 
-Redraws: a change marks the views that depend on it; one task draws the marked views in the
+Redraws: a change marks the views that depend on it; each lane draws its marked views in the
 order of :data:`ORDER` (the lit sphere and the lobe first, the albedo curve last), each from
-the values of the moment it starts, so a slider dragged faster than the views can follow
-costs one redraw per view, with the latest values, not one per message.
+the values of the moment it starts, reading the page's messages between views, so a slider
+dragged faster than the views can follow costs one redraw per view, with the latest values,
+not one per message.
 
 Files: the page can read nothing but the tables of the start-up directory
 (:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
@@ -39,11 +45,15 @@ __all__ = ["Explorer", "ORDER", "LOBE_RESOLUTION", "SPHERE_SIZE"]
 #: the views, in the order they are redrawn
 ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
          "slice_b", "albedo")
+#: the views drawn on the event loop's thread (numba) and on the worker thread (numpy only)
+LANES = {"fast": ("sphere_a", "lobe", "raster", "sphere_b"),
+         "slow": ("polar", "read_a", "read_b", "slice_a", "slice_b", "albedo")}
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
 LOBE_SIZE = (560, 440)
 STALE_POLL_S = 0.004        #: how often to ask VTK for a lobe image still being encoded
 STALE_POLLS = 60
+ALBEDO_CHUNK = 3            #: incidence angles of the albedo curve computed at a time
 
 #: which views a change of each state variable redraws
 DEPENDS = {
@@ -119,8 +129,13 @@ class Explorer:
         self.brdfs = {k: self._build(v) for k, v in self.specs.items()}
         self.server = get_server(name, client_type="vue3")
         self.state = self.server.state
-        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="brdfviz-explore")
-        self._dirty, self._task = set(), None
+        self.pools = {lane: ThreadPoolExecutor(max_workers=1,
+                                               thread_name_prefix=f"brdfviz-explore-{lane}")
+                      for lane in LANES}
+        self._dirty = {lane: set() for lane in LANES}
+        self._tasks = {}
+        self._fast_idle = asyncio.Event()
+        self._fast_idle.set()
         self._pngs = {}                 # view -> the PNG bytes shown
         self._albedo = {}               # material key -> Albedo curve (cached per material)
         self._scene = None
@@ -225,11 +240,12 @@ class Explorer:
         with self.state:
             self.state.busy = True              # sent now: the page waits for the table
         try:
-            await asyncio.get_running_loop().run_in_executor(self.pool, ctl.table_model, path)
+            await asyncio.get_running_loop().run_in_executor(self.pools["fast"], ctl.table_model,
+                                                             path)
         except BrdfvizError as e:
             with self.state:
                 self.state.notice = f"table {name}: {e}"
-                self.state.busy = bool(self._dirty)
+                self.state.busy = self._busy()
             return False
         return True
 
@@ -338,25 +354,44 @@ class Explorer:
 
     # -- redraws ------------------------------------------------------------------------------
     def invalidate(self, *views):
-        """Mark ``views`` for redrawing and make sure the drawing task runs."""
-        self._dirty.update(views)
+        """Mark ``views`` for redrawing and make sure their drawing tasks run."""
+        from trame.app import asynchronous
         self.state.busy = True
-        if self._task is None or self._task.done():
-            from trame.app import asynchronous
-            self._task = asynchronous.create_task(self._work())
+        for lane, names in LANES.items():
+            marked = [v for v in views if v in names]
+            if not marked:
+                continue
+            self._dirty[lane].update(marked)
+            if lane == "fast":
+                self._fast_idle.clear()
+            task = self._tasks.get(lane)
+            if task is None or task.done():
+                self._tasks[lane] = asynchronous.create_task(self._work(lane))
 
-    async def _work(self):
+    def _busy(self):
+        return any(self._dirty.values()) or any(
+            t is not None and not t.done() and t is not asyncio.current_task()
+            for t in self._tasks.values())
+
+    async def _work(self, lane):
+        """Draw the marked views of ``lane`` on the lane's own worker thread (see the module
+        docstring); the slow lane waits while the fast one has work."""
         loop = asyncio.get_running_loop()
+        dirty = self._dirty[lane]
         await asyncio.sleep(0)                  # take in the rest of the page's message
-        while self._dirty:
-            name = min(self._dirty, key=ORDER.index)
-            self._dirty.discard(name)
+        while dirty:
+            name = min(dirty, key=ORDER.index)
+            dirty.discard(name)
             if name.endswith("_b") and not self.state.compare:
                 continue
+            if lane == "slow":
+                await self._fast_idle.wait()    # the fast lane first: the worker would slow it
             t0 = time.perf_counter()
             try:
-                job = self._job(name)
-                result = await loop.run_in_executor(self.pool, job)
+                if name == "albedo":
+                    result = await self._albedo_png()
+                else:
+                    result = await loop.run_in_executor(self.pools[lane], self._job(name))
                 with self.state:
                     self._show(name, result)
                 if name == "lobe":
@@ -373,8 +408,36 @@ class Explorer:
             with self.state:
                 self.state.timings = {**self.state.timings, name: round(ms, 2)}
                 self.state.ver = {**self.state.ver, name: self.state.ver.get(name, 0) + 1}
+            await asyncio.sleep(0)              # new messages first: they may mark views again
+        if lane == "fast":
+            self._fast_idle.set()
         with self.state:
-            self.state.busy = False
+            self.state.busy = self._busy()
+
+    async def _albedo_png(self):
+        """The albedo curves, computed a few angles at a time on the worker (between them the
+        fast lane goes first), each material's curve once (kept by its TOML text)."""
+        from . import views
+        loop = asyncio.get_running_loop()
+        keys = ["a", "b"] if self.state.compare else ["a"]
+        pairs = [(ctl.material_toml(self.specs[k]), self.brdfs[k], _label(self.specs[k]))
+                 for k in keys]
+        theta_i = float(self.state.theta_i)
+        curves = []
+        for text, brdf, label in pairs:
+            if text not in self._albedo:
+                parts = []
+                for k in range(0, len(ALBEDO_THETA_DEG), ALBEDO_CHUNK):
+                    await self._fast_idle.wait()
+                    parts.append(await loop.run_in_executor(
+                        self.pools["slow"], views.albedo_curve, brdf,
+                        ALBEDO_THETA_DEG[k:k + ALBEDO_CHUNK]))
+                if len(self._albedo) > 16:
+                    self._albedo.clear()
+                self._albedo[text] = views.join_albedo(parts)
+            curves.append((label, self._albedo[text]))
+        await self._fast_idle.wait()
+        return await loop.run_in_executor(self.pools["slow"], views.albedo_png, curves, theta_i)
 
     def _materials(self):
         keys = ["a", "b"] if self.state.compare else ["a"]
@@ -410,22 +473,6 @@ class Explorer:
         if name in ("read_a", "read_b"):
             brdf = self.brdfs[name[-1]]
             return lambda: views.readout(brdf, theta_i, phi_i)
-        if name == "albedo":
-            keys = ["a", "b"] if s.compare else ["a"]
-            pairs = [(ctl.material_toml(self.specs[k]), self.brdfs[k], _label(self.specs[k]))
-                     for k in keys]
-            cache = self._albedo
-
-            def albedo():
-                curves = []
-                for text, brdf, label in pairs:
-                    if text not in cache:
-                        if len(cache) > 16:
-                            cache.clear()
-                        cache[text] = views.albedo_curve(brdf, ALBEDO_THETA_DEG)
-                    curves.append((label, cache[text]))
-                return views.albedo_png(curves, theta_i)
-            return albedo
         raise ParameterError(f"no view {name!r}")
 
     def _show(self, name, result):
@@ -553,7 +600,8 @@ class Explorer:
                                  exec_mode="main", timeout=0, thread=thread)
 
     async def stop(self):
-        if self._task is not None:
-            self._task.cancel()
+        for task in self._tasks.values():
+            task.cancel()
         await self.server.stop()
-        self.pool.shutdown(wait=False, cancel_futures=True)
+        for pool in self.pools.values():
+            pool.shutdown(wait=False, cancel_futures=True)

@@ -90,22 +90,30 @@ class LiveLobe:
         line = pv.Line((-1.0, 0, 0), (1.0, 0, 0))
         self._plane = pl.add_mesh(line, color="#999999", line_width=1, reset_camera=False,
                                   render=False)
-        from vtkmodules.vtkRenderingCore import vtkBillboardTextActor3D
+        from vtkmodules.vtkRenderingCore import vtkTextActor
         self._tips = {}
         for key, text in (("normal", "n"), ("light", "light"), ("mirror", "mirror")):
-            tip = vtkBillboardTextActor3D()
-            tip.SetInput(text)
+            tip = vtkTextActor()            # 2D text placed at a 3D point: cheaper to draw
+            tip.SetInput(text)              # than a billboard (10 ms a frame here)
+            tip.GetPositionCoordinate().SetCoordinateSystemToWorld()
             prop = tip.GetTextProperty()
             prop.SetColor(0, 0, 0)
             prop.SetFontSize(15)
             prop.SetJustificationToCentered()
+            prop.SetVerticalJustificationToCentered()
             if FONT:
                 prop.SetFontFamily(4)               # VTK_FONT_FILE
                 prop.SetFontFile(FONT)
             pl.renderer.AddActor(tip)
             self._tips[key] = tip
-        self._title = pl.add_text(" ", position="upper_left", font_size=9, color="black",
+        # a text actor, not pyvista's corner annotation, which fits its font anew each frame
+        # (10 ms a frame here)
+        self._title = pl.add_text(" ", position=(6, 6), font_size=9, color="black",
                                   font_file=FONT, render=False)
+        self._title.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+        self._title.GetPositionCoordinate().SetValue(0.01, 0.985)
+        self._title.GetTextProperty().SetVerticalJustificationToTop()
+        self._title.GetTextProperty().SetFontSize(12)
 
     # -- contents ---------------------------------------------------------------------------
     def update(self, meshes, labels, phi_i=0.0, title=None):
@@ -161,12 +169,14 @@ class LiveLobe:
                 self._bar_title = pl.add_text(" ", position=(w - 6, 0.80 * h), font_size=9,
                                               color="black", font_file=FONT, render=False)
                 self._bar_title.GetTextProperty().SetJustificationToRight()
+                self._bar_title.GetTextProperty().SetFontSize(12)
             else:
                 color = LOBE_COLORS[k % len(LOBE_COLORS)]
                 actor = pl.add_mesh(poly, color=color, opacity=0.55, specular=0.2,
                                     reset_camera=False, render=False)
                 text = pl.add_text(" ", position=(12, h - 60 - 18 * k), font_size=8,
                                    color=color, font_file=FONT, render=False)
+                text.GetTextProperty().SetFontSize(13)
                 self._texts.append(text)
             actor.prop.interpolation = "gouraud"
             self._lobes.append({"poly": poly, "actor": actor})
@@ -184,7 +194,7 @@ class LiveLobe:
         for key, d in (("normal", np.array([0.0, 0.0, 1.0])), ("light", wi), ("mirror", mirror)):
             self._arrows[key].user_matrix = frame_matrix(d, length)
             tip = 1.07 * length * d
-            self._tips[key].SetPosition(*tip)
+            self._tips[key].GetPositionCoordinate().SetValue(*tip)
             tips.append(tip)
         pts = np.concatenate([m.points for m in meshes])
         reach = max(float(np.hypot(pts[:, 0], pts[:, 1]).max(initial=0.0)), 1e-300)
@@ -198,8 +208,8 @@ class LiveLobe:
         theta = math.degrees(math.atan2(math.hypot(wi[0], wi[1]), wi[2]))
         head = title or (labels[0] if len(meshes) == 1 else f"{len(meshes)} lobes")
         quantity = value_title(m.cos, m.log, m.channel, m.f.shape[-1])
-        self._title.SetText(2, f"{head}\nradius: {quantity}; light at θi = {theta:.4g}°, "
-                               f"φi = {phi_i:.4g}°")      # 2: the upper left corner
+        self._title.SetInput(f"{head}\nradius: {quantity}; light at θi = {theta:.4g}°, "
+                             f"φi = {phi_i:.4g}°")
         corners = np.concatenate([pts, np.array(tips), [[radius, 0, 0], [-radius, 0, 0],
                                                         [0, radius, 0], [0, -radius, 0]]])
         w, h = self.plotter.window_size

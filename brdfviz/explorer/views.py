@@ -32,12 +32,13 @@ from ..errors import ParameterError
 
 __all__ = ["SphereLight", "LIGHT_TYPES", "SHADINGS", "sphere_scene", "scene_lights",
            "sphere_png", "raster_png", "polar_png", "slice_png", "albedo_png", "albedo_curve",
+           "join_albedo",
            "readout", "encode_png", "figure_png", "drag_direction", "ALBEDO_THETA_DEG"]
 
 LIGHT_TYPES = ("directional", "point", "spot")
 #: the rasterizer's strategies as the page names them
 SHADINGS = {"flat": "flat", "gouraud": "Gouraud", "phong": "per-pixel"}
-ALBEDO_THETA_DEG = tuple(range(0, 90, 3)) + (89,)   #: incidence angles of the albedo curve
+ALBEDO_THETA_DEG = tuple(range(0, 90, 5)) + (89,)   #: incidence angles of the albedo curve
 
 
 @dataclass(frozen=True)
@@ -165,9 +166,19 @@ def slice_png(brdf, label, phi_d=90.0, *, resolution=128, size=(440, 380)):
 
 
 def albedo_curve(brdf, theta_deg=ALBEDO_THETA_DEG):
-    """:func:`brdfviz.radiometry.albedo` (quadrature, default order) at ``theta_deg``."""
+    """:func:`brdfviz.radiometry.albedo` (quadrature, default order) at ``theta_deg``, with the
+    numpy references (the explorer keeps numba's kernels to one thread)."""
     from ..radiometry import albedo
-    return albedo(brdf, np.radians(np.asarray(theta_deg, dtype=np.float64)))
+    return albedo(brdf, np.radians(np.asarray(theta_deg, dtype=np.float64)), backend="numpy")
+
+
+def join_albedo(parts):
+    """One :class:`~brdfviz.radiometry.Albedo` of several computed at consecutive angles."""
+    from ..radiometry import Albedo
+    return Albedo(theta_i=np.concatenate([p.theta_i for p in parts]),
+                  value=np.concatenate([p.value for p in parts]),
+                  stderr=np.concatenate([p.stderr for p in parts]), method=parts[0].method,
+                  evaluations=max(p.evaluations for p in parts))
 
 
 def albedo_png(curves, theta_i=None, dpi=64):
@@ -182,11 +193,14 @@ def albedo_png(curves, theta_i=None, dpi=64):
 
 def readout(brdf, theta_i, phi_i=0.0):
     """The numbers shown beside the views for the light at (θi, φi) degrees: f_r toward the
-    mirror direction and the directional albedo ρ(θi), one value per channel."""
+    mirror direction and the directional albedo ρ(θi), one value per channel (the numpy
+    references of the models)."""
     from ..plots.lobe import incident_direction
     from ..radiometry import albedo
     wi = incident_direction(theta_i, phi_i)
     mirror = np.array([-wi[0], -wi[1], wi[2]])
-    f = np.asarray(brdf.f(wi, mirror), dtype=np.float64)
-    rho = albedo(brdf, math.radians(theta_i), phi_i=math.radians(phi_i)).value[0]
+    from ..plots.lobe import evaluate_f
+    f = evaluate_f(brdf, wi, mirror)                 # numpy, as albedo below (one thread
+    rho = albedo(brdf, math.radians(theta_i), phi_i=math.radians(phi_i),   # runs numba)
+                 backend="numpy").value[0]
     return {"f_mirror": [float(v) for v in f], "albedo": [float(v) for v in rho]}
