@@ -446,6 +446,16 @@ def _numbers(page, ident):
     return [float(x) for x in re.findall(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", text.split("1/sr")[0])]
 
 
+def _press(page, slider_id, key, times):
+    """Press ``key`` ``times`` on the thumb of the Vuetify slider ``slider_id``, as a user
+    moving it with the keyboard does."""
+    thumb = page.locator(f"[id='{slider_id}']").locator(
+        "xpath=ancestor::div[contains(@class,'v-slider')][1]//div[@role='slider']")
+    thumb.focus()
+    for _ in range(times):
+        page.keyboard.press(key)
+
+
 def _pick(page, select_id, item):
     """Choose ``item`` from the Vuetify menu of the select ``select_id``."""
     page.locator(f"[id='{select_id}']").click(force=True)
@@ -493,11 +503,7 @@ class TestBrowser:
         page, problems = browser
         page.click("#tab-light")
         before_lobe, before_polar = _lobe(page), _image(page, "polar")
-        thumb = page.locator("[id='theta_i']").locator("xpath=ancestor::div[contains(@class,"
-                                                       "'v-slider')][1]//div[@role='slider']")
-        thumb.focus()
-        for _ in range(30):                                  # 30 steps of 0.5°: 45 -> 60
-            page.keyboard.press("ArrowRight")
+        _press(page, "theta_i", "ArrowRight", 30)
         _idle(page)
         assert _state(page, "theta_i") == 60
         assert page.inner_text("#val-theta_i").startswith("θi = 60")
@@ -523,11 +529,7 @@ class TestBrowser:
         assert _numbers(page, "read-a-albedo") == pytest.approx([0.5] * 3, rel=2e-6)
         _pick(page, "a-model", "cook-torrance")
         _idle(page)
-        thumb = page.locator("[id='a-alpha']").locator(
-            "xpath=ancestor::div[contains(@class,'v-slider')][1]//div[@role='slider']")
-        thumb.focus()
-        for _ in range(20):
-            page.keyboard.press("ArrowRight")
+        _press(page, "a-alpha", "ArrowRight", 20)
         _idle(page)
         alpha = float(page.inner_text("[id='val-a-alpha']"))
         c = next(c for c in _state(page, "ctl_a") if c["path"] == "alpha")
@@ -637,11 +639,7 @@ class TestBrowser:
             _idle(page)
             assert _changed(before, _image(page, "sphere_a")), kind
         before = _image(page, "sphere_a")
-        thumb = page.locator("[id='light_cone']").locator(
-            "xpath=ancestor::div[contains(@class,'v-slider')][1]//div[@role='slider']")
-        thumb.focus()
-        for _ in range(10):
-            page.keyboard.press("ArrowRight")
+        _press(page, "light_cone", "ArrowRight", 10)
         _idle(page)
         assert _state(page, "light_cone") == 15
         assert _changed(before, _image(page, "sphere_a"))
@@ -654,11 +652,7 @@ class TestBrowser:
         _idle(page)
         flat = _image(page, "raster")
         assert _changed(before, flat)
-        thumb = page.locator("[id='tessellation']").locator(
-            "xpath=ancestor::div[contains(@class,'v-slider')][1]//div[@role='slider']")
-        thumb.focus()
-        for _ in range(8):
-            page.keyboard.press("ArrowRight")
+        _press(page, "tessellation", "ArrowRight", 8)
         _idle(page)
         assert _state(page, "tessellation") == 24
         assert _changed(flat, _image(page, "raster"))

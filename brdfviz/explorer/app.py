@@ -175,6 +175,7 @@ class Explorer:
             return False
         self.specs[key], self.brdfs[key] = spec, brdf
         self.state[f"msg_{key}"] = "; ".join(notes)
+        self.state.notice = ""
         self._controls(key)
         views = MATERIAL_VIEWS[key]
         if key == "b" and not self.state.compare:

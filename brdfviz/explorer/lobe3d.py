@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from ..plots.lobe import (ARROW_COLORS, BACKGROUND, CMAP, FONT, LOBE_COLORS, VIEW_ANGLE_DEG,
-                          camera_for, value_title)
+                          LobeFigure, camera_for, value_title)
 
 __all__ = ["LiveLobe", "vertex_normals", "frame_matrix"]
 
@@ -239,11 +239,6 @@ class LiveLobe:
     def render_window(self):
         return self.plotter.render_window
 
-    def screenshot(self):
-        """Render now and return the picture, (H, W, 3) uint8, row 0 at the top."""
-        self.plotter.render()
-        img = self.plotter.screenshot(return_img=True)
-        return np.ascontiguousarray(np.asarray(img)[:, :, :3], dtype=np.uint8)
-
-    def close(self):
-        self.plotter.close()
+    # the picture (H, W, 3) uint8 and closing, as LobeFigure's (both only use self.plotter)
+    screenshot = LobeFigure.screenshot
+    close = LobeFigure.close

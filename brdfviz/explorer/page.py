@@ -172,9 +172,10 @@ def build(ex):
         with layout.drawer as drawer:
             drawer.width = 400
             with v3.VTabs(v_model=("tab",), density="compact", grow=True):
-                v3.VTab("material A", value="a", id="tab-a")
-                v3.VTab("material B", value="b", id="tab-b")
-                v3.VTab("light & views", value="light", id="tab-light")
+                v3.VTab("material A", value="a", id="tab-a", classes="text-none px-1")
+                v3.VTab("material B", value="b", id="tab-b", classes="text-none px-1")
+                v3.VTab("light, views", value="light", id="tab-light",
+                        classes="text-none px-1")
             with v3.VWindow(v_model=("tab",)):
                 with v3.VWindowItem(value="a"):
                     html.Div("{{ label_a }}", classes="px-2 pt-2 text-caption", id="label-a")
