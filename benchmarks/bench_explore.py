@@ -3,6 +3,7 @@
 
     python benchmarks/bench_explore.py [--repeat 15] [--material FILE.toml] [--cold]
                                        [--json out.json]
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_explore.py ...   # the kernels on two threads
 
 1. Starts the real command (``brdfviz explore --no-browser``, listening on 127.0.0.1, a free
    port) and opens its page in headless Chromium (Debian's ``chromium``, driven by
@@ -17,6 +18,10 @@
 3. The peer, in this process: :func:`brdfviz.explorer.views.sphere_png` (``render_sphere``,
    sRGB encoding, PNG) and ``lobe_mesh`` + :class:`~brdfviz.explorer.lobe3d.LiveLobe`
    update + render for the same material, light and sizes: what the page adds is the ratio.
+The server runs numba's kernels on one thread unless ``NUMBA_NUM_THREADS`` is set
+(:func:`brdfviz.explorer.app.kernel_threads`); the variable reaches the server and the peer
+alike, so running the script with and without it compares the two.
+
 4. ``--cold``: the command's start-up with an empty ``NUMBA_CACHE_DIR`` (every kernel
    compiled) and with the cache warm: seconds to the printed URL and to a page with every
    view drawn.
@@ -143,7 +148,9 @@ def peer_times(spec, kind, repeat):
     from brdfviz.explorer import controls, views
     from brdfviz.explorer.app import LOBE_RESOLUTION, LOBE_SIZE, SPHERE_SIZE
     from brdfviz.explorer.lobe3d import LiveLobe
+    from brdfviz.explorer.app import kernel_threads
     from brdfviz.plots.lobe import lobe_mesh
+    kernel_threads()                        # numba's threads as the server's fast lane has them
     brdf = controls.build(spec)
     scene = views.sphere_scene(SPHERE_SIZE)
     light = views.SphereLight(kind=kind)

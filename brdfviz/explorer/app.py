@@ -82,6 +82,18 @@ NUMBERS = (("theta_i", 45.0, 0.0, 90.0), ("phi_i", 0.0, 0.0, 360.0),
            ("tessellation", 16, 3, 256), ("phi_d", 90.0, 0.0, 180.0))
 
 
+def kernel_threads():
+    """Run numba's parallel kernels on one thread (in the calling thread only) unless
+    ``NUMBA_NUM_THREADS`` says otherwise. The explorer shares the machine with the browser
+    and VTK's software OpenGL, and a parallel loop waits for its slowest thread: on this
+    two-core machine, busy, a 256² sphere took 36-42 ms on one thread against 141-155 ms on
+    two (benchmarks/bench_explore.py)."""
+    import os
+    if "NUMBA_NUM_THREADS" not in os.environ:
+        import numba
+        numba.set_num_threads(1)
+
+
 def data_url(png):
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
@@ -130,7 +142,9 @@ class Explorer:
         self.server = get_server(name, client_type="vue3")
         self.state = self.server.state
         self.pools = {lane: ThreadPoolExecutor(max_workers=1,
-                                               thread_name_prefix=f"brdfviz-explore-{lane}")
+                                               thread_name_prefix=f"brdfviz-explore-{lane}",
+                                               initializer=kernel_threads if lane == "fast"
+                                               else None)
                       for lane in LANES}
         self._dirty = {lane: set() for lane in LANES}
         self._tasks = {}
