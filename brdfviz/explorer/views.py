@@ -39,6 +39,7 @@ LIGHT_TYPES = ("directional", "point", "spot")
 #: the rasterizer's strategies as the page names them
 SHADINGS = {"flat": "flat", "gouraud": "Gouraud", "phong": "per-pixel"}
 ALBEDO_THETA_DEG = tuple(range(0, 90, 5)) + (89,)   #: incidence angles of the albedo curve
+ALBEDO_ORDER = 8            #: quadrature order of the albedo curve (see albedo_curve)
 
 
 @dataclass(frozen=True)
@@ -165,11 +166,15 @@ def slice_png(brdf, label, phi_d=90.0, *, resolution=128, size=(440, 380)):
     return figure_png(slice_figure(s, label=label, size=size, dpi=70))
 
 
-def albedo_curve(brdf, theta_deg=ALBEDO_THETA_DEG):
-    """:func:`brdfviz.radiometry.albedo` (quadrature, default order) at ``theta_deg``, with the
-    numpy references (the explorer keeps numba's kernels to one thread)."""
+def albedo_curve(brdf, theta_deg=ALBEDO_THETA_DEG, order=ALBEDO_ORDER):
+    """:func:`brdfviz.radiometry.albedo` (quadrature of ``order``) at ``theta_deg``, with the
+    numpy references (the explorer keeps numba's kernels to one thread). The curve uses order
+    8, a quarter of the default's evaluations, within 2e-7 of it for data/materials/plastic,
+    gold and lecture-phong at 0-89°; the number shown beside
+    the sphere (:func:`readout`) uses the default."""
     from ..radiometry import albedo
-    return albedo(brdf, np.radians(np.asarray(theta_deg, dtype=np.float64)), backend="numpy")
+    return albedo(brdf, np.radians(np.asarray(theta_deg, dtype=np.float64)), order=order,
+                  backend="numpy")
 
 
 def join_albedo(parts):
