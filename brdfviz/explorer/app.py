@@ -28,7 +28,6 @@ are saved through the browser (a download), not on the server.
 import asyncio
 import base64
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import replace
 import math
 import sys
 import time
