@@ -107,7 +107,7 @@ def cli():
 
 #: the commands, in the order the help lists them; each is ``brdfviz_cli.<name>.command``
 COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
-            "convert", "raster", "bench", "campaign", "demo")
+            "convert", "export", "raster", "bench", "campaign", "demo")
 
 for _name in COMMANDS:
     cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)
