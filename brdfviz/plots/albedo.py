@@ -7,6 +7,10 @@ global backend switch), so it works on headless machines and inside other progra
 import numpy as np
 
 CHANNEL_COLORS = ("#c0392b", "#27ae60", "#2e6fd1")      # R, G, B lines of a coloured curve
+#: colours of grey curves (one line per model): none of them red, green or blue, so that no
+#: model reads as a channel of a coloured one
+MODEL_COLORS = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f",
+                "#f0c000", "#5a3c8c", "#b85c00")
 
 
 def _channel_label(i, channels):
@@ -32,8 +36,7 @@ def plot_albedo(curves, *, title="Directional albedo ρ(θi)", ylim=None, furnac
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     styles = ("-", "--", "-.", ":")
-    palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-               "#17becf", "#bcbd22", "#7f7f7f")
+    palette = MODEL_COLORS
     peaks, lows = [], []
     for k, (label, alb) in enumerate(curves):
         theta = np.degrees(np.asarray(alb.theta_i, dtype=float))

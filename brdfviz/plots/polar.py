@@ -43,6 +43,9 @@ __all__ = ["POLAR_SAMPLES", "plane_directions", "polar_curve", "polar_figure"]
 
 POLAR_SAMPLES = 1801                    #: samples of ψ in [-90°, 90°]: 0.1° apart
 STYLES = ("-", "--", "-.", ":")         #: line styles, so that equal curves stay visible
+#: a curve within this fraction of the plot's radius of an earlier one is drawn on it, with
+#: markers and a note in the legend (1 %: a few pixels, too close to tell the lines apart)
+COINCIDENT = 0.01
 
 
 def plane_directions(phi_o_deg, samples=POLAR_SAMPLES):
@@ -153,9 +156,20 @@ def polar_figure(brdfs, labels, theta_i, phi_i=0.0, phi_o=None, *, cos=False, lo
     else:
         plane = (f"the plane at φo = {phi_o:g}° (the light, at φi = {phi_i:g}°, is out of "
                  f"this plane)")
+    noted = False
     for k, ((psi, r), label) in enumerate(zip(curves, labels)):
+        same = coincident_with(curves, k, top)
+        marks = {}
+        if same is not None:        # drawn over an earlier curve: open markers and a note
+            noted = True
+            j, d = same
+            label = f"{label}  (○: lies on {labels[j]}, within {_percent(d)} of the plot radius)"
+            # thinner than the line under it, so that one shows on both sides
+            marks = {"lw": 0.9, "marker": "o", "markevery": 0.035, "mfc": "white", "ms": 5.5,
+                     "mew": 1.2}
         ax.plot(r * np.sin(psi), r * np.cos(psi), STYLES[k % len(STYLES)],
-                color=LOBE_COLORS[k % len(LOBE_COLORS)], lw=1.8, label=label, zorder=2)
+                color=LOBE_COLORS[k % len(LOBE_COLORS)], label=label, zorder=2 + k,
+                **({"lw": 2.2} | marks))
     ax.set_aspect("equal")
     ax.set_xlim(-1.2 * top, 1.2 * top)
     ax.set_ylim(-0.13 * top, 1.2 * top)
@@ -163,6 +177,23 @@ def polar_figure(brdfs, labels, theta_i, phi_i=0.0, phi_o=None, *, cos=False, lo
     ax.set_title(title or f"{quantity} in {plane}\nlight at θi = {theta_i:g}°, "
                           f"φi = {phi_i:g}°; angles: θo from the normal, the φo = "
                           f"{phi_o % 360:g}° side on the right", fontsize=10)
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize=9,
-               framealpha=0.9, ncols=1 if len(brdfs) < 3 else 2)
+    # under the drawing, not at the bottom of the figure: the equal aspect leaves the spare
+    # height above and below the whole, not between the plot and its legend
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), fontsize=9, framealpha=0.9,
+              ncols=1 if len(brdfs) < 3 or noted else 2)
     return fig
+
+
+def coincident_with(curves, k, top, tolerance=COINCIDENT):
+    """(j, d) of the first curve j < k that curve k lies on, d = max |r_k − r_j| / ``top`` at
+    most ``tolerance``; None when there is none. ``curves`` are (ψ, r) pairs on one grid."""
+    r = curves[k][1]
+    for j in range(k):
+        d = float(np.max(np.abs(r - curves[j][1]))) / top
+        if d <= tolerance:
+            return j, d
+    return None
+
+
+def _percent(x):
+    return f"{100 * x:.2g} %"

@@ -1,0 +1,90 @@
+"""The pictures of issue 15 read as they should: every curve visible, legends next to what
+they explain, colours that mean one thing, labelled panels, arrows drawn."""
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+
+from brdfviz import make_brdf
+
+
+def _pixels(fig):
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(int)
+
+
+def _near(img, color, tol=40):
+    """Pixels within ``tol`` (per channel, 0-255) of a matplotlib colour."""
+    want = np.round(255 * np.asarray(to_rgb(color))).astype(int)
+    return np.all(np.abs(img - want) <= tol, axis=-1)
+
+
+# -- polar: coincident curves and the legend ---------------------------------------------------
+class TestPolarFigure:
+    MODELS = (("phong", {"p": 20}), ("phong-normalized", {"n": 20}), ("blinn-phong", {"s": 80}))
+
+    def figure(self):
+        from brdfviz.plots.polar import polar_figure
+        brdfs = [make_brdf(m, **p) for m, p in self.MODELS]
+        labels = ["phong p=20", "phong-normalized n=20", "blinn-phong s=80"]
+        return polar_figure(brdfs, labels, 45.0, samples=721)
+
+    def test_coincidence_is_found_by_value(self):
+        from brdfviz.plots.polar import COINCIDENT, coincident_with, polar_curve
+        curves = [polar_curve(make_brdf(m, **p), 45.0, samples=721) for m, p in self.MODELS]
+        top = max(float(r.max()) for _, r in curves)
+        assert coincident_with(curves, 0, top) is None
+        assert coincident_with(curves, 1, top) is None          # the normalized lobe differs
+        j, d = coincident_with(curves, 2, top)                  # Blinn s = 4p on Phong p
+        assert j == 0
+        assert d == pytest.approx(np.max(np.abs(curves[2][1] - curves[0][1])) / top)
+        assert 0 < d <= COINCIDENT
+
+    def test_the_covered_curve_is_marked_and_named_in_the_legend(self):
+        fig = self.figure()
+        ax = fig.axes[0]
+        texts = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert texts[0] == "phong p=20" and texts[1] == "phong-normalized n=20"
+        assert texts[2].startswith("blinn-phong s=80") and "lies on phong p=20" in texts[2]
+        lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+        assert [ln.get_marker() for ln in lines] == ["None", "None", "o"]
+        img = _pixels(fig)
+        legend = ax.get_legend().get_window_extent(fig.canvas.get_renderer())
+        plot = img[:int(img.shape[0] - legend.y1)]            # above the legend: the curves
+        from brdfviz.plots.lobe import LOBE_COLORS
+        assert _near(plot, LOBE_COLORS[2]).sum() > 300        # the top curve and its markers
+        # the covered curve shows on both sides of the thinner one drawn on it
+        assert _near(plot, LOBE_COLORS[0], tol=30).sum() > 300
+
+    def test_the_legend_sits_under_the_drawing(self):
+        fig = self.figure()
+        fig.canvas.draw()
+        ax = fig.axes[0]
+        renderer = fig.canvas.get_renderer()
+        legend = ax.get_legend().get_window_extent(renderer)
+        drawing = ax.get_window_extent(renderer)
+        height = fig.bbox.height
+        assert legend.y1 <= drawing.y0 + 2                   # below the plot, not on it
+        assert drawing.y0 - legend.y1 < 0.03 * height        # and with no gap between them
+
+
+# -- albedo: model colours are not channel colours ---------------------------------------------
+def test_albedo_model_colours_differ_from_the_channels():
+    from brdfviz.plots.albedo import CHANNEL_COLORS, MODEL_COLORS, plot_albedo
+    from brdfviz.radiometry import albedo
+    theta = np.radians([0.0, 30.0, 60.0])
+    coloured = make_brdf("lambert", reflectance=[0.7, 0.5, 0.3])
+    grey = [make_brdf("lambert", reflectance=0.5), make_brdf("phong-normalized", n=20)]
+    curves = [("rgb", albedo(coloured, theta))] + [
+        (f"grey{k}", albedo(b, theta)) for k, b in enumerate(grey)]
+    fig = plot_albedo(curves)
+    colours = {ln.get_label(): to_rgb(ln.get_color()) for ln in fig.axes[0].get_lines()}
+    channels = [colours[f"rgb ({c})"] for c in "RGB"]
+    assert channels == [to_rgb(c) for c in CHANNEL_COLORS]
+    for k in range(len(grey)):
+        c = np.asarray(colours[f"grey{k}"])
+        # far from every channel colour (not merely another shade of it)
+        assert min(np.abs(c - np.asarray(ch)).sum() for ch in channels) > 0.3
+    for m in MODEL_COLORS:             # the whole palette, not only the first entries
+        assert min(np.abs(np.asarray(to_rgb(m)) - to_rgb(ch)).sum()
+                   for ch in CHANNEL_COLORS) > 0.3, m
