@@ -122,7 +122,14 @@ def _render(scene, shading, tessellation, samples, cull, out, suffix, summary):
         images.append(rs.render(name))
         times[name] = time.perf_counter() - t0
     image = np.concatenate(images, axis=1)
-    write, what = image_writer(out, suffix, image, scene)
+    if len(names) > 1 and suffix == ".png":     # labels on the picture; .exr, .npy stay data
+        from brdfviz.images import write_png_atomic
+        from brdfviz.raster.compare import labelled_panels
+        sheet = labelled_panels(images, names, scene)
+        write, what = (lambda: write_png_atomic(out, sheet)), (
+            f"8-bit sRGB, exposure {scene.exposure:+g} EV, each panel labelled")
+    else:
+        write, what = image_writer(out, suffix, image, scene)
     summary["outputs"].append({
         "path": out, "kind": "render", "shading": list(names), "format": suffix.lstrip("."),
         "size": [image.shape[1], image.shape[0]], "contents": what,

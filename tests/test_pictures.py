@@ -88,3 +88,44 @@ def test_albedo_model_colours_differ_from_the_channels():
     for m in MODEL_COLORS:             # the whole palette, not only the first entries
         assert min(np.abs(np.asarray(to_rgb(m)) - to_rgb(ch)).sum()
                    for ch in CHANNEL_COLORS) > 0.3, m
+
+
+# -- raster --shading all: a label on each panel -----------------------------------------------
+def test_raster_all_panels_are_labelled(tmp_path):
+    from PIL import Image
+    from conftest import ok
+    png, npy = tmp_path / "all.png", tmp_path / "all.npy"
+    args = ("raster", "--shading", "all", "--tessellation", "12", "--size", "200x120")
+    assert "labelled" in ok(*args, "--out", png).output
+    ok(*args, "--out", npy)
+    img = np.asarray(Image.open(png)).astype(int)
+    data = np.load(npy)
+    assert img.shape == (120, 600, 3) and data.shape == (120, 600, 3)    # data unlabelled
+    from brdfviz.images import encode_render
+    from brdfviz.scene import default_scene_path
+    from brdfviz.scene_file import load_scene
+    plain = encode_render(data, load_scene(default_scene_path())).astype(int)
+    changed = np.any(img != plain, axis=-1)
+    band = slice(120 - 20, 120)                     # label_frame's dark band: ~1/6 of 120 px
+    for k in range(3):
+        panel = changed[:, 200 * k:200 * (k + 1)]
+        assert not panel[:band.start].any()         # the render itself is untouched
+        text = img[band, 200 * k:200 * k + 150]
+        light = np.all(text > 180, axis=-1)         # the label's light grey on black
+        assert light.sum() > 40, k
+    # different words on the three panels: the bands differ from each other
+    bands = [img[band, 200 * k:200 * k + 150] for k in range(3)]
+    assert np.abs(bands[0] - bands[1]).sum() > 0 and np.abs(bands[1] - bands[2]).sum() > 0
+
+
+def test_labelled_panels_short_names_when_narrow():
+    from brdfviz.raster.compare import labelled_panels
+    from brdfviz.scene import default_scene_path
+    from brdfviz.scene_file import load_scene
+    scene = load_scene(default_scene_path())
+    black = np.zeros((64, 96, 3))
+    narrow = labelled_panels([black], ["gouraud"], scene)
+    wide = labelled_panels([np.zeros((64, 400, 3))], ["gouraud"], scene)
+    ink = lambda im: np.flatnonzero(np.any(im > 100, axis=(0, 2)))      # noqa: E731
+    assert ink(narrow).size and ink(narrow).max() < 96 - 2    # "Gouraud" fits in 96 px
+    assert ink(wide).max() > ink(narrow).max() + 20           # "Gouraud (per vertex)" longer

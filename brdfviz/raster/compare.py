@@ -31,7 +31,14 @@ from ..spectra.colorimetry import delta_e_2000, linear_srgb_to_xyz
 from ..sphere import render_sphere
 from . import STRATEGIES, RasterScene
 
-__all__ = ["compare", "error_maps", "comparison_figure", "luminance_and_xyz"]
+__all__ = ["compare", "error_maps", "comparison_figure", "luminance_and_xyz",
+           "labelled_panels", "SHADING_LABELS"]
+
+#: what each strategy is called on the pictures: (full, short for narrow panels)
+SHADING_LABELS = {"flat": ("flat (per triangle)", "flat"),
+                  "gouraud": ("Gouraud (per vertex)", "Gouraud"),
+                  "phong": ("Phong (per pixel)", "Phong")}
+NARROW = 160                #: panels narrower than this (pixels) get the short label
 
 
 def luminance_and_xyz(image, scene):
@@ -126,6 +133,26 @@ def compare(scene, tessellations=(16,), shadings=STRATEGIES, *, samples=None):
         out["rows"].append({"tessellation": int(n), "triangles": rs.triangles,
                             "results": results})
     return out
+
+
+def labelled_panels(images, shadings, scene):
+    """Renders side by side as one 8-bit sRGB image (H, n·W, 3), each with its strategy's
+    name stamped at its bottom-left corner (the PNG of ``brdfviz raster --shading all``).
+
+    >>> import numpy as np
+    >>> from brdfviz.scene import default_scene_path
+    >>> from brdfviz.scene_file import load_scene
+    >>> black = np.zeros((64, 96, 3))
+    >>> labelled_panels([black, black], ["flat", "phong"], load_scene(default_scene_path())).shape
+    (64, 192, 3)
+    """
+    from ..plots.contact import label_frame
+    panels = []
+    for image, shading in zip(images, shadings):
+        full, short = SHADING_LABELS.get(shading, (shading, shading))
+        text = full if image.shape[1] >= NARROW else short
+        panels.append(label_frame(encode_render(image, scene), text))
+    return np.concatenate(panels, axis=1)
 
 
 def _zoom_box(reference, scene):
