@@ -129,3 +129,29 @@ def test_labelled_panels_short_names_when_narrow():
     ink = lambda im: np.flatnonzero(np.any(im > 100, axis=(0, 2)))      # noqa: E731
     assert ink(narrow).size and ink(narrow).max() < 96 - 2    # "Gouraud" fits in 96 px
     assert ink(wide).max() > ink(narrow).max() + 20           # "Gouraud (per vertex)" longer
+
+
+# -- the comparison figure: text large against the picture's width ----------------------------
+def test_comparison_figure_text_is_readable_at_its_width():
+    import dataclasses
+    from matplotlib.text import Text
+    from brdfviz.raster.compare import compare, comparison_figure
+    from brdfviz.scene import default_scene_path
+    from brdfviz.scene_file import load_scene
+    scene = load_scene(default_scene_path())
+    scene = dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, width=48,
+                                                                  height=48))
+    fig = comparison_figure(compare(scene, [6, 12], samples=1), scene)
+    img = _pixels(fig)
+    width = img.shape[1]
+    texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    assert len(texts) > 30                      # titles, row labels, colour-bar ticks ...
+    sizes_px = [t.get_fontsize() * fig.dpi / 72 for t in texts]
+    # shown 1000 px wide (a page, a laptop screen), no text is smaller than ~12 px
+    assert min(sizes_px) / width * 1000 >= 12, min(sizes_px) / width
+    titles = [ax.get_title() for ax in fig.axes]
+    for s in ("flat (per triangle)", "Gouraud (per vertex)", "Phong (per pixel)",
+              "analytic sphere"):
+        assert sum(t.startswith(s) for t in titles) == 2          # one per tessellation
+    assert sum(t.startswith("ΔE2000 ") for t in titles) == 6
+    assert img.std() > 20                                          # not blank

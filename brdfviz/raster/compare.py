@@ -15,9 +15,9 @@ measures, at the pixels both draw:
 * the coverage mismatch: pixels only one of the two draws (the polygon outline inside the
   circle), as a fraction of the analytic sphere's pixels.
 
-:func:`comparison_figure` draws one row per tessellation: the four renders (each with a zoom
-on the highlight), then ΔE2000 and relative-error maps of the three strategies with shared
-colour bars.
+:func:`comparison_figure` draws one column per strategy and one for the analytic sphere,
+and per tessellation three rows: the renders (each with a zoom on the highlight), the ΔE2000
+maps and the relative-error maps, with shared colour bars.
 """
 
 import time
@@ -167,7 +167,16 @@ def _zoom_box(reference, scene):
 
 
 def comparison_figure(result, scene, *, title=None):
-    """The comparison figure (matplotlib Figure) of :func:`compare`'s result."""
+    """The comparison figure (matplotlib Figure) of :func:`compare`'s result.
+
+    One column per strategy and one for the analytic sphere; per tessellation three rows: the
+    renders (each with a zoom on the highlight), the ΔE2000 maps and the relative-error maps,
+    the colour bars of the two map rows in the analytic column. Few columns keep the text
+    large against the width of the picture, so it stays readable when the picture is shown
+    scaled down to a page or a screen.
+    """
+    import os
+
     import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -177,78 +186,68 @@ def comparison_figure(result, scene, *, title=None):
     shadings = list(rows[0]["results"])
     ref = result["reference"]
     box = _zoom_box(ref, scene)
-    n_img = len(shadings) + 1
-    ncols = n_img + 2 * len(shadings)
+    ncols = len(shadings) + 1
     aspect = ref.shape[0] / ref.shape[1]
-    fig = Figure(figsize=(1.75 * ncols + 1.2, (1.75 * aspect + 0.45) * len(rows) + 0.8),
-                 dpi=110, layout="constrained")
+    side = 2.3                                   # inches per panel
+    fig = Figure(figsize=(side * ncols + 0.6, (side * aspect + 0.75) * 3 * len(rows) + 1.0),
+                 dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = np.array(fig.subplots(len(rows), ncols, squeeze=False))
+    axes = np.array(fig.subplots(3 * len(rows), ncols, squeeze=False))
+    for ax in axes.flat:
+        ax.set_xticks([])
+        ax.set_yticks([])
     de_max = max(float(np.nanpercentile(r["results"][s]["delta_e"], 99.5))
                  for r in rows for s in shadings if np.isfinite(r["results"][s]["delta_e"]).any())
     de_max = max(de_max, 1.0)
     cmap_de = matplotlib.colormaps["magma"].with_extremes(bad="#202020")
     cmap_rel = matplotlib.colormaps["viridis"].with_extremes(bad="#202020")
-    names = {"flat": "flat (per triangle)", "gouraud": "Gouraud (per vertex)",
-             "phong": "Phong (per pixel)"}
+    font = {"fontsize": 11}
     for r, row in enumerate(rows):
-        images = [(names.get(s, s), row["results"][s]["image"]) for s in shadings]
-        images.append(("analytic sphere", ref))
+        top, de_row, rel_row = axes[3 * r], axes[3 * r + 1], axes[3 * r + 2]
+        images = [(SHADING_LABELS.get(s, (s,))[0], row["results"][s]["image"])
+                  for s in shadings] + [("analytic sphere", ref)]
         for c, (label, img) in enumerate(images):
-            ax = axes[r, c]
+            ax = top[c]
             rgb8 = encode_render(img, scene)
             ax.imshow(rgb8, interpolation="nearest")
             i0, i1, j0, j1 = box
             ax.add_patch(Rectangle((j0 - 0.5, i0 - 0.5), j1 - j0, i1 - i0, fill=False,
-                                   ec="#40c0ff", lw=0.8))
+                                   ec="#40c0ff", lw=1.0))
             inset = ax.inset_axes([0.6, 0.0, 0.4, 0.4])
             inset.imshow(rgb8[i0:i1, j0:j1], interpolation="nearest")
             inset.set_xticks([])
             inset.set_yticks([])
             for spine in inset.spines.values():
                 spine.set_edgecolor("#40c0ff")
-            ax.set_xticks([])
-            ax.set_yticks([])
             if c < len(shadings):
-                st = row["results"][shadings[c]]["stats"]
-                ax.set_title(f"{label}\npeak {100 * st.get('peak_error', 0):+.0f} %, "
-                             f"{1e3 * row['results'][shadings[c]]['time_s']:.0f} ms",
-                             fontsize=7.5)
+                res = row["results"][shadings[c]]
+                ax.set_title(f"{label}\npeak {100 * res['stats'].get('peak_error', 0):+.0f} %,"
+                             f" {1e3 * res['time_s']:.0f} ms", **font)
             else:
-                ax.set_title(f"{label}\n(exact, ray cast)", fontsize=7.5)
-            if c == 0:
-                ax.set_ylabel(f"{row['tessellation']} segments\n{row['triangles']} triangles",
-                              fontsize=8)
-        de_axes, rel_axes = [], []
+                ax.set_title(f"{label}\n(exact, ray cast)", **font)
+        top[0].set_ylabel(f"{row['tessellation']} segments\n{row['triangles']} triangles",
+                          fontsize=12)
         for k, s in enumerate(shadings):
             res = row["results"][s]
             st = res["stats"]
-            ax = axes[r, n_img + k]
-            im_de = ax.imshow(res["delta_e"], cmap=cmap_de, vmin=0, vmax=de_max,
-                              interpolation="nearest")
-            ax.set_title(f"ΔE2000 {s}\nmean {st.get('delta_e_mean', np.nan):.2f} "
-                         f"max {st.get('delta_e_max', np.nan):.1f}", fontsize=7.5)
-            de_axes.append(ax)
-            ax = axes[r, n_img + len(shadings) + k]
-            im_rel = ax.imshow(100 * res["relative"], cmap=cmap_rel, vmin=0, vmax=50,
-                               interpolation="nearest")
-            ax.set_title(f"rel. radiance error {s}\nmean "
-                         f"{100 * st.get('relative_mean', np.nan):.1f} %", fontsize=7.5)
-            rel_axes.append(ax)
-        for ax in de_axes + rel_axes:
-            ax.set_xticks([])
-            ax.set_yticks([])
-        cb = fig.colorbar(im_de, ax=de_axes, shrink=0.85, pad=0.01, extend="max")
-        cb.set_label("ΔE2000", fontsize=7)
-        cb = fig.colorbar(im_rel, ax=rel_axes, shrink=0.85, pad=0.01, extend="max")
-        cb.set_label("|Y − Y_exact| / Y_exact (%)" if aspect > 0.6 else "rel. error (%)",
-                     fontsize=7)
-        for cb_ax in fig.axes[-2:]:
-            cb_ax.tick_params(labelsize=7)
-    import os
+            im_de = de_row[k].imshow(res["delta_e"], cmap=cmap_de, vmin=0, vmax=de_max,
+                                     interpolation="nearest")
+            de_row[k].set_title(f"ΔE2000 {s}\nmean {st.get('delta_e_mean', np.nan):.2f}, "
+                                f"max {st.get('delta_e_max', np.nan):.1f}", **font)
+            im_rel = rel_row[k].imshow(100 * res["relative"], cmap=cmap_rel, vmin=0, vmax=50,
+                                       interpolation="nearest")
+            rel_row[k].set_title(f"rel. error {s}\nmean "
+                                 f"{100 * st.get('relative_mean', np.nan):.1f} %", **font)
+        de_row[0].set_ylabel("ΔE2000", fontsize=12)
+        rel_row[0].set_ylabel("|Y − Y_exact| / Y_exact", fontsize=12)
+        for ax, im, label in ((de_row[-1], im_de, "ΔE2000"),
+                              (rel_row[-1], im_rel, "relative radiance error (%)")):
+            ax.set_axis_off()           # the analytic column holds the maps' colour bars
+            cax = ax.inset_axes([0.08, 0.04, 0.1, 0.92])
+            cb = fig.colorbar(im, cax=cax, extend="max")
+            cb.set_label(label, fontsize=11)
+            cb.ax.tick_params(labelsize=10)
     fig.suptitle(title or f"Flat vs Gouraud vs per-pixel shading of "
-                          f"{os.path.basename(scene.source)}: "
-                          f"tessellated UV spheres against the exact sphere (inset: the "
-                          f"highlight, boxed)", fontsize=10)
+                          f"{os.path.basename(scene.source)}:\ntessellated UV spheres against "
+                          f"the exact sphere (inset: the highlight, boxed)", fontsize=14)
     return fig
-
