@@ -46,7 +46,7 @@ def test_compare_prints_numbers_and_writes_the_figure(tmp_path):
     assert by[(32, "phong")]["delta_e_mean"] < by[(32, "gouraud")]["delta_e_mean"] \
         < by[(32, "flat")]["delta_e_mean"]
     img = _png(out)
-    assert img.shape[1] > 1000 and img.std() > 10
+    assert img.shape[0] > img.shape[1] > 800 and img.std() > 10     # 6 rows of 4 panels
     r = ok("raster", "--compare", tmp_path / "c2.png", "--tessellation", "10", "--size", "64x64")
     assert "ΔE mean" in r.output and "gouraud" in r.output
 
