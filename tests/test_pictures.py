@@ -155,3 +155,37 @@ def test_comparison_figure_text_is_readable_at_its_width():
         assert sum(t.startswith(s) for t in titles) == 2          # one per tessellation
     assert sum(t.startswith("ΔE2000 ") for t in titles) == 6
     assert img.std() > 20                                          # not blank
+
+
+# -- fit_spheres.png: a fill light shows the whole disc; fit_lobes.png says why ----------------
+def test_sphere_renders_fill_lights_the_whole_disc():
+    from brdfviz.gonio.fit import sphere_renders
+    lambert = make_brdf("lambert", reflectance=1.0)
+    n = 41
+    _, (key,) = sphere_renders([lambert], size=n)
+    _, (both,) = sphere_renders([lambert], size=n, fill=0.2)
+    y, x = (np.mgrid[0:n, 0:n] + 0.5) / n * 2.2 - 1.1              # view_width 2.2
+    inside = x ** 2 + y ** 2 < 0.95 ** 2
+    lum = lambda im: im.max(axis=-1)                                # noqa: E731
+    assert np.sum(lum(key)[inside] == 0) > 40        # the key alone leaves a dark crescent
+    assert np.all(lum(both)[inside] > 0)             # with the fill every visible point is lit
+    assert np.all(both >= key - 1e-12)               # the fill only adds
+    # a Lambertian sphere: the fill adds 0.2 of the key's light where both reach (linearity)
+    _, (fill_only,) = sphere_renders([lambert], size=n, light={
+        "type": "directional", "direction": [1.0, 1.0, -2.0], "irradiance": 0.2 * np.pi})
+    np.testing.assert_allclose(both, key + fill_only, atol=1e-6)
+
+
+def test_fit_figure_says_why_blinn_phong_misses():
+    from brdfviz.demo.fit import MATERIAL, _mirror_peak, _why_blinn_phong_misses
+    from brdfviz.brdf import brdf_from_dict
+    truth = brdf_from_dict(MATERIAL, "test")
+    bp = make_brdf("blinn-phong-normalized", reflectance=[0.55, 0.24, 0.13], specular=0.15,
+                   n=120)
+    # the Blinn-Phong lobe has one height at the mirror whatever θi; the plastic's rises
+    assert _mirror_peak(bp, 15) == pytest.approx(_mirror_peak(bp, 70), rel=1e-9)
+    assert _mirror_peak(truth, 70) > 10 * _mirror_peak(truth, 15)
+    text = _why_blinn_phong_misses(truth, bp)
+    ratio = _mirror_peak(bp, 15) / _mirror_peak(truth, 15)
+    assert f"{ratio:.1f}× too high at θi = 15°" in text.replace("\n", " ")
+    assert "not a fitting error" in text.replace("\n", " ")

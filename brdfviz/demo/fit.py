@@ -23,6 +23,7 @@ The fits use :func:`brdfviz.gonio.fit.fit_table` with the default cube-root metr
 
 import json
 import os
+import textwrap
 
 from ..brdf import brdf_from_dict
 from ..brdf.tabulated import Tabulated
@@ -45,6 +46,7 @@ FITS = (("cook-torrance", {"fresnel": "schlick"}), ("blinn-phong-normalized", {}
 FIT_SAMPLES = 10_000
 FIT_STARTS = 3
 SPHERE_SIZE = 200           #: pixels per side of the fit_spheres.png tiles
+FILL = 0.2                  #: the fill light of fit_spheres.png, a fraction of the key light
 
 
 def demo_fit(outdir):
@@ -82,21 +84,23 @@ def demo_fit(outdir):
     fig = plot_fit(table, list(zip(labels, (f.brdf for f in fits))), truth=truth,
                    title=f"Emulated measurement of a red plastic (GGX α = 0.15, Schlick f0 = "
                          f"0.04, ρd = (0.5, 0.2, 0.1); {NOISE:.0%} noise, MERL grid) against "
-                         f"two fitted models")
+                         f"two fitted models\n{_why_blinn_phong_misses(truth, fits[1].brdf)}")
     save_figure(fig, png)
 
     spheres = os.path.join(outdir, "fit_spheres.png")
-    scene, images = sphere_renders([reference] + [f.brdf for f in fits], size=SPHERE_SIZE)
+    scene, images = sphere_renders([reference] + [f.brdf for f in fits], size=SPHERE_SIZE,
+                                   fill=FILL)
     labels = ["the table (trilinear lookup)"] + [
         f"{e['model']} fit\nΔE2000 mean {e['delta_e']['mean']:.2f}, max "
         f"{e['delta_e']['max']:.1f}" for e in results]
     write_png_atomic(spheres, contact_sheet(
         [encode_render(img.astype(np.float32), scene) for img in images], labels, columns=3,
         title="The measured plastic and its two fits on a lit sphere",
-        subtitle="one white directional light from the upper right front (35° from the "
-                 "view axis), E = π W/m², "
-                 "orthographic view, no ambient, exposure 0; ΔE2000 over the lit pixels "
-                 "against the table's sphere"))
+        subtitle=f"a white directional light from the upper right front (35° from the "
+                 f"view axis), E = π W/m², and a fill light of {FILL:.0%} of it from the lower "
+                 f"left front, in the ambient's place (a table has no k_a); orthographic view, "
+                 f"exposure 0. ΔE2000 under the first light alone, over the lit pixels, "
+                 f"against the table's sphere"))
 
     ct, bp = results
     return [
@@ -113,6 +117,32 @@ def demo_fit(outdir):
         (spheres, "a lit sphere rendered with the table and with each fit, with their "
                   "ΔE2000 against the table"),
     ]
+
+
+def _mirror_peak(brdf, theta_deg):
+    """f_r (mean of the channels) at the mirror direction for light at θi in degrees."""
+    import numpy as np
+    t = np.radians(theta_deg)
+    wi = np.array([np.sin(t), 0.0, np.cos(t)])
+    return float(np.mean(brdf.f(wi, wi * [-1.0, -1.0, 1.0])))
+
+
+def _why_blinn_phong_misses(truth, blinn_phong, low=15.0, high=70.0):
+    """One line for the figure: why the fitted Blinn-Phong peaks are off, with the numbers.
+
+    Not a bug of the fit (a Blinn-Phong table is recovered to 1e-3, tests/test_fit.py) nor of
+    the normalization: Blinn-Phong's lobe has one height at every θi, while the plastic's
+    highlight rises toward grazing incidence (Fresnel, and the 1/(4 cos θi cos θo) of the
+    microfacet model); fitted over all θi, the one height settles between the two.
+    """
+    ratios = [_mirror_peak(blinn_phong, t) / _mirror_peak(truth, t) for t in (low, high)]
+    rise = _mirror_peak(truth, high) / _mirror_peak(truth, low)
+    return textwrap.fill(
+        f"Why Blinn-Phong peaks {ratios[0]:.1f}× too high at θi = {low:g}° and "
+        f"{ratios[1]:.2f}× at {high:g}°: its highlight has one height at every θi, the "
+        f"plastic's rises {rise:.0f}× from {low:g}° to {high:g}° (Fresnel, 1/(4 cos θi cos θo));"
+        f" fitted over all θi it settles in between (the model's limit, not a fitting error)",
+        160)
 
 
 def _short(fit):

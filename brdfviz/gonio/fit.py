@@ -643,8 +643,14 @@ def _bounds(space):
 SPHERE_LIGHT = {"type": "directional", "direction": [-1.0, -1.0, -2.0], "irradiance": math.pi}
 
 
-def sphere_renders(brdfs, *, size=96, light=None):
+def sphere_renders(brdfs, *, size=96, light=None, fill=0.0):
     """The lit sphere of :func:`sphere_delta_e` rendered with each of ``brdfs``.
+
+    ``fill`` > 0 adds a second directional light of ``fill`` times the key light's irradiance,
+    mirrored across the view axis (from the lower left front for the default key), for
+    pictures: with it every visible point is lit, so the whole disc shows and the sphere does
+    not read as the egg-shaped lit part alone. It plays the ambient term's role, which a
+    table cannot have (its k_a is unknown, :func:`brdfviz.shading.ambient_coefficient`).
 
     Returns ``(scene, images)``: the scene (for :func:`brdfviz.plots.contact.encode_render`)
     and one (size, size, 3) float64 linear sRGB image per BRDF.
@@ -662,10 +668,15 @@ def sphere_renders(brdfs, *, size=96, light=None):
             raise ParameterError(f"sphere_renders: {b.name} has {b.channels} channels; the "
                                  f"sphere is rendered in RGB (3 channels)")
     light = dict(SPHERE_LIGHT if light is None else light)
+    lights = [light]
+    if fill > 0:
+        x, y, z = light["direction"]
+        lights.append({"type": "directional", "direction": [-x, -y, z],
+                       "irradiance": (fill * np.asarray(light["irradiance"], float)).tolist()})
     scene = scene_from_dict({
         "camera": {"type": "orthographic", "view_width": 2.2, "width": size, "height": size},
         "objects": [{"type": "sphere", "material": "m"}],
-        "materials": {"m": {"model": "lambert"}}, "lights": [light]}, "sphere_renders")
+        "materials": {"m": {"model": "lambert"}}, "lights": lights}, "sphere_renders")
     images = []
     for b in brdfs:
         s = dataclasses.replace(scene, spheres=tuple(dataclasses.replace(sp, brdf=b)
