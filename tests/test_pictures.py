@@ -189,3 +189,61 @@ def test_fit_figure_says_why_blinn_phong_misses():
     ratio = _mirror_peak(bp, 15) / _mirror_peak(truth, 15)
     assert f"{ratio:.1f}× too high at θi = 15°" in text.replace("\n", " ")
     assert "not a fitting error" in text.replace("\n", " ")
+
+
+# -- anisotropic lobes: a tangent arrow and a camera that stays put -------------------------
+def _view_direction(fig):
+    """Unit vector from the focal point to the camera of a LobeFigure."""
+    cam = fig.plotter.camera_position
+    d = np.asarray(cam.position) - np.asarray(cam.focal_point)
+    return d / np.linalg.norm(d)
+
+
+class TestAnisotropicLobe:
+    WARD = {"alpha_x": 0.1, "alpha_y": 0.4}
+
+    def test_isotropy_is_told_by_turning_the_directions(self):
+        from brdfviz.plots.lobe import is_isotropic
+        assert is_isotropic(make_brdf("phong", p=20))            # says "unknown", is isotropic
+        assert is_isotropic(make_brdf("ward", alpha=0.2))
+        assert is_isotropic(make_brdf("cook-torrance", alpha_x=0.3, alpha_y=0.3))
+        assert not is_isotropic(make_brdf("ward", **self.WARD))
+        assert not is_isotropic(make_brdf("cook-torrance", alpha_x=0.1, alpha_y=0.5))
+        # a small anisotropy is still seen
+        assert not is_isotropic(make_brdf("ward", alpha_x=0.2, alpha_y=0.21))
+
+    def figure(self, name, phi_i, **params):
+        from brdfviz.plots.lobe import LobeFigure, lobe_mesh
+        mesh = lobe_mesh(make_brdf(name, **params), 45.0, phi_i, resolution=16)
+        return LobeFigure([mesh], [name], phi_i=phi_i, size=(320, 256))
+
+    def _tangent_pixels(self, img):
+        from brdfviz.plots.lobe import ARROW_COLORS
+        return _near(img, ARROW_COLORS["tangent"], tol=45).sum()
+
+    def test_tangent_arrow_and_fixed_camera(self):
+        cams, counts = [], []
+        for phi in (0.0, 90.0):
+            fig = self.figure("ward", phi, **self.WARD)
+            try:
+                img = fig.screenshot().astype(int)
+                cams.append(_view_direction(fig))
+                counts.append(self._tangent_pixels(img))
+            finally:
+                fig.close()
+        np.testing.assert_allclose(cams[0], cams[1], atol=1e-12)  # the view does not turn
+        assert min(counts) > 30                  # the arrow is drawn (none without it: < 5)
+
+    def test_isotropic_lobe_keeps_its_turning_camera_and_no_arrow(self):
+        cams = []
+        for phi in (0.0, 90.0):
+            fig = self.figure("ward", phi, alpha=0.2)
+            try:
+                img = fig.screenshot().astype(int)
+                cams.append(_view_direction(fig))
+                assert self._tangent_pixels(img) < 5
+            finally:
+                fig.close()
+        # the camera turns with the light, 90° about the normal
+        turned = np.array([-cams[0][1], cams[0][0], cams[0][2]])
+        np.testing.assert_allclose(cams[1], turned, atol=1e-12)

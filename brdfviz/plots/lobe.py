@@ -8,7 +8,11 @@ Explorer's log mode). :class:`LobeFigure` draws one or more such meshes with pyv
 (coloured by r with a colour bar, or in distinct colours with a legend), arrows for the
 normal, the light and the mirror direction, a ground disc, and a camera placed
 deterministically so that the plane of incidence is seen face on (the light on the right, the
-mirror direction on the left). :func:`render_lobes` returns the picture as an (H, W, 3) uint8
+mirror direction on the left). An anisotropic lobe (:func:`is_isotropic` is False) depends on
+where the light is about the surface's tangent x: it gets an arrow along x and a camera at a
+fixed azimuth and a higher elevation (:data:`ANISOTROPIC_CAMERA_PHI_DEG`,
+:data:`ANISOTROPIC_ELEVATION_DEG`) whatever φi, so that turning the light
+shows the lobe turning against the brushing direction instead of the view turning with it. :func:`render_lobes` returns the picture as an (H, W, 3) uint8
 array; :func:`write_lobes_vtp` writes the geometry with its f_r values for ParaView;
 :class:`LobeWindow` is the interactive window with sliders.
 
@@ -51,7 +55,8 @@ from .vtk import import_pyvista
 
 __all__ = ["LobeMesh", "lobe_mesh", "lobe_grid", "incident_direction", "reduce_channels",
            "lobe_memory_bytes", "evaluate_f", "check_lobe_resolution", "lobe_polydata",
-           "camera_for", "LobeFigure", "render_lobes", "write_lobes_vtp", "LobeWindow",
+           "camera_for", "is_isotropic", "LobeFigure", "render_lobes", "write_lobes_vtp",
+           "LobeWindow",
            "slider_params", "MIN_RESOLUTION", "MAX_LOBE_BYTES", "LOBE_COLORS", "value_title"]
 
 MIN_RESOLUTION = 8
@@ -77,6 +82,7 @@ class LobeMesh:
     cos: bool = False
     log: bool = False
     channel: object = "mean"
+    isotropic: bool = True      #: :func:`is_isotropic` of the model
 
 
 def _unit(theta_deg, phi_deg):
@@ -254,7 +260,37 @@ def lobe_mesh(brdf, theta_i, phi_i=0.0, *, resolution=90, cos=False, log=False,
     if log:
         value = np.log10(1.0 + value)
     return LobeMesh(points=value[:, None] * wo, faces=faces, wo=wo, f=f, value=value, wi=wi,
-                    cos=bool(cos), log=bool(log), channel=channel)
+                    cos=bool(cos), log=bool(log), channel=channel,
+                    isotropic=is_isotropic(brdf))
+
+
+def is_isotropic(brdf, pairs=64, seed=0):
+    """True when f_r is unchanged by turning both directions about the normal.
+
+    The model's own ``isotropic`` when it says True; otherwise (False means "unknown" there)
+    tested: ``pairs`` seeded random direction pairs above the horizon, turned by 37° and 113°,
+    agree to 1e-6 relative (a table interpolated on the half/difference grid passes, a
+    brushed Ward or GGX lobe fails).
+
+    Examples
+    --------
+    >>> from brdfviz import make_brdf
+    >>> is_isotropic(make_brdf("phong", p=20)), is_isotropic(make_brdf("ward", alpha_x=0.1,
+    ...                                                                 alpha_y=0.4))
+    (True, False)
+    """
+    if brdf.isotropic:
+        return True
+    rng = np.random.default_rng(seed)
+    wi, wo = (_unit(rng.uniform(0, 85, pairs), rng.uniform(0, 360, pairs)) for _ in range(2))
+    f = evaluate_f(brdf, wi, wo)
+    for turn in (37.0, 113.0):
+        c, sn = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+        rot = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+        if not np.allclose(evaluate_f(brdf, wi @ rot.T, wo @ rot.T), f, rtol=1e-6,
+                           atol=1e-12 * max(1.0, float(np.abs(f).max()))):
+            return False
+    return True
 
 
 def value_title(cos=False, log=False, channel="mean", channels=3):
@@ -320,11 +356,17 @@ def _font_file():
 
 
 FONT = _font_file()
-ARROW_COLORS = {"normal": "#222222", "light": "#f2a900", "mirror": "#7f7f7f"}
+ARROW_COLORS = {"normal": "#222222", "light": "#f2a900", "mirror": "#7f7f7f",
+                "tangent": "#c2185b"}
 BACKGROUND = "white"
 CMAP = "viridis"
 VIEW_ANGLE_DEG = 30.0                   #: the camera's vertical field of view
 ELEVATION_DEG = 20.0                    #: of the camera above the ground disc
+#: the camera's azimuth for anisotropic lobes, fixed so it does not turn with φi: the tangent
+#: x points to the right and a little away from the viewer, y to the left and away; seen
+#: edge on only at φi = 67.5° and 247.5°
+ANISOTROPIC_CAMERA_PHI_DEG = -22.5
+ANISOTROPIC_ELEVATION_DEG = 40.0        #: higher: the lobe's footprint on the ground shows
 
 
 def camera_for(points, phi_i_deg, view_angle_deg=VIEW_ANGLE_DEG, elevation_deg=ELEVATION_DEG,
@@ -443,6 +485,7 @@ class LobeFigure:
                                color="black", name="bar_title", font_file=FONT)
             text.GetTextProperty().SetJustificationToRight()
         self.meshes = meshes
+        self.anisotropic = not all(m.isotropic for m in meshes)
         self._decorate(meshes[0].wi)
 
     def _bar_args(self, m):
@@ -462,21 +505,27 @@ class LobeFigure:
         reach = max(float(np.hypot(pts[:, 0], pts[:, 1]).max(initial=0.0)), 1e-300)
         length = 1.2 * s
         mirror = np.array([-wi[0], -wi[1], wi[2]])
-        arrows = (("normal", np.array([0.0, 0.0, 1.0]), "n"),
-                  ("light", np.asarray(wi), "light"),
-                  ("mirror", mirror, "mirror"))
+        radius = max(1.1 * reach, 0.9 * length)
+        arrows = [("normal", np.array([0.0, 0.0, 1.0]), length, "n"),
+                  ("light", np.asarray(wi), length, "light"),
+                  ("mirror", mirror, length, "mirror")]
+        if self.anisotropic:        # the brushing direction: along the ground, to its edge
+            arrows.append(("tangent", np.array([1.0, 0.0, 0.0]), radius, "tangent x"))
         tips = []
-        for key, d, text in arrows:
-            arrow = pv.Arrow(start=(0, 0, 0), direction=d, scale=length, tip_length=0.12,
-                             tip_radius=0.035, shaft_radius=0.012 if key != "mirror" else 0.007)
+        for key, d, size, text in arrows:
+            thin = key in ("mirror", "tangent")
+            arrow = pv.Arrow(start=(0, 0, 0), direction=d, scale=size, tip_length=0.12,
+                             tip_radius=0.035 * length / size,
+                             shaft_radius=(0.007 if thin else 0.012) * length / size)
             pl.add_mesh(arrow, color=ARROW_COLORS[key], name=f"arrow_{key}", smooth_shading=True,
                         reset_camera=False)
             self._decor.append(f"arrow_{key}")
-            tips.append((text, 1.07 * length * d))
-        radius = max(1.1 * reach, 0.9 * length)
+            tips.append((text, 1.07 * size * d))
         disc = pv.Disc(center=(0, 0, -1e-3 * s), inner=0, outer=radius, normal=(0, 0, 1),
                        r_res=1, c_res=120)
-        pl.add_mesh(disc, color="#d9d9d9", name="ground", reset_camera=False, ambient=0.3)
+        # seen from higher up (anisotropic) the disc faces the head light: dim it to stay grey
+        pl.add_mesh(disc, color="#d9d9d9", name="ground", reset_camera=False, ambient=0.3,
+                    diffuse=0.55 if self.anisotropic else 1.0)
         self._decor.append("ground")
         phi = math.radians(self.phi_i)
         u = np.array([math.cos(phi), math.sin(phi), 0.0]) * radius
@@ -496,7 +545,10 @@ class LobeFigure:
         corners = np.concatenate([pts, np.array([t[1] for t in tips]),
                                   [[radius, 0, 0], [-radius, 0, 0], [0, radius, 0],
                                    [0, -radius, 0]]])
-        pos, focal, up = camera_for(corners, self.phi_i, aspect=self.size[0] / self.view_h)
+        phi, elevation = ((ANISOTROPIC_CAMERA_PHI_DEG, ANISOTROPIC_ELEVATION_DEG)
+                          if self.anisotropic else (self.phi_i, ELEVATION_DEG))
+        pos, focal, up = camera_for(corners, phi, elevation_deg=elevation,
+                                    aspect=self.size[0] / self.view_h)
         pl.camera.view_angle = VIEW_ANGLE_DEG
         pl.camera_position = [pos, focal, up]
         pl.reset_camera_clipping_range()
@@ -506,8 +558,9 @@ class LobeFigure:
         m = self.meshes[0]
         head = self._title or (self.labels[0] if len(self.meshes) == 1 else
                                f"{len(self.meshes)} lobes")
+        view = ("; anisotropic: the camera stays put as φi turns" if self.anisotropic else "")
         return (f"{head}\nradius: {value_title(m.cos, m.log, m.channel, m.f.shape[-1])}; "
-                f"light at θi = {theta:.4g}°, φi = {self.phi_i:.4g}°")
+                f"light at θi = {theta:.4g}°, φi = {self.phi_i:.4g}°{view}")
 
     # -- output -----------------------------------------------------------------------------
     def screenshot(self):
