@@ -45,7 +45,7 @@ class TestPolarFigure:
         ax = fig.axes[0]
         texts = [t.get_text() for t in ax.get_legend().get_texts()]
         assert texts[0] == "phong p=20" and texts[1] == "phong-normalized n=20"
-        assert texts[2].startswith("blinn-phong s=80") and "lies on phong p=20" in texts[2]
+        assert texts[2].startswith("blinn-phong s=80") and "○: on phong p=20" in texts[2]
         lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
         assert [ln.get_marker() for ln in lines] == ["None", "None", "o"]
         img = _pixels(fig)

@@ -12,9 +12,12 @@ Files written by :func:`demo_fit` (``brdfviz demo OUTDIR``):
   every start) on the MERL file as read back.
 - ``fit_lobes.png``: the table samples near the plane of incidence at θi = 15, 45, 70°
   against the two fitted lobes and the measured model
-  (:func:`brdfviz.plots.fit.plot_fit`).
-- ``fit_spheres.png``: a sphere lit from the upper right front rendered with the table
+  (:func:`brdfviz.plots.fit.plot_fit`), with a line saying why the Blinn-Phong fit's peaks
+  are too high at small θi and too low at grazing (:func:`_why_blinn_phong_misses`).
+- ``fit_spheres.png``: a sphere lit from the upper right front, with a dim fill light from
+  the lower left front so the whole disc shows, rendered with the table
   (trilinear lookup) and with each fit, side by side, with their ΔE2000 against the table
+  under the first light alone
   (:func:`brdfviz.gonio.fit.sphere_renders`, :func:`brdfviz.gonio.fit.sphere_delta_e`).
 
 The fits use :func:`brdfviz.gonio.fit.fit_table` with the default cube-root metric on

@@ -163,7 +163,7 @@ def polar_figure(brdfs, labels, theta_i, phi_i=0.0, phi_o=None, *, cos=False, lo
         if same is not None:        # drawn over an earlier curve: open markers and a note
             noted = True
             j, d = same
-            label = f"{label}  (○: lies on {labels[j]}, within {_percent(d)} of the plot radius)"
+            label = f"{label}  (○: on {labels[j]}, within {_percent(d)} of the radius)"
             # thinner than the line under it, so that one shows on both sides
             marks = {"lw": 0.9, "marker": "o", "markevery": 0.035, "mfc": "white", "ms": 5.5,
                      "mew": 1.2}
