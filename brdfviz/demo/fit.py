@@ -143,8 +143,9 @@ def _why_blinn_phong_misses(truth, blinn_phong, low=15.0, high=70.0):
     return textwrap.fill(
         f"Why Blinn-Phong peaks {ratios[0]:.1f}× too high at θi = {low:g}° and "
         f"{ratios[1]:.2f}× at {high:g}°: its highlight has one height at every θi, the "
-        f"plastic's rises {rise:.0f}× from {low:g}° to {high:g}° (Fresnel, 1/(4 cos θi cos θo));"
-        f" fitted over all θi it settles in between (the model's limit, not a fitting error)",
+        f"plastic's rises {rise:.0f}× from {low:g}° to {high:g}° (Fresnel, "
+        f"1/(4 cos θi cos θo)); fitted over all θi it settles in between (the model's limit, "
+        f"not a fitting error)",
         160)
 
 

@@ -12,7 +12,8 @@ mirror direction on the left). An anisotropic lobe (:func:`is_isotropic` is Fals
 where the light is about the surface's tangent x: it gets an arrow along x and a camera at a
 fixed azimuth and a higher elevation (:data:`ANISOTROPIC_CAMERA_PHI_DEG`,
 :data:`ANISOTROPIC_ELEVATION_DEG`) whatever φi, so that turning the light
-shows the lobe turning against the brushing direction instead of the view turning with it. :func:`render_lobes` returns the picture as an (H, W, 3) uint8
+shows the lobe turning against the brushing direction instead of the view turning with it.
+:func:`render_lobes` returns the picture as an (H, W, 3) uint8
 array; :func:`write_lobes_vtp` writes the geometry with its f_r values for ParaView;
 :class:`LobeWindow` is the interactive window with sliders.
 
