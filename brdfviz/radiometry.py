@@ -69,7 +69,20 @@ order 24). Compare two orders to see the error of a case.
 
 Monte Carlo (``method="mc"``)
 -----------------------------
-A one-sample mixture (Veach 1997, Sec. 9.2.4) of two densities with weight 1/2 each:
+``sampling="model"`` (the default) draws wo from the model's own density
+(:meth:`brdfviz.brdf.base.BRDF.sample`: cosine for diffuse terms, the lobe about the mirror
+direction for Phong, half vectors for Blinn, visible normals for GGX, ... see
+:mod:`brdfviz.brdf.lobes`), and each sample contributes its weight f_r cos θo / p. Where the
+model's density follows f_r cos θo the weights vary little: for a GGX lobe with F = 1 they are
+G1(wo) <= 1 whatever α. ``"cosine"`` (p = cos θo / π) and ``"uniform"`` (p = 1/(2π)) over the
+hemisphere are the textbook baselines; ``"mixture"`` is the model-blind mixture below (the
+method before the models had their own sampling). Measured (``brdfviz bench --only
+sampling``, the variance of one sample at the worst of θi = 0, 30, 60, 80°): on a GGX lobe
+of α = 0.01 the model's sampling needs about 3·10^4 times fewer samples than the mixture
+for the same standard error, on normalized Phong of n = 10^4 about 8·10^3 times fewer.
+
+``sampling="mixture"``: a one-sample mixture (Veach 1997, Sec. 9.2.4) of two densities with
+weight 1/2 each:
 cosine-weighted hemisphere sampling, p = cos θo / π (Malley's method, PBR 3rd ed.,
 Sec. 13.6.3), and a "log-radial" density around the mirror direction, θ' log-uniform in
 [1e-7, π] and φ' uniform, p = 1 / (2π ln(π/1e-7) θ' sin θ'). Each sample contributes
@@ -109,16 +122,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import warp
 from .errors import InputError, ParameterError
 
 __all__ = ["Albedo", "albedo", "albedo_quadrature", "albedo_mc", "DEFAULT_ORDER",
-           "DEFAULT_SAMPLES", "METHODS"]
+           "DEFAULT_SAMPLES", "METHODS", "SAMPLINGS"]
 
 DEFAULT_ORDER = 16
 DEFAULT_SAMPLES = 1 << 16
 MAX_ORDER = 128
 MAX_SAMPLES = 10 ** 8
 METHODS = ("quadrature", "mc")
+SAMPLINGS = ("model", "mixture", "cosine", "uniform")   #: Monte Carlo densities; the first is the default
 THETA_MIN = 1e-7                # first θ' panel end (smallest lobe width resolved), rad
 THETA_MAX_PANEL = math.pi / 8   # widest θ' panel, rad
 PHI_RATIO = 4.0                 # grading of the φ' panels near grazing incidence
@@ -559,34 +574,29 @@ def _quadrature(brdf, theta_i, phi_i, order, backend):
 
 # -- Monte Carlo -----------------------------------------------------------------------------
 
-def _mc_one(brdf, theta, phi, samples, rng, backend):
-    """Mean and standard error of f cos θo / p_mix at one incidence angle (< π/2)."""
+def _contributions(brdf, wi, r, t1, t2, u, sampling, backend):
+    """f_r cos θo / p of the samples u (3, n) for one of :data:`SAMPLINGS`, shape (n, C)."""
+    if sampling == "model":
+        return brdf.sample(np.broadcast_to(wi, (u.shape[1], 3)), u.T, backend=backend)[1]
+    if sampling in ("cosine", "uniform"):
+        warped = (warp.square_to_cosine_hemisphere if sampling == "cosine"
+                  else warp.square_to_uniform_hemisphere)
+        wo = warped(u[1], u[2])
+        fcos = _evaluate(brdf, wi, wo, backend)
+        up = wo[:, 2] > 0
+        pdf = warp.cosine_hemisphere_pdf(wo) if sampling == "cosine" else 1 / (2 * np.pi)
+        return np.where(up[:, None], fcos / np.where(up, pdf, 1)[:, None], 0.0)
+    return _mixture_contributions(brdf, wi, r, t1, t2, u, backend)
+
+
+def _mc_one(brdf, theta, phi, samples, rng, backend, sampling="model"):
+    """Mean and standard error of f cos θo / p at one incidence angle (< π/2)."""
     wi, r, t1, t2 = _incidence_frame(theta, phi)
     n_done, mean, m2 = 0, np.zeros(brdf.channels), np.zeros(brdf.channels)
     for start in range(0, samples, _CHUNK):
         n = min(_CHUNK, samples - start)
         u = rng.random((3, n))
-        cosine = u[0] < 0.5
-        # cosine-weighted hemisphere (Malley's method): a uniform point on the unit disk
-        # lifted to the hemisphere
-        rad, ang = np.sqrt(u[1]), 2 * np.pi * u[2]
-        wo_cos = np.stack([rad * np.cos(ang), rad * np.sin(ang), np.sqrt(1 - u[1])], axis=-1)
-        # log-radial around the mirror direction
-        tq = THETA_MIN * np.exp(_LOG_RANGE * u[1])
-        wo_log = _directions(r, t1, t2, np.cos(tq), np.sin(tq), np.cos(ang), np.sin(ang))
-        wo = np.where(cosine[:, None], wo_cos, wo_log)
-        # θ' of every sample (exact for the log-radial ones)
-        x0, x1, x2 = wo @ r, wo @ t1, wo @ t2
-        tp = np.where(cosine, np.arctan2(np.hypot(x1, x2), x0), tq)
-        in_support = (tp >= THETA_MIN) & (tp < np.pi)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            p_log = np.where(in_support, 1 / (2 * np.pi * _LOG_RANGE * tp * np.sin(tp)), 0)
-        p_cos = np.maximum(wo[:, 2], 0) / np.pi
-        p_mix = 0.5 * (p_cos + p_log)
-        fcos = _evaluate(brdf, wi, wo, backend)
-        up = wo[:, 2] > 0                     # p_cos > 0 there, so p_mix > 0
-        contrib = np.zeros_like(fcos)
-        contrib[up] = fcos[up] / p_mix[up, None]
+        contrib = _contributions(brdf, wi, r, t1, t2, u, sampling, backend)
         # Chan et al. (1979) pairwise update of mean and sum of squared deviations
         c_mean = contrib.mean(axis=0)
         c_m2 = ((contrib - c_mean) ** 2).sum(axis=0)
@@ -599,8 +609,35 @@ def _mc_one(brdf, theta, phi, samples, rng, backend):
     return mean, std / math.sqrt(n_done)
 
 
-def albedo_mc(brdf, theta_i, phi_i=0.0, samples=DEFAULT_SAMPLES, seed=0, backend="numba"):
-    """Directional albedo by Monte Carlo with a cosine / log-radial one-sample mixture.
+def _mixture_contributions(brdf, wi, r, t1, t2, u, backend):
+    """f cos θo / p_mix of the cosine / log-radial mixture (module docstring)."""
+    cosine = u[0] < 0.5
+    # cosine-weighted hemisphere (Malley's method): a uniform point on the unit disk
+    # lifted to the hemisphere
+    rad, ang = np.sqrt(u[1]), 2 * np.pi * u[2]
+    wo_cos = np.stack([rad * np.cos(ang), rad * np.sin(ang), np.sqrt(1 - u[1])], axis=-1)
+    # log-radial around the mirror direction
+    tq = THETA_MIN * np.exp(_LOG_RANGE * u[1])
+    wo_log = _directions(r, t1, t2, np.cos(tq), np.sin(tq), np.cos(ang), np.sin(ang))
+    wo = np.where(cosine[:, None], wo_cos, wo_log)
+    # θ' of every sample (exact for the log-radial ones)
+    x0, x1, x2 = wo @ r, wo @ t1, wo @ t2
+    tp = np.where(cosine, np.arctan2(np.hypot(x1, x2), x0), tq)
+    in_support = (tp >= THETA_MIN) & (tp < np.pi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p_log = np.where(in_support, 1 / (2 * np.pi * _LOG_RANGE * tp * np.sin(tp)), 0)
+    p_cos = np.maximum(wo[:, 2], 0) / np.pi
+    p_mix = 0.5 * (p_cos + p_log)
+    fcos = _evaluate(brdf, wi, wo, backend)
+    up = wo[:, 2] > 0                     # p_cos > 0 there, so p_mix > 0
+    contrib = np.zeros_like(fcos)
+    contrib[up] = fcos[up] / p_mix[up, None]
+    return contrib
+
+
+def albedo_mc(brdf, theta_i, phi_i=0.0, samples=DEFAULT_SAMPLES, seed=0, backend="numba",
+              sampling="model"):
+    """Directional albedo by Monte Carlo, with the model's own sampling or a fixed density.
 
     Parameters
     ----------
@@ -616,7 +653,10 @@ def albedo_mc(brdf, theta_i, phi_i=0.0, samples=DEFAULT_SAMPLES, seed=0, backend
         Seed of the ``numpy.random.default_rng`` generator; the same seed gives the same
         result. One generator is used for all angles, in order.
     backend : {"numba", "numpy"}, optional
-        Passed to ``brdf.f``.
+        Passed to ``brdf.f`` (and ``brdf.sample``).
+    sampling : {"model", "mixture", "cosine", "uniform"}, optional
+        The density of wo (module docstring): the model's own ``sample`` (default), the
+        cosine / log-radial mixture, cosine-weighted or uniform over the hemisphere.
 
     Returns
     -------
@@ -638,12 +678,23 @@ def albedo_mc(brdf, theta_i, phi_i=0.0, samples=DEFAULT_SAMPLES, seed=0, backend
     >>> bool(abs(value - exact).max() < 4 * stderr.max())
     True
     """
-    value, stderr, _ = _mc(brdf, theta_i, phi_i, samples, seed, backend)
+    value, stderr, _ = _mc(brdf, theta_i, phi_i, samples, seed, backend, sampling)
     return value, stderr
 
 
-def _mc(brdf, theta_i, phi_i, samples, seed, backend):
+def _sampling(sampling, brdf):
+    if not isinstance(sampling, str) or sampling.lower() not in SAMPLINGS:
+        raise ParameterError(f"sampling={sampling!r} is not one of {' | '.join(SAMPLINGS)}")
+    sampling = sampling.lower()
+    if sampling == "model" and not callable(getattr(brdf, "sample", None)):
+        raise ParameterError(f"sampling='model' needs a BRDF with a sample method; {brdf!r} "
+                             f"has none (give sampling='mixture')")
+    return sampling
+
+
+def _mc(brdf, theta_i, phi_i, samples, seed, backend, sampling="model"):
     _check_brdf(brdf)
+    sampling = _sampling(sampling, brdf)
     theta = _theta_array(theta_i)
     phi = _phi(phi_i)
     samples = _count(samples, "samples", 2, MAX_SAMPLES, "Monte Carlo samples per angle")
@@ -653,14 +704,14 @@ def _mc(brdf, theta_i, phi_i, samples, seed, backend):
     for k, t in enumerate(theta):
         if t == _HALF_PI:
             continue
-        value[k], stderr[k] = _mc_one(brdf, float(t), phi, samples, rng, backend)
+        value[k], stderr[k] = _mc_one(brdf, float(t), phi, samples, rng, backend, sampling)
     return value, stderr, samples
 
 
 # -- front end -------------------------------------------------------------------------------
 
 def albedo(brdf, theta_i, *, phi_i=0.0, method="quadrature", order=None, samples=None, seed=0,
-           backend="numba"):
+           backend="numba", sampling=None):
     r"""Directional albedo ρ(θi) = ∫ f_r(wi, wo) cos θo dωo over the upper hemisphere.
 
     Parameters
@@ -685,6 +736,9 @@ def albedo(brdf, theta_i, *, phi_i=0.0, method="quadrature", order=None, samples
         Seed of the Monte Carlo generator (ignored by quadrature).
     backend : {"numba", "numpy"}, optional
         Passed to ``brdf.f``.
+    sampling : {"model", "mixture", "cosine", "uniform"}, optional
+        The Monte Carlo density (default ``"model"``: the model's own sampling); only with
+        ``method="mc"``.
 
     Returns
     -------
@@ -698,8 +752,8 @@ def albedo(brdf, theta_i, *, phi_i=0.0, method="quadrature", order=None, samples
         ``theta_i`` or ``phi_i`` not finite, not numeric, empty, of more than one dimension,
         or ``theta_i`` outside [0, π/2].
     ParameterError
-        Unknown ``method``, ``order``/``samples`` not an integer in range or given for the
-        other method, bad ``seed`` or ``backend``.
+        Unknown ``method`` or ``sampling``, ``order``/``samples``/``sampling`` not valid or
+        given for the other method, bad ``seed`` or ``backend``.
 
     References
     ----------
@@ -727,6 +781,9 @@ def albedo(brdf, theta_i, *, phi_i=0.0, method="quadrature", order=None, samples
         if samples is not None:
             raise ParameterError(f"samples={samples!r} applies to method='mc'; the quadrature "
                                  f"is set by order")
+        if sampling is not None:
+            raise ParameterError(f"sampling={sampling!r} applies to method='mc'; the "
+                                 f"quadrature takes none")
         value, stderr, evaluations = _quadrature(
             brdf, theta_i, phi_i, DEFAULT_ORDER if order is None else order, backend)
     else:
@@ -734,6 +791,7 @@ def albedo(brdf, theta_i, *, phi_i=0.0, method="quadrature", order=None, samples
             raise ParameterError(f"order={order!r} applies to method='quadrature'; Monte Carlo "
                                  f"is set by samples")
         value, stderr, evaluations = _mc(
-            brdf, theta_i, phi_i, DEFAULT_SAMPLES if samples is None else samples, seed, backend)
+            brdf, theta_i, phi_i, DEFAULT_SAMPLES if samples is None else samples, seed, backend,
+            "model" if sampling is None else sampling)
     return Albedo(theta_i=_theta_array(theta_i), value=value, stderr=stderr, method=method,
                   evaluations=evaluations)

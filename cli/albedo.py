@@ -22,6 +22,9 @@ PLOT_THETAS = tuple(range(90))          # degrees: the curve of --plot when --th
               help="Quadrature order (--method quadrature; default: the library's).")
 @click.option("--seed", type=int, default=0, show_default=True, metavar="S",
               help="Random seed (--method mc).")
+@click.option("--sampling", type=click.Choice(["model", "mixture", "cosine", "uniform"]),
+              help="Density of the Monte Carlo directions (--method mc): the model's own "
+                   "sampling (default), the cosine / log-radial mixture, cosine or uniform.")
 @click.option("--plot", "plot", metavar="FILE.png",
               help="Also draw ρ(θi) of every model (MODEL/--material, further --material "
                    "files, --compare) with the white-furnace line ρ = 1; at θi = 0, 1, ..., "
@@ -29,7 +32,7 @@ PLOT_THETAS = tuple(range(90))          # degrees: the curve of --plot when --th
 @json_option
 @click.pass_context
 def command(ctx, model, params, materials, compares, theta, method, samples, order, seed,
-            plot, as_json):
+            sampling, plot, as_json):
     """Directional albedo ρ(θi) = ∫ f_r cos θo dωo per incidence angle and channel.
 
     ρ is the fraction of the light arriving from θi that is reflected: at most 1 for a model
@@ -40,6 +43,7 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
       brdfviz albedo lambert -p reflectance=0.8
       brdfviz albedo cook-torrance -p alpha=0.3 --theta 0,30,60,80,89
       brdfviz albedo phong --theta 0,45,85 --method mc --samples 100000 --seed 1
+      brdfviz albedo cook-torrance -p alpha=0.01 --method mc --sampling mixture
       brdfviz albedo --material data/materials/gold.toml --json
       brdfviz albedo phong --compare phong-normalized --compare "cook-torrance alpha=0.3" \\
           --plot albedo.png
@@ -54,6 +58,8 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
     if method == "mc" and order is not None:
         raise click.BadParameter("--order applies to --method quadrature; use --samples for mc",
                                  param_hint="'--order'")
+    if method == "quadrature" and sampling is not None:
+        raise click.BadParameter("--sampling applies to --method mc", param_hint="'--sampling'")
     output_check(plot, (".png",), "--plot")
     models = build_models(model, params, materials, compares)
 
@@ -62,7 +68,7 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
 
     def compute(brdf, degrees):
         return albedo(brdf, np.radians(np.asarray(degrees, dtype=float)), method=method,
-                      order=order, samples=samples, seed=seed)
+                      order=order, samples=samples, seed=seed, sampling=sampling)
 
     results = [compute(brdf, theta) for _, brdf in models]
     if plot:
@@ -75,7 +81,8 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
         save_figure(fig, plot)
     if as_json:
         from brdfviz_cli.output import echo_json
-        rows = [_json(brdf, r, theta, seed, method) for (_, brdf), r in zip(models, results)]
+        rows = [_json(brdf, r, theta, seed, method, sampling)
+                for (_, brdf), r in zip(models, results)]
         if len(rows) == 1:
             echo_json({**rows[0], **({"plot": plot} if plot else {})})
         else:
@@ -85,23 +92,25 @@ def command(ctx, model, params, materials, compares, theta, method, samples, ord
     for k, ((_, brdf), result) in enumerate(zip(models, results)):
         if k:
             click.echo("")
-        _table(brdf, result, theta, method, seed)
+        _table(brdf, result, theta, method, seed, sampling)
     if plot:
         click.echo(f"wrote {plot}: ρ(θi) of {len(models)} model(s) with the white-furnace "
                    f"line")
 
 
-def _json(brdf, result, theta, seed, method):
+def _json(brdf, result, theta, seed, method, sampling):
     import numpy as np
     from brdfviz_cli.output import channel_names
     value = np.asarray(result.value)
+    mc = method == "mc"
     return {"model": brdf, "method": result.method, "evaluations": result.evaluations,
-            "seed": seed if method == "mc" else None, "theta_i_deg": list(theta),
+            "seed": seed if mc else None, "sampling": (sampling or "model") if mc else None,
+            "theta_i_deg": list(theta),
             "channels": channel_names(value.shape[1]), "albedo": value,
             "stderr": np.asarray(result.stderr)}
 
 
-def _table(brdf, result, theta, method, seed):
+def _table(brdf, result, theta, method, seed, sampling):
     import numpy as np
     from brdfviz_cli.output import channel_names, describe, number, table
     value = np.asarray(result.value)
@@ -110,8 +119,8 @@ def _table(brdf, result, theta, method, seed):
     mc = method == "mc"
     click.echo(describe(brdf))
     if mc:
-        click.echo(f"method mc, {result.evaluations} samples per angle, seed {seed}; "
-                   f"± is one standard error")
+        click.echo(f"method mc ({sampling or 'model'} sampling), {result.evaluations} samples "
+                   f"per angle, seed {seed}; ± is one standard error")
     else:
         click.echo(f"method quadrature, up to {result.evaluations} BRDF evaluations per angle")
     rows = []

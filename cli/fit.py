@@ -26,8 +26,8 @@ DEFAULT_SAMPLES = 50_000                            # --help stays instant)
               help="Residual: cube root (cbrt-cos), log(1 + x) (log-cos) or plain (linear-cos) "
                    "of f_r cos θi, table against model.")
 @click.option("--starts", type=click.IntRange(1, 100), default=3, show_default=True,
-              metavar="N", help="Starts of the optimizer, log-spaced in α, n, σ and η; the "
-                                "best wins.")
+              metavar="N", help="Starts of the optimizer, log-spaced in α, n, σ, η and "
+                                "roughness; the best wins.")
 @click.option("--samples", type=click.IntRange(min=0), default=DEFAULT_SAMPLES,
               show_default=True, metavar="N",
               help="Fit on at most N valid samples drawn at random (0: all; the optimizer "
@@ -61,6 +61,7 @@ def command(table_path, models, params, bounds, metric, starts, samples, seed, d
       brdfviz fit t.csv --model cook-torrance -p fresnel=schlick --model lambert --plot fit.png
       brdfviz fit t.npz --model ward --samples 0 --starts 5 --json
       brdfviz fit t.npz --model cook-torrance -p fresnel=dielectric --bound alpha=0.01,0.5
+      brdfviz fit gold.binary --model principled -p anisotropic=0 --plot fit.png
     """
     import os
     # one BLAS thread: the optimizer's SVDs of tall, thin Jacobians gain nothing from more,
@@ -232,7 +233,7 @@ def _print(summary):
             parts = []
             for k, s in enumerate(entry["starts"]):
                 start = ", ".join(f"{n}={_value(v)}" for n, v in s["start"].items()
-                                  if n in ("alpha", "n", "p", "s", "sigma", "eta"))
+                                  if n in ("alpha", "n", "p", "s", "sigma", "eta", "roughness"))
                 mark = " *" if k == entry["best_start"] else ""
                 parts.append(f"{start or 'defaults'} -> {s['metric']:.4g}{mark}")
             click.echo("  starts: " + "; ".join(parts))

@@ -94,6 +94,7 @@ def cli():
       brdfviz models
       brdfviz eval cook-torrance -p alpha=0.3 -p fresnel=schlick -p f0=0.9 --wi 30,0 --wo 30,180
       brdfviz albedo --material data/materials/gold.toml --theta 0,45,80
+      brdfviz sample principled -p roughness=0.3 --theta-i 60 --out sampling.png
       brdfviz check phong -p p=50 --strict
       brdfviz sphere lambert -p reflectance=0.8 --sweep 16 --out sheet.png
       brdfviz lobe --material data/materials/plastic.toml --theta-i 45 --out lobe.png
@@ -107,7 +108,7 @@ def cli():
 
 #: the commands, in the order the help lists them; each is ``brdfviz_cli.<name>.command``
 COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
-            "convert", "raster", "bench", "campaign", "demo")
+            "convert", "raster", "bench", "campaign", "demo", "sample")
 
 for _name in COMMANDS:
     cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)

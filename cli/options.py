@@ -79,6 +79,25 @@ ANGLE = Finite("angle in degrees")
 STOPS = Finite("number of stops")
 
 
+class Incidence(Finite):
+    """An incidence angle θi in degrees: in [0, 90], or [0, 90) where the light may not lie on
+    the horizon (``horizon=False``)."""
+
+    def __init__(self, horizon=True):
+        super().__init__("angle in degrees")
+        self.horizon = horizon
+        self.range = "[0, 90]" if horizon else "[0, 90)"
+
+    def convert(self, value, param, ctx):
+        x = super().convert(value, param, ctx)
+        if not (0 <= x <= 90 if self.horizon else 0 <= x < 90):
+            why = ("the light is above the surface" if self.horizon else
+                   "at 90 the light is on the horizon")
+            self.fail(f"{x:g} is not an incidence angle; give degrees in {self.range} ({why})",
+                      param, ctx)
+        return x
+
+
 class Size(click.ParamType):
     """``WxH`` in pixels, e.g. ``512x256``."""
 
@@ -156,6 +175,20 @@ def models_options(f):
                           "r,g,b or a word (e.g. distribution=ggx). See 'brdfviz models'.")(f)
     f = click.argument("model", required=False, metavar="[MODEL]")(f)
     return f
+
+
+def incidence_options(horizon=True):
+    """Add ``--theta-i DEG`` (default 45; in [0, 90], or [0, 90) with ``horizon=False``) and
+    ``--phi-i DEG`` (default 0): the direction of the light."""
+    theta = Incidence(horizon)
+
+    def add(f):
+        f = click.option("--phi-i", "phi_i", type=ANGLE, default=0.0, show_default=True,
+                         metavar="DEG", help="Light direction: azimuth.")(f)
+        return click.option("--theta-i", "theta_i", type=theta, default=45.0,
+                            show_default=True, metavar="DEG",
+                            help=f"Light direction: angle from the normal, in {theta.range}.")(f)
+    return add
 
 
 def json_option(f):

@@ -159,16 +159,19 @@ def test_albedo_table_text():
 
 
 def test_albedo_monte_carlo_has_standard_error():
-    data = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,60",
-                         "--method", "mc", "--samples", "20000", "--seed", "7",
-                         "--json").output)
+    args = ("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,60", "--method", "mc",
+            "--samples", "20000", "--seed", "7", "--json")
+    data = json.loads(ok(*args, "--sampling", "mixture").output)
     value, err = np.array(data["albedo"]), np.array(data["stderr"])
-    assert data["method"] == "mc" and np.all(err > 0) and np.all(err < 0.05)
+    assert data["method"] == "mc" and data["sampling"] == "mixture"
+    assert np.all(err > 0) and np.all(err < 0.05)
     assert np.all(np.abs(value - 0.8) < 6 * err)
-    again = json.loads(ok("albedo", "lambert", "-p", "reflectance=0.8", "--theta", "0,60",
-                          "--method", "mc", "--samples", "20000", "--seed", "7",
-                          "--json").output)
+    again = json.loads(ok(*args, "--sampling", "mixture").output)
     assert again["albedo"] == data["albedo"]                     # the seed fixes the result
+    # the default, Lambert's own (cosine) sampling, has weights ρ: no error at all
+    model = json.loads(ok(*args).output)
+    assert model["sampling"] == "model" and np.array(model["stderr"]).max() < 1e-12
+    np.testing.assert_allclose(model["albedo"], 0.8, rtol=1e-11)
     out = ok("albedo", "lambert", "--method", "mc", "--samples", "1000").output
     assert "±" in out and "standard error" in out
 
@@ -273,6 +276,7 @@ PAIR = ("--wi", "30,0", "--wo", "30,180")
     (("albedo", "lambert", "--method", "mc", "--samples", "0"), ("--samples",)),
     (("albedo", "lambert", "--samples", "100"), ("--samples", "--method mc")),
     (("albedo", "lambert", "--method", "mc", "--order", "8"), ("--order",)),
+    (("albedo", "lambert", "--sampling", "model"), ("--sampling", "--method mc")),
     (("albedo", "lambert", "--method", "simpson"), ("--method", "quadrature")),
     (("check", "lambert", "-p", "reflectance=-1"), ("reflectance=-1", "out of range")),
     (("check", "warp"), ("unknown model",)),

@@ -59,6 +59,13 @@ CASES = {
     "ward": ("ward", dict(reflectance=0.3, specular=0.4, alpha=0.2), 1e-5),
     "ward-aniso": ("ward", dict(reflectance=0.1, specular=0.6, alpha_x=0.3, alpha_y=0.05), 1e-5),
     "ward-alpha1e-5": ("ward", dict(specular=0.5, alpha=1e-5), 1e-4),
+    "principled": ("principled", dict(), 1e-5),
+    "principled-all": ("principled", dict(metallic=0.4, subsurface=0.7, roughness=0.3,
+                                          specular_tint=0.6, anisotropic=0.8, sheen=1.0,
+                                          sheen_tint=0.3, clearcoat=0.5, clearcoat_gloss=0.2,
+                                          base_color=(0.9, 0.2, 0.05)), 1e-5),
+    "principled-smooth": ("principled", dict(roughness=0.0, specular=1.0, clearcoat=1.0,
+                                             metallic=1.0), 1e-4),
 }
 
 

@@ -57,6 +57,11 @@ CASES = {
     "sum": [{"components": [{"model": "lambert", "reflectance": 0.4},
                             {"model": "cook-torrance", "alpha": 0.05, "fresnel": "schlick"}]}],
     "tabulated": [{"path": TABLE}, {"path": TABLE, "lookup": "nearest"}],
+    "principled": [{}, {"roughness": 0.0, "specular": 1.0, "clearcoat": 1.0},
+                   {"metallic": 0.4, "subsurface": 0.7, "roughness": 0.3, "specular_tint": 0.6,
+                    "anisotropic": 0.8, "sheen": 1.0, "sheen_tint": 0.3, "clearcoat": 0.5,
+                    "clearcoat_gloss": 0.2, "base_color": [0.9, 0.2, 0.05]},
+                   {"metallic": 1.0, "roughness": 1.0, "anisotropic": 1.0, "base_color": 0.0}],
 }
 ALL = [(name, p) for name, ps in CASES.items() for p in ps]
 IDS = [f"{n}-{i}" for n, ps in CASES.items() for i in range(len(ps))]

@@ -162,7 +162,9 @@ def test_quadrature_agrees_with_monte_carlo(label, name, params, theta, phi):
     # the mixture keeps the variance bounded for any lobe width; a lobe 100 times narrower
     # across than along is sampled less well (its density is isotropic about the mirror)
     assert np.all(mc.stderr < (0.1 if label == "very anisotropic" else 0.05) * mc.value)
-    assert np.all(np.abs(mc.value - q.value) < 4 * mc.stderr)
+    # the models' own sampling leaves weights so even (G1(wo) for GGX) that the rare grazing
+    # samples a run of 2^15 does not draw, not its standard error, bound its error: 1e-5
+    assert np.all(np.abs(mc.value - q.value) < 4 * mc.stderr + 1e-5 * q.value)
 
 
 def test_monte_carlo_is_reproducible():

@@ -14,3 +14,4 @@ from .registry import (BRDF_MODELS, brdf_from_dict, check_spec, make_brdf,  # no
 
 # the registry lists the models in this order (``brdfviz models``, the demo's models table) (``brdfviz models``, the demo's models table)
 from . import lambert, phong, normalized, microfacet, oren_nayar, ward, sum, tabulated  # noqa: E402,F401,I001
+from . import principled  # noqa: E402,F401

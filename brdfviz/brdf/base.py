@@ -85,8 +85,7 @@ class BRDF(Parametrized):
         return self._evaluate(wi, wo, True, backend)
 
     def _evaluate(self, wi, wo, cosine, backend):
-        if backend not in BACKENDS:
-            raise ParameterError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
+        _check_backend(backend)
         wi, wo, shape = prepare_directions(wi, wo)
         if backend == "numpy":
             if not (np.isfinite(wi).all() and np.isfinite(wo).all()):
@@ -146,6 +145,99 @@ class BRDF(Parametrized):
             out[key] = value
         return out
 
+    # -- sampling ---------------------------------------------------------------------------
+    def sample(self, wi, u, *, backend="numba", with_pdf=False):
+        """Draw wo for wi from the model's own density p(wo | wi) and weigh it.
+
+        Parameters
+        ----------
+        wi : array_like
+            Directions toward the light, (..., 3), local frame (n = +z), unit length.
+        u : array_like
+            Uniform numbers in [0, 1], (..., 3), broadcast with wi: u[..., 0] picks a lobe of
+            the model's mixture (pbrt-v4's ``uc``), u[..., 1:] drive that lobe's warp (its
+            ``u``). Give e.g. ``numpy.random.default_rng(seed).random((N, 3))``.
+        backend : {"numba", "numpy"}, optional
+            The numba kernels or their numpy reference (held equal by the tests).
+        with_pdf : bool, optional
+            Also return the density.
+
+        Returns
+        -------
+        wo : numpy.ndarray
+            (..., 3) unit directions toward the viewer; some may lie below the horizon.
+        weight : numpy.ndarray
+            (..., C): f_r(wi, wo) cos θo / p(wo), the Monte Carlo estimate of the directional
+            albedo from one sample; 0 where wo is at or below the horizon or p(wo) = 0.
+        pdf : numpy.ndarray
+            (...) p(wo) in 1/sr, as :meth:`pdf` gives it (only with ``with_pdf``).
+
+        Notes
+        -----
+        Sampling computes in float64 (float32 input is promoted). For wi at or below the
+        horizon (f_r = 0) wo is cosine-distributed and its weight 0. See
+        :mod:`brdfviz.brdf.lobes` for the lobes of each model and their densities.
+
+        Examples
+        --------
+        >>> from brdfviz.brdf import make_brdf
+        >>> wo, weight = make_brdf("lambert", reflectance=0.5).sample([0, 0, 1.0], [0.5, 0.36, 0.25])
+        >>> wo.round(12), weight
+        (array([0. , 0.6, 0.8]), array([0.5, 0.5, 0.5]))
+        """
+        _check_backend(backend)
+        wi, u, shape = prepare_samples(wi, u)
+        wo, pdf = self._sample_raw(wi, u, backend)
+        weight = sample_weight(self._f_raw(wi, wo, backend), wo, pdf)
+        out = (wo.reshape(shape + (3,)), weight.reshape(shape + (self.channels,)))
+        return out + (pdf.reshape(shape),) if with_pdf else out
+
+    def pdf(self, wi, wo, *, backend="numba"):
+        """p(wo | wi) in 1/sr of :meth:`sample`, shape (...): 0 where wo is at or below the
+        horizon (such samples weigh 0), cos θo / π where wi is. Over the upper hemisphere it
+        integrates to the fraction of samples that land above the horizon (at most 1)."""
+        _check_backend(backend)
+        wi, wo, shape = prepare_directions(wi, wo)
+        wi, wo = wi.astype(np.float64, copy=False), wo.astype(np.float64, copy=False)
+        if not (np.isfinite(wi).all() and np.isfinite(wo).all()):
+            raise_non_finite()
+        return self._pdf_raw(wi, wo, backend).reshape(shape)
+
+    def _f_raw(self, wi, wo, backend):
+        """f_r of prepared (N, 3) float64 pairs (no cosine)."""
+        if backend == "numpy":
+            with np.errstate(all="ignore"):
+                return self._numpy(wi, wo, False)
+        out = np.empty((wi.shape[0], self.channels))
+        self._numba(wi, wo, False, out)
+        return out
+
+    def _lobe_prior(self, wi):
+        """The model's sampling lobes and their prior shares for (N, 3) float64 wi:
+        ``([(kind, p0, p1), ...], shares)``, shares (N, K) or (K,), the approximate albedo of
+        each lobe (see :mod:`brdfviz.brdf.lobes`, which tunes them). The lobes must not depend
+        on wi."""
+        raise NotImplementedError(f"{self.name} has no sampling")
+
+    def _lobes(self, wi):
+        """The :class:`~brdfviz.brdf.lobes.Mixture` of the model's sampling for (N, 3)
+        float64 wi: its lobes with the probabilities tuned once per model."""
+        selection = self.__dict__.get("_selection")
+        if selection is None:
+            from .lobes import tune_mixture  # here: lobes imports microfacet, which imports us
+            lobes, _ = self._lobe_prior(np.array([[0.0, 0.0, 1.0]]))
+            selection = tune_mixture(self, lobes, lambda w: self._lobe_prior(w)[1])
+            self.__dict__["_selection"] = selection
+        return selection.mixture(wi)
+
+    def _sample_raw(self, wi, u, backend):
+        """(wo (N, 3), pdf (N,)) for prepared float64 rows."""
+        return self._lobes(wi).sample(wi, u, backend)
+
+    def _pdf_raw(self, wi, wo, backend):
+        """pdf (N,) for prepared float64 rows."""
+        return self._lobes(wi).pdf(wi, wo, backend)
+
     # helpers for subclasses: parameters as arrays of the working dtype
     def _color(self, key, dtype):
         return np.asarray(self._params[key], dtype=dtype)
@@ -153,6 +245,38 @@ class BRDF(Parametrized):
     def _color_over_pi(self, key, dtype):
         """A reflectance divided by π (ρ_d/π of the Lambertian term), in the working dtype."""
         return self._color(key, dtype) / dtype.type(np.pi)
+
+
+def _check_backend(backend):
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
+
+
+def prepare_samples(wi, u):
+    """wi and u as C-contiguous float64 (N, 3) arrays and the leading shape; a last axis other
+    than 3, a non-finite direction or a u outside [0, 1] is an :class:`InputError`."""
+    u_arr = np.asarray(u)
+    if u_arr.ndim == 0 or u_arr.shape[-1] != 3:
+        raise InputError(f"u must have a last axis of length 3 (lobe choice, then two numbers "
+                         f"for the warp), got shape {u_arr.shape}")
+    wi, u, shape = prepare_directions(wi, u_arr)
+    wi, u = wi.astype(np.float64, copy=False), u.astype(np.float64, copy=False)
+    if not np.isfinite(wi).all():
+        raise_non_finite()
+    if not (np.all(u >= 0) and np.all(u <= 1)):
+        raise InputError("u must hold numbers in [0, 1] (uniform samples), got a value outside "
+                         "or NaN")
+    return wi, u, shape
+
+
+def sample_weight(f, wo, pdf):
+    """f_r cos θo / pdf per channel, 0 where wo is not above the horizon or pdf = 0. A ratio
+    that overflows (a density that underflows where f_r does not, far in a lobe's tail)
+    counts as 0 rather than inf: such a sample has probability ~0."""
+    ok = (cos_theta(wo) > 0) & (pdf > 0)
+    with np.errstate(all="ignore"):
+        w = f * np.where(ok, cos_theta(wo), 0)[:, None] / np.where(ok, pdf, 1)[:, None]
+    return np.where(np.isfinite(w), w, 0.0)
 
 
 def kernel_call(dtype, model, colours, scalars=(0, 0), choice=0, form=0):

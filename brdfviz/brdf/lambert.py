@@ -29,6 +29,11 @@ class Lambert(BRDF):
         rho = self._color("reflectance", wi.dtype)
         return np.where(both_above(wi, wo)[:, None], rho / np.pi, 0).astype(wi.dtype)
 
+    def _lobe_prior(self, wi):
+        """Cosine-weighted sampling: the weight is ρ_d exactly."""
+        from .lobes import COSINE
+        return [(COSINE, 0.0, 0.0)], [float(np.mean(self.reflectance))]
+
     def _kernel(self, dtype):
         from ..kernels.brdf import LAMBERT
         return kernel_call(dtype, LAMBERT, [self._color_over_pi("reflectance", dtype)])

@@ -8,7 +8,7 @@ G1(w)/cos θ, which stays finite at grazing angles where G1 and cos θ both go t
 
 import numpy as np
 
-from ..geometry import both_above, dot, half_vector
+from ..geometry import both_above, cos_theta, dot, half_vector
 from .registry import register
 from .base import Anisotropic, Param, kernel_call
 
@@ -40,6 +40,17 @@ def d_beckmann(h, alpha_x, alpha_y):
     e = np.exp(-((tx / alpha_x) ** 2 + (ty / alpha_y) ** 2))
     t2 = tx * tx + ty * ty
     return np.where(e > 0, e * (1 + t2) ** 2, 0) / (np.pi * alpha_x * alpha_y)
+
+
+def d_gtr1(h, alpha):
+    """Burley's GTR1 (Berry) distribution of unit half vectors, D = (α² - 1) /
+    (π ln(α²) (1 + (α² - 1) cos²θh)), 0 < α < 1 (Burley 2012, "Physically-Based Shading at
+    Disney", App. B, eq. 4): the clearcoat lobe of :mod:`brdfviz.brdf.principled`.
+
+    1 + (α² - 1) cos²θh is written sin²θh + α² cos²θh = hx² + hy² + α² hz², which does not
+    cancel near the normal (1 - cos²θh loses all digits of sin²θh ~ α² in float32)."""
+    a2 = alpha * alpha
+    return (a2 - 1) / (np.pi * np.log(a2) * (h[:, 0] ** 2 + h[:, 1] ** 2 + a2 * h[:, 2] ** 2))
 
 
 def _projected_alpha(w, alpha_x, alpha_y):
@@ -166,6 +177,23 @@ class CookTorrance(Anisotropic):
         cos_d = np.clip(dot(wi_s, h), 0, 1)
         f = self.fresnel_term(cos_d, dtype) * spec[:, None] + self._color("reflectance", dtype) / np.pi
         return np.where(mask[:, None], f, 0).astype(dtype)
+
+    def _lobe_prior(self, wi):
+        """Cosine for ρ_d/π and the specular lobe: GGX by its visible normals (Heitz 2018),
+        Beckmann by D(h) cos θh in slope space (Walter et al. 2007, eqs. 28-29; its visible
+        normals need a numerical inversion, Jakob 2014). Prior shares ρ_d and the mean Fresnel
+        term at cos θi (which the specular albedo follows)."""
+        from .lobes import BECKMANN, COSINE, GGX
+        kind = BECKMANN if self._params["distribution"] == "beckmann" else GGX
+        c = np.clip(cos_theta(wi), 0, 1)
+        if self._params["fresnel"] == "schlick":       # linear in f0: its mean's F is F's mean
+            spec = fresnel_schlick(c, float(np.mean(self.f0)))
+        elif self._params["fresnel"] == "none":
+            spec = np.ones(len(wi))
+        else:
+            spec = self.fresnel_term(c, np.dtype(np.float64)).mean(axis=1)
+        diffuse = np.full(len(wi), float(np.mean(self.reflectance)))
+        return [(COSINE, 0.0, 0.0), (kind, *self.alphas)], np.stack([diffuse, spec], axis=-1)
 
     def _kernel(self, dtype):
         from ..kernels.brdf import COOK_TORRANCE

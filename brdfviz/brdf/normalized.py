@@ -5,7 +5,7 @@ import numpy as np
 from ..geometry import both_above
 from .registry import register
 from .base import Param
-from .phong import HALF, CosineLobe
+from .phong import HALF, MIRROR, CosineLobe
 
 _RHO_D = Param("reflectance", 0.5, "1", 0, 1, "color", doc="diffuse albedo ρ_d")
 _RHO_S = Param("specular", 0.5, "1", 0, 1, "color", doc="specular reflectance ρ_s")
@@ -38,6 +38,15 @@ class Normalized(CosineLobe):
 
     def _kernel_colours(self, dtype):
         return self._color_over_pi("reflectance", dtype), self._color("specular", dtype)
+
+    def _lobe_albedos(self, cos_i):
+        """ρ_d, and about ρ_s cos θi^(n/(n+1)) for the Phong lobe (ρ_s cos θr for a sharp lobe
+        about the mirror direction r, horizon aside; ρ_s at n = 0) or ρ_s cos θi^(2n/(n+1))
+        for the Blinn lobe (a sharp lobe reflects ρ_s cos²θi: cos θo and the Jacobian 4 wo·h
+        are both about cos θi; n = 0 is Lambertian)."""
+        n = self._params["n"]
+        power = n / (n + 1) if self.LOBE == MIRROR else 2 * n / (n + 1)
+        return np.mean(self.reflectance), np.mean(self.specular) * cos_i ** power
 
 
 @register

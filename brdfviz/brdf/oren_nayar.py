@@ -44,6 +44,12 @@ class OrenNayar(BRDF):
         f = self._color("reflectance", wi.dtype) / np.pi * (a + b * (xy / c_max))[:, None]
         return np.where(mask[:, None], f, 0).astype(wi.dtype)
 
+    def _lobe_prior(self, wi):
+        """Cosine-weighted sampling: the weight is ρ (A + B max(0, cos(φi - φo)) sin α tan β),
+        at most ρ (A + B)."""
+        from .lobes import COSINE
+        return [(COSINE, 0.0, 0.0)], [float(np.mean(self.reflectance))]
+
     def _kernel(self, dtype):
         from ..kernels.brdf import OREN_NAYAR
         return kernel_call(dtype, OREN_NAYAR, [self._color_over_pi("reflectance", dtype)],

@@ -53,6 +53,20 @@ class CosineLobe(BRDF):
         """The kernel's (diffuse, specular) rows."""
         raise NotImplementedError
 
+    def _lobe_albedos(self, cos_i):
+        """(diffuse, lobe): the approximate albedos of the two terms at cos θi (N,)."""
+        raise NotImplementedError
+
+    def _lobe_prior(self, wi):
+        """Cosine for the diffuse term and the cos^n lobe: about the mirror direction for
+        Phong (Lafortune & Willems 1994, Sec. 4), of the half vector for Blinn; prior shares
+        the two terms' approximate albedos (:meth:`_lobe_albedos`)."""
+        from .lobes import BLINN, COSINE, PHONG
+        kind = BLINN if self.LOBE == HALF else PHONG
+        diffuse, lobe = self._lobe_albedos(np.maximum(cos_theta(wi), 1e-12))
+        shares = np.stack(np.broadcast_arrays(np.asarray(diffuse, float), lobe), axis=-1)
+        return [(COSINE, 0.0, 0.0), (kind, float(self._params[self.EXPONENT]), 0.0)], shares
+
     def _kernel(self, dtype):
         from ..kernels import brdf as k
         return kernel_call(dtype, k.PHONG, self._kernel_colours(dtype),
@@ -74,6 +88,18 @@ class Lecture(CosineLobe):
 
     def _kernel_colours(self, dtype):
         return self._color("kd", dtype), self._color("ks", dtype)
+
+    def _lobe_albedos(self, cos_i):
+        """f_r = k_d + k_s lobe / cos θi: the diffuse term reflects π k_d; the Phong lobe
+        k_s 2π cos θr/((n + 2) cos θi) = k_s 2π/(n + 2) (a lobe about the mirror direction r,
+        cos θr = cos θi, horizon aside); the Blinn lobe about k_s 8π/(n + 8)
+        cos θi^((n - 8)/(n + 8)), exact for n = 0 (π/cos θi) and as n -> ∞ (8π cos θi / n,
+        the Jacobian 4 wo·h of the half vector giving one more cos θi). Since f_r carries
+        1/cos θi, so does the weight: sampling f_r cos θo, not f_cos."""
+        n = self._params[self.EXPONENT]
+        lobe = (np.full(len(cos_i), 2 * np.pi / (n + 2)) if self.LOBE == MIRROR
+                else 8 * np.pi / (n + 8) * cos_i ** ((n - 8) / (n + 8)))
+        return np.pi * np.mean(self.kd), np.mean(self.ks) * lobe
 
 
 @register

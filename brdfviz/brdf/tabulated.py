@@ -19,7 +19,8 @@ continuous bin coordinates u = sqrt(θh / (π/2)) nθh, v = θd / (π/2) nθd, w
   surrounding centres are all empty, in a sliver at most a bin wide along the horizon, gets 0.)
 
 Both give 0 where either direction is at or below the horizon. The model is isotropic: φh is
-ignored.
+ignored. ``sample`` and ``pdf`` use a piecewise-constant density of the half vector over the
+table's θh bins (:mod:`brdfviz.brdf.tabulated_sampling`).
 
 Tables that are not on a half/difference grid (the ``regular``, ``anisotropic`` and
 ``directions`` patterns of :mod:`brdfviz.gonio`) are resampled when loaded onto a
@@ -351,6 +352,34 @@ class Tabulated(BRDF):
         f = lookup_numpy(wi, wo, self._values, self._valid, self._dims,
                          self._params["lookup"] == "trilinear").astype(wi.dtype)
         return f * np.maximum(cos_theta(wi), 0)[:, None] if cosine else f
+
+    # sampling: a piecewise-constant density over the table's bins (brdf.tabulated_sampling)
+    def _table_density(self):
+        d = self.__dict__.get("_density")
+        if d is None:
+            from .tabulated_sampling import build
+            d = self.__dict__["_density"] = build(self)
+        return d
+
+    def _sample_raw(self, wi, u, backend):
+        d = self._table_density()
+        if backend == "numpy":
+            from .tabulated_sampling import sample_numpy
+            return sample_numpy(d, wi, u)
+        from ..kernels.sampling import table_sample
+        wo, pdf = np.empty_like(wi), np.empty(len(wi))
+        table_sample(wi, u, d, wo, pdf)
+        return wo, pdf
+
+    def _pdf_raw(self, wi, wo, backend):
+        d = self._table_density()
+        if backend == "numpy":
+            from .tabulated_sampling import pdf_numpy
+            return pdf_numpy(d, wi, wo)
+        from ..kernels.sampling import table_pdf
+        pdf = np.empty(len(wi))
+        table_pdf(wi, wo, d, pdf)
+        return pdf
 
     def _kernel(self, dtype):
         nh, nd, nf = self._dims

@@ -53,6 +53,14 @@ class Ward(Anisotropic):
              + self._color("specular", dtype) * lobe[:, None])
         return np.where(mask[:, None], f, 0).astype(dtype)
 
+    def _lobe_prior(self, wi):
+        """Cosine for ρ_d/π and half vectors of density exp(-tan²θh (cos²φh/αx² +
+        sin²φh/αy²)) / (π αx αy cos³θh) (Walter 2005, "Notes on the Ward BRDF", eqs. 6-9;
+        the BECKMANN lobe), with prior shares ρ_d and ρ_s."""
+        from .lobes import BECKMANN, COSINE
+        return ([(COSINE, 0.0, 0.0), (BECKMANN, *self.alphas)],
+                [float(np.mean(self.reflectance)), float(np.mean(self.specular))])
+
     def _kernel(self, dtype):
         from ..kernels.brdf import WARD
         return kernel_call(dtype, WARD, [self._color_over_pi("reflectance", dtype),

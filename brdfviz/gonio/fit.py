@@ -27,7 +27,9 @@ Every ``scalar`` and ``color`` parameter of the model is fitted unless fixed; ``
 defaults. A colour parameter has one free value **per channel**; scalar parameters are shared
 by all channels, and all channels are fitted together. Parameters that do not change the
 model's values at all for the other settings (``f0`` when ``fresnel = "none"``, ``eta`` with
-Schlick's Fresnel) are found by a probe and fixed at their start value. Bounds are each
+Schlick's Fresnel) are found by a probe and fixed at their start value; the probe is made at
+the start and at the middle of every range, so that a parameter whose effect another one
+gates (the principled model's ``clearcoat_gloss`` while ``clearcoat`` starts at 0) is fitted. Bounds are each
 parameter's declared range (:class:`brdfviz.params.Param`), narrowed by ``bounds``; models that
 refuse ρ_d + ρ_s > 1 are fitted in the coordinates (ρ_d, u) with ρ_s = u (1 − ρ_d), u in
 [0, 1], so every trial model is valid. Parameters whose range spans many decades (α, the
@@ -36,7 +38,8 @@ exponent n, η) are optimized in log coordinates.
 The optimizer is :func:`scipy.optimize.least_squares` (trust-region reflective, box bounds,
 forward-difference Jacobian). Several starts (``starts``) are log-spaced over
 :data:`START_RANGES` (α, the exponents n, p, s, σ and η, all together: start k takes the
-k-th value of each); each start's result is reported and the lowest E wins. The problem is
+k-th value of each; the principled model's roughness too); each start's result is reported
+and the lowest E wins. The problem is
 multi-modal e.g. for the exact dielectric Fresnel term: η and 1/η give the same reflectance
 at normal incidence, and η = 1 (F = 0) is a ridge between the two basins, so a start at
 η < 1 stays there.
@@ -90,7 +93,8 @@ METRICS = ("cbrt-cos", "log-cos", "linear-cos")
 
 #: (low, high) of the log-spaced start values of the shape parameters, in their units
 START_RANGES = {"alpha": (0.02, 0.8), "n": (3.0, 3000.0), "sigma": (5.0, 60.0),
-                "eta": (0.5, 2.5), "p": (3.0, 3000.0), "s": (3.0, 3000.0)}
+                "eta": (0.5, 2.5), "p": (3.0, 3000.0), "s": (3.0, 3000.0),
+                "roughness": (0.1, 0.8)}
 
 #: valid samples used by default (a random subset when a table has more; the errors are
 #: reported on all valid samples)
@@ -580,8 +584,11 @@ def fit_table(table, model, *, metric="cbrt-cos", starts=3, samples=DEFAULT_SAMP
     if not space.coords:
         raise ParameterError(f"{cls.name} has no parameter left to fit (all are fixed)")
     probe = rows[:: max(1, len(rows) // 2000)]
-    inactive = _probe_inactive(space, table.wi[probe], table.wo[probe],
-                               _start_values(space, 1)[0])
+    start = _start_values(space, 1)[0]
+    middle = np.where(np.isfinite(space.lower + space.upper), (space.lower + space.upper) / 2,
+                      start)
+    inactive = [name for name in _probe_inactive(space, table.wi[probe], table.wo[probe], start)
+                if name in _probe_inactive(space, table.wi[probe], table.wo[probe], middle)]
     if inactive:
         space = _Space(cls, channels, fixed, bounds, inactive)
         if not space.coords:

@@ -17,7 +17,13 @@ COOK_TORRANCE  f0, η, k, ρ_d/π              αx, αy        GGX | BECKMANN   
                                                                                CONDUCTOR
 OREN_NAYAR     ρ/π                          A, B          -                    -
 WARD           ρ_d/π, ρ_s                   αx, αy        -                    -
+PRINCIPLED     (1 - m) C/π, C_spec0,        αx, αy, s,    -                    -
+               (1 - m) sheen C_sheen        r, 0.25 cc,
+                                            α_c²
 =============  ===========================  ============  ===================  ===============
+
+(``scalars`` is a tuple: two numbers, or six for PRINCIPLED: αx, αy, subsurface, roughness,
+0.25 clearcoat and the clearcoat's α²; m is metallic.)
 
 Rows are cut into blocks of ``BLOCK``. In a block, one loop over rows repeats the numpy
 reference's arithmetic in its order (so both agree to rounding) without branches, which LLVM
@@ -48,12 +54,13 @@ BLOCK = 1024             # rows per task: their inputs stay in L1 for the finite
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
-LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD = range(5)           # the models
+LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
 MIRROR, HALF = 0, 1          # PHONG choice: the lobe's x, R·wo (Phong) or h·n (Blinn)
 LECTURE, NORMALIZED = 0, 1   # PHONG form: brdf.phong's cosine form, or brdf.normalized's BRDF
 GGX, BECKMANN = 0, 1                               # COOK_TORRANCE choice: microfacet.DISTRIBUTIONS
 NONE, SCHLICK, DIELECTRIC, CONDUCTOR = 0, 1, 2, 3  # COOK_TORRANCE form: microfacet.FRESNELS
 TWO_SQRT_PI = 2 * math.sqrt(math.pi)
+CLEARCOAT_ROUGHNESS = 0.25   # PRINCIPLED: α of the clearcoat's Smith G (principled.CLEARCOAT_ROUGHNESS)
 
 
 # ---- rows, directions and the horizon --------------------------------------------------
@@ -115,7 +122,7 @@ def _compile(loop, three, model, choice, form):
     def kernel(wi, wo, cosine, out, colours, scalars):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
-        s0, s1 = scalars
+        s0, s1 = scalars[0], scalars[1]
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3 if three else out.shape[1]
         bad = 0
@@ -135,8 +142,11 @@ def _compile(loop, three, model, choice, form):
                 elif model == OREN_NAYAR:
                     oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
                                    tiny, T)
-                else:
+                elif model == WARD:
                     ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1, tiny, T)
+                else:
+                    principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
+                                   tiny, T)
             bad += count_non_finite(a, b, lo, hi)
         return bad
     return kernel
@@ -149,7 +159,7 @@ def _variant(parallel, three, model, choice, form):
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
-    C-contiguous (K, C) array and ``scalars`` two numbers, all of the directions' dtype."""
+    C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     kernel = _variant(len(wi) >= PARALLEL_ROWS, out.shape[1] == 3, model, choice, form)
     return kernel(wi, wo, cosine, out, colours, scalars)
 
@@ -342,3 +352,62 @@ def ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
     w = masked_cosine(iz, oz, cosine, T)
     for c in range(C):
         put(o, i, C, c, (colours[0, c] + colours[1, c] * s) * w)
+
+
+# ---- the Disney principled BRDF (Burley 2012; the BRDF Explorer's disney.brdf) -------------
+# f_r = (1 - m) C/π mix(f_d, f_ss, subsurface) + (1 - m) sheen C_sheen F(cos θd)
+# + mix(C_spec0, 1, F(cos θd)) D G1 G1 / 4 + 0.25 clearcoat D_GTR1 mix(0.04, 1, F(cos θd)) G1 G1 / 4,
+# each factor as in Principled._terms (the colour rows are made once, by Principled.colors).
+
+@jit(inline="always")
+def schlick_weight(c, T):
+    """principled.schlick_weight: (1 - c)^5, c clamped to [0, 1]."""
+    m = min(max(T(1) - c, T(0)), T(1))
+    m2 = m * m
+    return m2 * m2 * m
+
+
+@jit(inline="always")
+def mix(a, b, t, T):
+    """principled.mix: a (1 - t) + b t."""
+    return a * (T(1) - t) + b * t
+
+
+@jit(inline="always")
+def gtr1_distribution(hx, hy, hz, a2, T):
+    """microfacet.d_gtr1: (α² - 1) / (π ln α² (hx² + hy² + α² hz²)) (Burley 2012, App. B,
+    eq. 4)."""
+    return (a2 - T(1)) / (T(np.pi) * math.log(a2) * (hx * hx + hy * hy + a2 * hz * hz))
+
+
+@jit(inline="always")
+def principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars, tiny, T):
+    """Principled._terms: directions below the horizon are replaced by the normal, as in
+    cook_torrance_row."""
+    ax, ay, subsurface, rough, coat_weight, a2c = (scalars[0], scalars[1], scalars[2],
+                                                   scalars[3], scalars[4], scalars[5])
+    w = masked_cosine(iz, oz, cosine, T)
+    up = (iz > T(0)) & (oz > T(0))
+    ix, iy, iz = (ix if up else T(0)), (iy if up else T(0)), (iz if up else T(1))
+    ox, oy, oz = (ox if up else T(0)), (oy if up else T(0)), (oz if up else T(1))
+    hx, hy, hz = half_vector(ix, iy, iz, ox, oy, oz, T)
+    cos_d = min(max(T(0.5) * ((ix * hx + iy * hy + iz * hz) + (ox * hx + oy * hy + oz * hz)),
+                    T(0)), T(1))
+    fl, fv, fh = schlick_weight(iz, T), schlick_weight(oz, T), schlick_weight(cos_d, T)
+    fd90 = T(0.5) + T(2) * cos_d * cos_d * rough
+    fd = mix(T(1), fd90, fl, T) * mix(T(1), fd90, fv, T)
+    fss90 = cos_d * cos_d * rough
+    fss = mix(T(1), fss90, fl, T) * mix(T(1), fss90, fv, T)
+    ss = T(1.25) * (fss * (T(1) / max(iz + oz, tiny) - T(0.5)) + T(0.5))
+    spec = (normal_distribution(GGX, hx, hy, hz, ax, ay, T(np.pi) * ax * ay, T)
+            * g1_over_cos(GGX, ix, iy, iz, ax, ay, tiny, T)
+            * g1_over_cos(GGX, ox, oy, oz, ax, ay, tiny, T) / T(4))
+    ac = T(CLEARCOAT_ROUGHNESS)
+    coat = (gtr1_distribution(hx, hy, hz, a2c, T) * mix(T(0.04), T(1), fh, T)
+            * g1_over_cos(GGX, ix, iy, iz, ac, ac, tiny, T)
+            * g1_over_cos(GGX, ox, oy, oz, ac, ac, tiny, T) / T(4))
+    dmix = mix(fd, ss, subsurface, T)
+    for c in range(C):
+        f = (colours[0, c] * dmix + colours[2, c] * fh + mix(colours[1, c], T(1), fh, T) * spec
+             + coat_weight * coat)
+        put(o, i, C, c, f * w)
