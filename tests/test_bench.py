@@ -25,6 +25,8 @@ TINY = {
     "precision": {"n": 2000, "repeat": 1,
                   "models": ("lambert", "cook-torrance ggx schlick", "ward",
                              "phong-normalized n = 1e6")},
+    "sampling": {"theta_deg": (0, 80), "samples": (256, 4096), "seeds": 2,
+                 "reference_order": 16, "check_order": 8, "lobes": ("broad", "sharp")},
     "plan": {"size": 32, "repeat": 1},
     "stability": {},
 }
@@ -116,7 +118,8 @@ def test_albedo_errors_fall_as_the_knobs_rise(report):
         quad = errors_by(p["rows"], "quadrature")
         assert all(a > b for a, b in zip(quad, quad[1:])), (p["name"], quad)
         mc = errors_by(p["rows"], "Monte Carlo")
-        assert mc[-1] < mc[0], (p["name"], mc)
+        # Lambert's own (cosine) sampling has weights ρ: its error is rounding, at every count
+        assert mc[-1] < mc[0] or max(mc) < 1e-11, (p["name"], mc)
     diffuse = panel(s, "diffuse")
     assert "closed form" in diffuse["reference"]
     # order 8 integrates a Lambertian lobe to ~1e-8 at these angles (measured: 1.1e-8)
@@ -187,6 +190,30 @@ def test_tabulated_error_falls_with_resolution(report):
         assert e[-1] < e[0], (lookup, e)
     sizes = sorted({r["bytes"] for r in p["rows"]})
     assert sizes[1] == pytest.approx(8 * sizes[0], rel=0.01)   # 2x in each of 3 dimensions
+
+
+def test_sampling_study(report):
+    """The model's own sampling beats the model-blind mixture at every count on the sharp
+    lobe, every strategy's error falls with the samples, and the default is on the front
+    on every lobe."""
+    s = study(report, "sampling")
+    sharp = panel(s, "sharp")
+    for strategy in ("uniform", "cosine", "mixture", "model"):
+        e = errors_by(sharp["rows"], strategy)
+        assert len(e) == 3 and e[-1] < e[0], (strategy, e)
+    model, mixture = errors_by(sharp["rows"], "model"), errors_by(sharp["rows"], "mixture")
+    assert all(a < b / 10 for a, b in zip(model, mixture)), (model, mixture)
+    for p in s["panels"]:
+        assert p["verdicts"][0]["position"] == "on", (p["name"], p["verdicts"])
+        for r in p["rows"]:
+            # model sampling measures its σ: its realized errors are a few standard errors
+            if r["series"] == "model":
+                assert r["realized_error"] < 4 * r["error"], r
+    uniform = errors_by(sharp["rows"], "uniform")
+    assert uniform[0] > 0.3, uniform     # 256 uniform directions all but miss a GGX α = 0.01 lobe
+    need = sharp["samples_for_1_percent"]
+    assert need["model"] * 100 < need["mixture"], need
+    assert any("samples for a 1% standard error" in n for n in s["notes"])
 
 
 def test_stability_table(report):

@@ -17,7 +17,7 @@ with its ``reference``, error ``floor`` and ``defaults``; or, for the stability 
 Examples
 --------
 >>> list(STUDIES)
-['shading', 'tabulated', 'albedo', 'spectral', 'precision', 'plan', 'stability']
+['shading', 'tabulated', 'albedo', 'sampling', 'spectral', 'precision', 'plan', 'stability']
 >>> select_studies("albedo,plan")
 ['albedo', 'plan']
 >>> select_studies("speed")  # doctest: +ELLIPSIS
@@ -46,6 +46,8 @@ STUDIES = {
     "tabulated": (".tabulated", "table resolution and nearest / trilinear lookup against the "
                                 "analytic model"),
     "albedo": (".albedo", "quadrature order and Monte Carlo samples of the directional albedo"),
+    "sampling": (".sampling", "uniform, cosine, mixture and the model's own sampling of the "
+                              "Monte Carlo albedo, broad and sharp lobes"),
     "spectral": (".spectral", "RGB and 4 ... 401 wavelength bands against 1 nm, ColorChecker "
                               "under A, D65, F11"),
     "precision": (".precision", "float32 against float64 BRDF kernels, hard cases included"),

@@ -247,6 +247,7 @@ SECTIONS = (
     (".lobes", "demo_lobes"),
     (".bench", "demo_bench"),
     (".raster", "demo_raster"),
+    (".sampling", "demo_sampling"),
 )
 
 

@@ -18,11 +18,9 @@ Files written by :func:`demo_lobes`:
 
 import os
 
-import numpy as np
-
 from ..brdf import make_brdf
 from ..images import write_png_atomic
-from ..plots.contact import contact_sheet
+from ..plots.contact import contact_sheet, figure_tile
 from ..plots.lobe import lobe_mesh, render_lobes
 from ..plots.polar import polar_figure
 from ..plots.slice import half_diff_slice, slice_figure
@@ -39,11 +37,6 @@ LECTURE_LOBES = (
 )
 THETA_I = 45.0
 TILE = (640, 512)
-
-
-def _figure_rgb(fig):
-    fig.canvas.draw()
-    return np.ascontiguousarray(np.asarray(fig.canvas.buffer_rgba())[:, :, :3])
 
 
 def demo_lobes(outdir):
@@ -98,7 +91,7 @@ def demo_lobes(outdir):
         fig = polar_figure([b for _, b in family], [lab for lab, _ in family], theta,
                            size=(800, 560), title=f"θi = {theta:g}°: f_r [1/sr] in the plane "
                                                   f"of incidence")
-        panels.append(_figure_rgb(fig))
+        panels.append(figure_tile(fig))
     sheet = contact_sheet(panels, ["light at 30°", "light at 70°: the lecture's forms grow "
                                                    "as 1/cos θi, the horizon cuts the lobes"],
                           columns=2, title="Phong, Blinn-Phong and their normalized forms",
@@ -115,7 +108,7 @@ def demo_lobes(outdir):
     # 3. θh/θd slices of Cook-Torrance
     ct = make_brdf("cook-torrance", alpha=0.2, fresnel="schlick", f0=0.04, reflectance=0.5)
     label = "Cook-Torrance GGX α = 0.2, Schlick f0 = 0.04, ρd = 0.5"
-    panels = [_figure_rgb(slice_figure(half_diff_slice(ct, phi_d, resolution=256),
+    panels = [figure_tile(slice_figure(half_diff_slice(ct, phi_d, resolution=256),
                                        label=label, size=(760, 640)))
               for phi_d in (90.0, 0.0)]
     sheet = contact_sheet(panels, ["φd = 90°", "φd = 0° (upper right: below the horizon)"],

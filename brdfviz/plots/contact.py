@@ -181,6 +181,14 @@ def _wrap(text, f, width):
 
 # -- sheets and frames ----------------------------------------------------------------------
 
+def figure_tile(fig):
+    """A matplotlib figure drawn into an (H, W, 3) uint8 RGB array: a tile for
+    :func:`contact_sheet` (drawn on the figure's own canvas, Agg for the figures of
+    :mod:`brdfviz.plots`)."""
+    fig.canvas.draw()
+    return np.ascontiguousarray(np.asarray(fig.canvas.buffer_rgba())[:, :, :3])
+
+
 def contact_sheet(tiles, labels=None, *, title=None, subtitle=None, columns=None, pad=None,
                   min_width=560, background=WHITE, ink=INK):
     """Tiles in a labelled grid under a title, as one (H, W, 3) uint8 image.
