@@ -7,7 +7,8 @@ scanline rasterizer, on one numeric core.
 (3,)
 
 ``load_scene`` and ``render_sphere`` are imported on first use (``brdfviz.scene_file`` and
-``brdfviz.sphere``), so ``import brdfviz`` loads neither numba nor colour-science.
+``brdfviz.sphere``), so ``import brdfviz`` loads neither numba nor colour-science; so is
+``explore`` (``brdfviz.explorer``: the BRDF Explorer in a browser or a notebook).
 """
 
 from .brdf import BRDF_MODELS, brdf_from_dict, make_brdf  # noqa: F401
@@ -17,7 +18,7 @@ from .version import __version__  # noqa: F401
 #: attribute -> module of the names imported on first use (see the module docstring)
 _LAZY = {"load_scene": ".scene_file", "scene_from_dict": ".scene_file", "render_sphere": ".sphere",
          "render_light_sweep": ".sphere", "rasterize": ".raster",
-         "read_table": ".tables", "write_table": ".tables"}
+         "read_table": ".tables", "write_table": ".tables", "explore": ".explorer"}
 
 __all__ = ["BrdfvizError", "BrdfvizWarning", "InputError", "ParameterError", "BRDF_MODELS",
            "brdf_from_dict", "make_brdf", *_LAZY]
