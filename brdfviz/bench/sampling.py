@@ -13,9 +13,9 @@ and the default's place on the front with it). The realized error, the root mean
 the seeds, is kept beside it (``realized_error``); where it exceeds :data:`Z_LIMIT` standard
 errors at some angle the samples missed part of the weights' tail (uniform or cosine
 directions on a sharp lobe find the lobe too rarely for σ to be measured), and the setting's
-error is the realized one instead. The reference is the
-quadrature of order 96 (quick: 32; its distance to order 64, quick: 24, is the error floor). The library's default,
-model sampling with ``DEFAULT_SAMPLES``, is ringed. The notes give, per strategy, the samples
+error is the realized one instead. The reference is the quadrature of order 96 (quick: 32;
+its distance to order 64, quick: 24, is the error floor). The library's default, model
+sampling with ``DEFAULT_SAMPLES``, is ringed. The notes give, per strategy, the samples
 (= BRDF evaluations) it needs for a 1 % relative standard error at the worst angle,
 (σ/0.01)² with σ the relative standard deviation of one sample's contribution, measured at
 the largest count: how many fewer evaluations the model's sampling needs than the old fixed

@@ -4,6 +4,14 @@ f_r = F(wi·h) D(h) G1(wi) G1(wo) / (4 cos θi cos θo) + ρ_d/π
 (Walter, Marschner, Li & Torrance 2007, "Microfacet Models for Refraction through Rough
 Surfaces", EGSR, eq. 20, with the separable Smith G of eq. 23). The masking is written as
 G1(w)/cos θ, which stays finite at grazing angles where G1 and cos θ both go to zero.
+
+References
+----------
+Heitz, E. (2018). Sampling the GGX Distribution of Visible Normals. JCGT 7(4), 1-13.
+Jakob, W. (2014). An Improved Visible Normal Sampling Routine for the Beckmann Distribution.
+Technical note, ETH Zürich.
+Walter, B., Marschner, S. R., Li, H. & Torrance, K. E. (2007). Microfacet Models for
+Refraction through Rough Surfaces. EGSR.
 """
 
 import numpy as np
@@ -125,6 +133,12 @@ class CookTorrance(Anisotropic):
 
     The diffuse term is added without energy coupling, so ρ_d + the specular albedo can
     exceed 1; ``brdfviz check`` reports it.
+
+    Sampling (``sample``, ``pdf``) mixes cosine-weighted directions for ρ_d/π with the
+    specular lobe: GGX by its distribution of visible normals (Heitz 2018, anisotropic too),
+    Beckmann by D(h) cos θh in slope space (Walter et al. 2007, eqs. 28-29), not by its
+    visible normals (those need a numerical inversion, Jakob 2014); see
+    :mod:`brdfviz.brdf.lobes`.
 
     Examples
     --------
