@@ -16,11 +16,12 @@ loads neither numba, colour-science nor matplotlib):
   writes any of them or a render (PNG, EXR, NPY, GIF); ``encode_srgb8`` for 8-bit sRGB;
 - scenes: ``load_scene``, ``scene_from_dict``, ``render_sphere``, ``render_light_sweep``
   (``brdfviz sphere``), ``rasterize`` (``brdfviz raster``);
+- the BRDF Explorer in a browser or a notebook: ``explore`` (``brdfviz.explorer``);
 - tables: ``read_table``, ``write_table`` (``brdfviz convert``), ``Instrument``,
   ``load_instrument``, ``measure`` (``brdfviz gonio``), ``fit_table`` (``brdfviz fit``).
 
 >>> fig = brdfviz.plot_polar([m, "data/materials/clay.toml"], theta_i=30)
->>> [t.get_text() for t in fig.legends[0].get_texts()]
+>>> [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
 ['cook-torrance', 'clay.toml (oren-nayar)']
 """
 
@@ -37,7 +38,7 @@ _LAZY = {"load_material": ".materials", "write_material": ".materials",
          "render_light_sweep": ".sphere", "rasterize": ".raster",
          "read_table": ".tables", "write_table": ".tables", "Instrument": ".gonio.instrument",
          "load_instrument": ".gonio.instrument", "measure": ".gonio.measure",
-         "fit_table": ".gonio.fit"}
+         "fit_table": ".gonio.fit", "explore": ".explorer"}
 
 __all__ = ["BrdfvizError", "BrdfvizWarning", "InputError", "ParameterError", "BRDF_MODELS",
            "brdf_from_dict", "make_brdf", *_LAZY]

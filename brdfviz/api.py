@@ -14,7 +14,7 @@ Examples
 >>> import brdfviz
 >>> fig = brdfviz.plot_polar(["data/materials/gold.toml",
 ...                           brdfviz.make_brdf("phong-normalized", n=40)], theta_i=30)
->>> [text.get_text() for text in fig.legends[0].get_texts()]
+>>> [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
 ['gold.toml (cook-torrance)', 'phong-normalized']
 """
 

@@ -97,6 +97,7 @@ def cli():
       brdfviz models
       brdfviz eval cook-torrance -p alpha=0.3 -p fresnel=schlick -p f0=0.9 --wi 30,0 --wo 30,180
       brdfviz albedo --material data/materials/gold.toml --theta-i 0,45,80
+      brdfviz sample principled -p roughness=0.3 --theta-i 60 --out sampling.png
       brdfviz check phong -p p=50 --strict
       brdfviz sphere lambert -p reflectance=0.8 --sweep 16 --out sheet.png
       brdfviz lobe --material data/materials/plastic.toml --theta-i 45 --out lobe.png
@@ -107,12 +108,13 @@ def cli():
       brdfviz raster --compare-out cmp.png --tessellation 12,48
       brdfviz bench --quick --out bench/
       brdfviz demo --out out/
+      brdfviz explore data/materials/gold.toml --tables out/
     """
 
 
 #: the commands, in the order the help lists them; each is ``brdfviz_cli.<name>.command``
 COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
-            "convert", "raster", "bench", "campaign", "demo")
+            "convert", "export", "raster", "bench", "campaign", "demo", "explore", "sample")
 
 for _name in COMMANDS:
     cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)

@@ -160,10 +160,18 @@ def _render(scene, shading, tessellation, samples, cull, out, suffix, summary):
     import numpy as np
     from brdfviz.images import image_writer
     images, times, rs = _renders(scene, shading, tessellation, samples, cull)
+    names = list(times)
     image = np.concatenate(images, axis=1)
-    write, what = image_writer(out, suffix, image, scene)
+    if len(names) > 1 and suffix == ".png":     # labels on the picture; .exr, .npy stay data
+        from brdfviz.images import write_png_atomic
+        from brdfviz.raster.compare import labelled_panels
+        sheet = labelled_panels(images, names, scene)
+        write, what = (lambda: write_png_atomic(out, sheet)), (
+            f"8-bit sRGB, exposure {scene.exposure:+g} EV, each panel labelled")
+    else:
+        write, what = image_writer(out, suffix, image, scene)
     summary["outputs"].append({
-        "path": out, "kind": "render", "shading": list(times), "format": suffix.lstrip("."),
+        "path": out, "kind": "render", "shading": names, "format": suffix.lstrip("."),
         "size": [image.shape[1], image.shape[0]], "contents": what,
         "triangles": rs.triangles, "tessellation": tessellation[0] if tessellation else None,
         "cull": cull, "render_s": times,

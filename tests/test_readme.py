@@ -38,14 +38,16 @@ def transcript():
     steps = []
     for line, body in blocks("text"):
         for k, text in enumerate(body.splitlines()):
-            if text.startswith("$ "):
+            if text.startswith("$ ") and re.search(r" \[[A-Z-]", text):
+                steps.append([line + 1 + k, None, []])     # a synopsis, not a command
+            elif text.startswith("$ "):
                 steps.append([line + 1 + k, text[2:], []])
             elif steps and steps[-1][0] >= line:
                 steps[-1][2].append(text)
     for step in steps:                      # a blank line ends the output shown
         while step[2] and not step[2][-1].strip():
             step[2].pop()
-    return [(n, cmd, shown or None) for n, cmd, shown in steps]
+    return [(n, cmd, shown or None) for n, cmd, shown in steps if cmd is not None]
 
 
 # -- timings are not compared: they are masked, and so are the widths of table columns ----------
