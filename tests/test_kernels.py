@@ -5,6 +5,8 @@ horizon), pairs near each lobe's peak, and hard cases (cos θ = 0, -1e-17 and 1e
 at grazing; wi = wo = n). float32: finite, and within a per-model bound of float64.
 """
 
+from functools import partial
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -96,6 +98,12 @@ def model_of(case):
     return make_brdf(name, **params)
 
 
+def kernels_of(model):
+    """f and f_cos of ``model`` with the numba kernel (the default backend, "auto", takes the
+    numpy reference for calls this small); ``backend="numpy"`` still selects the reference."""
+    return (partial(model.f, backend="numba"), partial(model.f_cos, backend="numba"))
+
+
 def relative_error(x, ref):
     """Max |x - ref| / |ref| over the outputs at least 1e-30 of the largest (below, float32
     underflow, not rounding, decides the error)."""
@@ -107,7 +115,7 @@ def relative_error(x, ref):
 def test_float64_equals_numpy(case):
     model = model_of(case)
     wi, wo = direction_pairs()
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got, want = f(wi, wo), f(wi, wo, backend="numpy")
         assert got.dtype == np.float64 and got.shape == want.shape
         assert np.isfinite(got).all()
@@ -123,7 +131,7 @@ def test_float32(case):
     model, bound = model_of(case), CASES[case][2]
     wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
     ri, ro = (w.astype(np.float32) for w in direction_pairs(hard=False, seed=2))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got = f(wi, wo)
         assert got.dtype == np.float32 and np.isfinite(got).all()
         if bound is not None:
@@ -139,7 +147,7 @@ def test_float32_arithmetic_is_float32(case):
     (a float64 computation rounded at the end would differ in many places)."""
     model = model_of(case)
     wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         assert np.array_equal(f(wi, wo), f(wi, wo, backend="numpy"))
 
 
@@ -152,11 +160,11 @@ def test_parallel_path(case):
     wi, wo = direction_pairs()
     reps = -(-PARALLEL_ROWS // len(wi)) + 1
     big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         assert np.array_equal(f(big_wi, big_wo), np.tile(f(wi, wo), (reps, 1)))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
     with pytest.raises(InputError):
-        model.f(big_wi, big_wo)
+        model.f(big_wi, big_wo, backend="numba")
 
 
 FIVE = np.linspace(0.2, 0.8, 5)   # five channels (e.g. wavelengths)
@@ -181,7 +189,7 @@ def test_spectral_channels(name, params):
     model = make_brdf(name, **params)
     assert model.channels == 5
     wi, wo = direction_pairs(n=200)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         np.testing.assert_allclose(f(wi, wo), f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
 
@@ -202,7 +210,7 @@ def test_float64_equals_numpy_anywhere(pairs, case):
         return np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=-1)
     wi, wo = direction(c[:, 0], c[:, 1]), direction(c[:, 2], c[:, 3])
     model = model_of(case)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got = f(wi, wo)
         assert np.isfinite(got).all()
         np.testing.assert_allclose(got, f(wi, wo, backend="numpy"), rtol=1e-12,
@@ -216,7 +224,7 @@ def test_sum():
         {"model": "phong", "kd": 0.0, "ks": 0.1, "p": 30},
     ])
     wi, wo = direction_pairs()
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         np.testing.assert_allclose(f(wi, wo), f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
 
@@ -230,7 +238,7 @@ def test_broadcasting(case, shape_i, shape_o):
     wi, wo = unit(rng.normal(size=shape_i)), unit(rng.normal(size=shape_o))
     wi[..., 2], wo[..., 2] = np.abs(wi[..., 2]), np.abs(wo[..., 2])
     shape = np.broadcast_shapes(shape_i, shape_o)[:-1] + (3,)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got, want = f(wi, wo), f(wi, wo, backend="numpy")
         assert got.shape == want.shape == shape
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=np.finfo(np.float64).tiny)
@@ -244,7 +252,7 @@ def test_non_finite_input_raises(case, dtype):
     horizon (whose result is 0 whatever it holds)."""
     model = model_of(case)
     wi, wo = (w.astype(dtype) for w in direction_pairs(n=50))
-    assert np.isfinite(model.f(wi, wo)).all()
+    assert np.isfinite(model.f(wi, wo, backend="numba")).all()
     below = np.flatnonzero(wi[:, 2] < 0)[0]
     for bad in (np.nan, np.inf, -np.inf):
         for w in ("wi", "wo"):
@@ -252,7 +260,7 @@ def test_non_finite_input_raises(case, dtype):
                 args = {"wi": wi.copy(), "wo": wo.copy()}
                 args[w][row, col] = bad
                 with pytest.raises(InputError):
-                    model.f(args["wi"], args["wo"])
+                    model.f(args["wi"], args["wo"], backend="numba")
 
 
 def test_input_error_is_a_brdfviz_error():

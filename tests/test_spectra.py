@@ -264,6 +264,42 @@ def test_encode_srgb8():
         encode_srgb8([0.2], exposure=np.nan)
 
 
+def test_srgb_transfer_equals_colour_science(rng):
+    """The stand-in that spares a PNG the import of colour-science gives colour-science's
+    values bit for bit: on a dense grid, at random, on both sides of the linear segment's end,
+    and at every float32 step next to each 8-bit rounding threshold (where one ulp could move
+    a pixel by one level)."""
+    from brdfviz.spectra.colorimetry import SRGB_LINEAR_BELOW, srgb_transfer
+
+    def ref(x):
+        return np.asarray(colour.cctf_encoding(x, function="sRGB"), dtype=np.float64)
+
+    # the linear values whose encodings are k + 1/2 levels, and float32 steps around them
+    mid = colour.cctf_decoding((np.arange(255) + 0.5) / 255, function="sRGB")
+    steps = np.arange(-64, 65, dtype=np.float32)
+    near = (mid.astype(np.float32)[:, None] + steps * np.spacing(mid.astype(np.float32))[:, None])
+    edge = np.nextafter(SRGB_LINEAR_BELOW, [0.0, 1.0])
+    for x in (np.linspace(0, 1, 1_000_001), rng.uniform(0, 1, 200_000),
+              np.concatenate([edge, [0.0, SRGB_LINEAR_BELOW, 1.0], np.geomspace(1e-300, 1, 999)]),
+              near.astype(np.float64).ravel().clip(0, 1)):
+        got = srgb_transfer(x)
+        assert got.dtype == np.float64
+        np.testing.assert_array_equal(got, ref(x))
+        np.testing.assert_array_equal(np.rint(got * 255), np.rint(ref(x) * 255))
+    np.testing.assert_array_equal(srgb_transfer(rng.uniform(0, 1, (4, 5, 3))).shape, (4, 5, 3))
+
+
+def test_writing_a_png_does_not_import_colour(tmp_path):
+    code = ("import sys, numpy as np\n"
+            "from brdfviz.spectra import encode_srgb8\n"
+            "from brdfviz.images import write_png_atomic\n"
+            f"write_png_atomic({str(tmp_path / 'a.png')!r}, encode_srgb8(np.full((4, 4, 3), 0.5)))\n"
+            "print('colour' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    assert (tmp_path / "a.png").stat().st_size > 0
+
+
 def test_srgb_round_trip(rng):
     rgb = rng.uniform(-0.2, 1.5, (5, 7, 3))
     np.testing.assert_allclose(xyz_to_linear_srgb(linear_srgb_to_xyz(rgb)), rgb, atol=1e-12)

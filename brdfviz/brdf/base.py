@@ -13,7 +13,19 @@ from ..errors import InputError, ParameterError
 from ..geometry import cos_theta
 from ..params import Param, Parametrized  # noqa: F401  (Param is part of this module's API)
 
-BACKENDS = ("numba", "numpy")
+BACKENDS = ("auto", "numba", "numpy")
+
+#: ``backend="auto"`` (the default of :meth:`BRDF.f` and :meth:`BRDF.f_cos`) evaluates fewer
+#: rows than this with the numpy reference and the rest with the numba kernel. Once loaded, a
+#: kernel is at least as fast as numpy at every size (one row included), but its first call in
+#: a process imports numba and loads the kernel from numba's cache (~1 s here); this is the
+#: number of rows for which the numpy references take about as long as that, measured by
+#: ``benchmarks/bench_startup.py --only crossover`` (the median over the models of the size at
+#: which one call in a fresh process costs the same with either backend). So a command that
+#: evaluates a handful of values never loads numba. The rule depends on the size of the call
+#: only, so the same call gives the same numbers in every process. Code that evaluates many
+#: times (fitting) asks for ``backend="numba"``: there the start-up is paid once.
+NUMPY_BELOW = 1 << 19
 
 
 def prepare_directions(wi, wo):
@@ -75,19 +87,24 @@ class BRDF(Parametrized):
                                  f"to study energy gain)")
 
     # -- evaluation -------------------------------------------------------------------------
-    def f(self, wi, wo, *, backend="numba"):
+    def f(self, wi, wo, *, backend="auto"):
         """f_r(wi, wo) in 1/sr, shape (..., channels), zero when either direction is not above
-        the horizon (cos θ <= 0). Directions are unit vectors in the local frame (n = +z)."""
+        the horizon (cos θ <= 0). Directions are unit vectors in the local frame (n = +z).
+        ``backend``: "numba" (the kernel), "numpy" (the reference) or "auto", the numpy
+        reference below :data:`NUMPY_BELOW` direction pairs and the kernel from there on."""
         return self._evaluate(wi, wo, False, backend)
 
-    def f_cos(self, wi, wo, *, backend="numba"):
-        """f_r(wi, wo) cos θi: the radiance reflected per unit irradiance normal to wi."""
+    def f_cos(self, wi, wo, *, backend="auto"):
+        """f_r(wi, wo) cos θi: the radiance reflected per unit irradiance normal to wi
+        (``backend`` as for :meth:`f`)."""
         return self._evaluate(wi, wo, True, backend)
 
     def _evaluate(self, wi, wo, cosine, backend):
         if backend not in BACKENDS:
             raise ParameterError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
         wi, wo, shape = prepare_directions(wi, wo)
+        if backend == "auto":
+            backend = "numpy" if len(wi) < NUMPY_BELOW else "numba"
         if backend == "numpy":
             if not (np.isfinite(wi).all() and np.isfinite(wo).all()):
                 raise_non_finite()

@@ -54,7 +54,9 @@ RGB mode
 --------
 Three channels that are linear sRGB (IEC 61966-2-1 primaries and D65 white).
 :func:`rgb_of_reflectance` and :func:`rgb_of_light` give the triples a spectral material or
-light stands for; :func:`encode_srgb8` writes images.
+light stands for; :func:`encode_srgb8` writes images. Its transfer function
+(:func:`~brdfviz.spectra.colorimetry.srgb_transfer`) repeats colour-science's arithmetic bit
+for bit, so that writing a PNG does not import colour-science; the tests hold the two equal.
 
 References
 ----------

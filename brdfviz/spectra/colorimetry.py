@@ -207,7 +207,9 @@ def encode_srgb8(linear_rgb, exposure=0.0):
     Returns
     -------
     numpy.ndarray, uint8, same shape
-        ``round(255 * colour.cctf_encoding(clip(2**exposure * rgb, 0, 1), function="sRGB"))``.
+        ``round(255 * colour.cctf_encoding(clip(2**exposure * rgb, 0, 1), function="sRGB"))``,
+        with the transfer function computed by :func:`srgb_transfer` (colour-science's
+        arithmetic, bit for bit) so that writing a PNG does not import colour-science.
 
     Raises
     ------
@@ -228,7 +230,6 @@ def encode_srgb8(linear_rgb, exposure=0.0):
     >>> encode_srgb8([0.25], exposure=1).tolist()
     [188]
     """
-    colour = cie()[0]
     if isinstance(exposure, bool) or not isinstance(exposure, numbers.Real) \
             or not math.isfinite(exposure):
         raise ParameterError(f"exposure={exposure!r} is not a finite number (stops)")
@@ -239,8 +240,47 @@ def encode_srgb8(linear_rgb, exposure=0.0):
     if np.isnan(a).any():
         raise InputError("linear_rgb has a NaN value; values must be numbers")
     a = np.clip(a * 2.0 ** float(exposure), 0.0, 1.0)
-    v = np.asarray(colour.cctf_encoding(a, function="sRGB"), dtype=np.float64)
-    return np.rint(v * 255.0).astype(np.uint8)
+    return np.rint(srgb_transfer(a) * 255.0).astype(np.uint8)
+
+
+#: Linear values at or below this are encoded by the linear segment (IEC 61966-2-1, Sec. 5.2).
+SRGB_LINEAR_BELOW = 0.0031308
+
+
+def srgb_transfer(linear):
+    r"""The sRGB transfer function (linear to encoded) of linear values in [0, 1], float64.
+
+    .. math:: V = 12.92 L \ (L \le 0.0031308), \quad V = 1.055 L^{1/2.4} - 0.055 \ \text{else}
+
+    The stand-in for colour-science's ``colour.cctf_encoding(L, function="sRGB")``
+    (``eotf_inverse_sRGB``) on the path that writes PNG files: it is the same numpy arithmetic
+    in the same order, so the values are equal bit for bit (the tests hold them equal over
+    millions of values and every float32 step near the 8-bit rounding thresholds), but it
+    spares a command that only writes a picture the import of colour-science (about 1 s: it
+    imports matplotlib's pyplot). colour-science stays the reference and does every other
+    colour computation.
+
+    Parameters
+    ----------
+    linear : numpy.ndarray
+        float64 values in [0, 1] (clipped by the caller: :func:`encode_srgb8`).
+
+    Returns
+    -------
+    numpy.ndarray, float64, same shape
+        Encoded values in [0, 1].
+
+    References
+    ----------
+    IEC 61966-2-1:1999, Sec. 5.2; colour-science ``colour.models.eotf_inverse_sRGB``.
+
+    Examples
+    --------
+    >>> srgb_transfer(np.array([0.0, 0.0031308, 0.18, 1.0])).round(6).tolist()
+    [0.0, 0.04045, 0.461356, 1.0]
+    """
+    return np.where(linear <= SRGB_LINEAR_BELOW, linear * 12.92,
+                    1.055 * linear ** (1 / 2.4) - 0.055)
 
 
 def delta_e_2000(xyz_a, xyz_b, white=None):

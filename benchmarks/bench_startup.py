@@ -1,0 +1,560 @@
+"""Start-up, first runs and compile budget: what a user waits for before the first answer.
+
+    python benchmarks/bench_startup.py [--quick] [--only PART[,PART]] [--repeat R]
+                                       [--cold-repeat R] [--clone demo,test] [--json FILE]
+
+Parts (all by default, in this order):
+
+- ``imports``: ``python -X importtime -c "import M"`` for brdfviz, the command line
+  (``brdfviz_cli.main``), numba, colour-science, pyvista and matplotlib (its pyplot), each in
+  a fresh process: the median cumulative import time and the modules that cost most.
+- ``commands``: the wall time of each command as a user runs it (a fresh process from start
+  to exit, output to /dev/null): ``python -c pass`` and ``brdfviz --help`` (the peers), one
+  pair with ``eval``, the default ``sphere``, a 3D ``lobe`` PNG and the default ``raster``.
+  *Warm*: the median of ``repeat`` runs after one untimed run, with numba's cache filled;
+  *cold*: ``cold-repeat`` runs each with a fresh, empty ``NUMBA_CACHE_DIR``. The commands
+  are timed in turns, so a change of load hits them alike. With ``--only commands`` and not
+  ``--quick``, also: which kernels the cold runs compile and how long each takes.
+- ``crossover``: the numpy references against the numba kernels, per call, against the number
+  of direction pairs N: warm (kernel loaded, median of repeated calls) and with numba's
+  start-up counted (a fresh process that imports numba and loads the kernel from the cache,
+  as a command's single call does). The cold crossover is the N from which one call in a
+  fresh process is faster with numba; ``brdfviz.brdf.base.NUMPY_BELOW`` is set from it.
+- ``compile``: ``brdfviz demo`` with an empty numba cache and then with the cache it filled,
+  each in a fresh process that records numba's compile events: the number of compiled
+  variants (signatures of the dispatchers after the demo), compile time per kernel, cache
+  hits, and both wall times. Skipped by ``--quick`` (the cold demo compiles for minutes).
+- ``rows``: the issue's table, each row measured in this run against its peer, with the
+  figures measured before (at 00416d0) and the goal. The GGX throughput, rasterizer and
+  analytic-sphere rows are measured by ``bench_eval.py``, ``bench_raster.py`` and
+  ``bench_sphere.py`` and are marked so here.
+
+``--clone demo,test`` also clones this repository (its committed HEAD) into a temporary
+directory and times ``make demo`` and/or ``make test`` there as on a fresh machine: a new
+``.venv``, pip from the local wheel cache, numba's cache beside the fresh sources. This takes
+minutes and is not part of the default run.
+
+Children run with the environment of this process, except that ``PYTHONDONTWRITEBYTECODE`` is
+removed (a user's Python writes ``.pyc`` files; without them every start-up recompiles the
+sources) and ``NUMBA_CACHE_DIR`` is set as described. Each figure is a median; the machine is
+shared, so read them against the peers measured in the same run, and the load average, printed
+before and after each part.
+"""
+
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+BIN = os.path.dirname(sys.executable)
+BRDFVIZ = os.path.join(BIN, "brdfviz")
+PARTS = ("imports", "commands", "crossover", "compile", "rows")
+
+#: name -> (arguments after the executable, whether it is a brdfviz command); {out} is a file
+#: name in a temporary directory
+COMMANDS = {
+    "python -c pass": ([sys.executable, "-c", "pass"], False),
+    "brdfviz --help": (["--help"], True),
+    "eval (one pair)": (["eval", "cook-torrance", "-p", "alpha=0.3", "-p", "fresnel=schlick",
+                         "-p", "f0=0.9", "--wi", "30,0", "--wo", "30,180"], True),
+    "sphere --out s.png": (["sphere", "--out", "{out}/s.png"], True),
+    "lobe 3D PNG": (["lobe", "phong-normalized", "-p", "n=40", "--theta-i", "45", "--out",
+                     "{out}/lobe.png"], True),
+    "raster --out r.png": (["raster", "--out", "{out}/r.png"], True),
+}
+COLD = ("eval (one pair)", "sphere --out s.png", "lobe 3D PNG", "raster --out r.png")
+IMPORTS = ("brdfviz", "brdfviz_cli.main", "numba", "colour", "pyvista", "matplotlib.pyplot")
+
+#: the issue's table at 00416d0 on this machine: row -> (before, goal)
+BEFORE = {
+    "make demo (fresh clone)": ("6 min 10 s (~1.5 min pip, ~4 min numba, 89 variants)",
+                                "<= 3 min"),
+    "make test (fresh clone)": ("5 min 50 s", "< 5 min 50 s"),
+    "first run, empty cache: raster / sphere / eval": ("47.6 / 20.2 / 7.6 s", "each <= 10 s"),
+    "compiling everything the demo uses": ("~4 min", "<= 60 s"),
+    "warm eval / brdfviz --help": ("1.3 s, 7.8x", "<= 2x"),
+    "warm sphere --out s.png": ("2.9 s", "<= 1.0 s"),
+    "warm lobe 3D PNG": ("2.8 s", "<= 1.5 s"),
+}
+ELSEWHERE = {
+    "GGX f_r float32 1e6 pairs vs Mitsuba 3 llvm": "benchmarks/bench_eval.py",
+    "per-pixel raster 1024² vs VTK llvmpipe": "benchmarks/bench_raster.py",
+    "analytic sphere 512² vs Mitsuba 3 direct": "benchmarks/bench_sphere.py",
+}
+
+
+# -- helpers --------------------------------------------------------------------------------
+def child_env(cache_dir=None, **extra):
+    """This process's environment for a child: bytecode written, numba's cache at
+    ``cache_dir`` (None: numba's default, beside the sources)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.pop("NUMBA_CACHE_DIR", None)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    env.update(extra)
+    return env
+
+
+def load():
+    return os.getloadavg()[0]
+
+
+def say_load(when):
+    la = os.getloadavg()
+    print(f"  load average {when}: {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}", flush=True)
+    return la[0]
+
+
+def argv_of(name, out):
+    args, is_brdfviz = COMMANDS[name]
+    args = [a.replace("{out}", out) for a in args]
+    return [BRDFVIZ, *args] if is_brdfviz else args
+
+
+def wall(argv, env, cwd=None, check=True):
+    """Seconds from start to exit of a child (stdout and stderr to /dev/null)."""
+    t = time.perf_counter()
+    p = subprocess.run(argv, env=env, cwd=cwd, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    dt = time.perf_counter() - t
+    if check and p.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({p.returncode}): {p.stderr[-2000:]}")
+    return dt
+
+
+def med(xs):
+    return statistics.median(xs) if xs else float("nan")
+
+
+def fmt_s(x):
+    return f"{x:.2f} s" if x < 60 else f"{int(x // 60)} min {x % 60:.0f} s"
+
+
+def table(header, rows):
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    line = "  ".join("-" * w for w in widths)
+    out = ["  ".join(str(c).ljust(w) for c, w in zip(header, widths)), line]
+    out += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join("  " + x.rstrip() for x in out)
+
+
+# -- imports --------------------------------------------------------------------------------
+def import_times(module, env):
+    """(cumulative seconds, [(self seconds, name), ...] largest first) of importing
+    ``module`` in a fresh process, from ``-X importtime``."""
+    p = subprocess.run([sys.executable, "-X", "importtime", "-c", f"import {module}"], env=env,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=True)
+    total, selfs = 0.0, []
+    for line in p.stderr.splitlines():
+        m = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)", line)
+        if not m:
+            continue
+        self_us, cum_us, name = int(m[1]), int(m[2]), m[4]
+        selfs.append((self_us / 1e6, name))
+        if name == module and len(m[3]) == 1:
+            total = cum_us / 1e6
+    return total, sorted(selfs, reverse=True)[:4]
+
+
+def part_imports(args, env, result, tmp):
+    print("\n## imports (python -X importtime, fresh processes; median cumulative time)")
+    say_load("before")
+    for module in IMPORTS:
+        import_times(module, env)                        # writes bytecode, warms the disk
+    runs = {m: [] for m in IMPORTS}
+    for _ in range(args.repeat):
+        for m in IMPORTS:
+            runs[m].append(import_times(m, env))
+    rows, out = [], {}
+    for m in IMPORTS:
+        totals = [r[0] for r in runs[m]]
+        mid = sorted(runs[m], key=lambda r: r[0])[len(runs[m]) // 2]
+        top = ", ".join(f"{n} {1e3 * s:.0f}" for s, n in mid[1][:3])
+        rows.append((m, f"{1e3 * med(totals):.0f} ms", top))
+        out[m] = {"median_s": med(totals), "runs_s": totals,
+                  "largest_self_ms": [(n, 1e3 * s) for s, n in mid[1]]}
+    print(table(("module", "import", "largest own times (ms)"), rows))
+    say_load("after")
+    result["imports"] = out
+
+
+# -- commands -------------------------------------------------------------------------------
+def part_commands(args, env, result, tmp):
+    print("\n## commands (fresh processes, start to exit)")
+    la0 = say_load("before")
+    warm_cache = os.path.join(tmp, "numba-warm")
+    out = os.path.join(tmp, "out")
+    os.makedirs(out, exist_ok=True)
+    wenv = child_env(warm_cache)
+    for name in COMMANDS:                          # fills the warm cache, writes bytecode
+        wall(argv_of(name, out), wenv)
+    warm = {n: [] for n in COMMANDS}
+    for _ in range(args.repeat):
+        for n in COMMANDS:
+            warm[n].append(wall(argv_of(n, out), wenv))
+    cold = {n: [] for n in COLD}
+    for k in range(args.cold_repeat):
+        for n in COLD:
+            d = tempfile.mkdtemp(prefix="numba-cold-", dir=tmp)
+            cold[n].append(wall(argv_of(n, out), child_env(d)))
+            shutil.rmtree(d, ignore_errors=True)
+    la1 = say_load("after")
+    help_s, pass_s = med(warm["brdfviz --help"]), med(warm["python -c pass"])
+    rows = []
+    for n in COMMANDS:
+        w = med(warm[n])
+        c = f"{med(cold[n]):.2f} s" if n in cold else ""
+        rows.append((n, f"{w:.3f} s", f"{w / help_s:.2f}", f"{w / pass_s:.2f}", c))
+    print(table(("command", "warm", "/ --help", "/ python", "cold (empty cache)"), rows))
+    result["commands"] = {"warm_s": warm, "cold_s": cold, "load": [la0, la1],
+                          "warm_median_s": {n: med(v) for n, v in warm.items()},
+                          "cold_median_s": {n: med(v) for n, v in cold.items()}}
+    if not args.quick and args.only and "commands" in args.only:
+        print("\n  what the cold runs compile (one more cold run each, with compile events "
+              "recorded; numba is imported first there, so these are not timings of the "
+              "command):")
+        result["commands"]["compiled"] = {}
+        for n in COLD:
+            d = tempfile.mkdtemp(prefix="numba-cold-", dir=tmp)
+            stats = compile_stats(argv_of(n, out)[1:], child_env(d), tmp)
+            shutil.rmtree(d, ignore_errors=True)
+            result["commands"]["compiled"][n] = stats
+            print(f"  {n}: {stats['variants']} variants compiled in {stats['compile_s']:.1f} s "
+                  f"(of {stats['wall_s']:.1f} s)")
+            for k in stats["kernels"][:6]:
+                print(f"      {k['seconds']:6.2f} s  {k['variants']} x {k['name']}")
+
+
+# -- crossover ------------------------------------------------------------------------------
+_FIRST_CALL = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import numpy as np
+from brdfviz.brdf import make_brdf
+from brdfviz.bench.precision import MODELS
+label = sys.argv[1]
+name, params = [(m[1], m[2]) for m in MODELS if m[0] == label][0]
+m = make_brdf(name, **params)
+wi = np.array([[0.0, 0.6, 0.8]]); wo = np.array([[0.0, -0.6, 0.8]])
+t1 = time.perf_counter(); m.f(wi, wo, backend="numpy")
+t2 = time.perf_counter(); m.f(wi, wo, backend="numba")
+t3 = time.perf_counter()
+print(json.dumps({"numpy_first": t2 - t1, "numba_first": t3 - t2, "brdfviz": t1 - t0,
+                  "numba_loaded": "numba" in sys.modules}))
+"""
+
+
+def part_crossover(args, env, result, tmp):
+    import numpy as np
+    sys.path.insert(0, ROOT)
+    from brdfviz.bench.precision import MODELS, directions
+    from brdfviz.brdf import make_brdf
+    from brdfviz.brdf.base import NUMPY_BELOW
+
+    print("\n## crossover: numpy reference against numba kernel, one call of N pairs (float64)")
+    la0 = say_load("before")
+    models = MODELS[:10] if not args.quick else [MODELS[i] for i in (0, 2, 5, 6, 8)]
+    top = 21 if not args.quick else 20
+    ns = [1 << k for k in range(0, top + 1, 2)]
+    rng = np.random.default_rng(0)
+    pairs = {n: (directions(n, rng), directions(n, rng)) for n in ns}
+    cache = os.path.join(tmp, "numba-warm")
+    rows, out = [], {}
+    for label, name, params in models:
+        m = make_brdf(name, **params)
+        per = {"numpy": {}, "numba": {}}
+        for n in ns:
+            wi, wo = pairs[n]
+            reps = max(3, min(50, int(3e5 / n)))
+            for backend in ("numpy", "numba"):
+                m.f(wi, wo, backend=backend)
+            ts = {"numpy": [], "numba": []}
+            for _ in range(reps):                   # in turns: load changes hit both alike
+                for backend in ("numpy", "numba"):
+                    t = time.perf_counter()
+                    m.f(wi, wo, backend=backend)
+                    ts[backend].append(time.perf_counter() - t)
+            for backend in ts:
+                per[backend][n] = med(ts[backend])
+        firsts = []
+        for k in range(1 + max(1, args.cold_repeat)):   # the first fills the cache
+            p = subprocess.run([sys.executable, "-c", _FIRST_CALL, label],
+                               env=child_env(cache), capture_output=True, text=True,
+                               check=True, cwd=ROOT)
+            if k:
+                firsts.append(json.loads(p.stdout.strip().splitlines()[-1]))
+        once = med([f["numba_first"] for f in firsts]) - per["numba"][1]
+        once_np = max(0.0, med([f["numpy_first"] for f in firsts]) - per["numpy"][1])
+        warm_x = next((n for n in ns if per["numba"][n] <= per["numpy"][n]), None)
+        cold_x = crossing(ns, [per["numpy"][n] + once_np for n in ns],
+                          [per["numba"][n] + once for n in ns])
+        out[label] = {"numpy_s": per["numpy"], "numba_s": per["numba"], "numba_start_s": once,
+                      "warm_crossover": warm_x, "cold_crossover": cold_x}
+        rows.append((label, f"{1e6 * per['numpy'][1]:.0f} / {1e6 * per['numba'][1]:.0f}",
+                     f"{1e9 * per['numpy'][ns[-1]] / ns[-1]:.0f} / "
+                     f"{1e9 * per['numba'][ns[-1]] / ns[-1]:.0f}",
+                     f"{once:.2f} s", "1" if warm_x == 1 else str(warm_x),
+                     "never" if cold_x is None else f"{cold_x:,.0f}"))
+    la1 = say_load("after")
+    print(table(("model", "N=1 µs numpy/numba", f"ns/pair N={ns[-1]:,}", "numba start",
+                 "warm crossover", "cold crossover"), rows))
+    colds = [v["cold_crossover"] for v in out.values() if v["cold_crossover"] is not None]
+    print(f"  median cold crossover {med(colds):,.0f} pairs; brdfviz.brdf.base.NUMPY_BELOW = "
+          f"{NUMPY_BELOW:,}")
+    print("  warm crossover: the first N at which the loaded kernel is as fast as numpy; "
+          "numba start: a fresh process's first numba call (import, cache load) less a warm "
+          "call")
+    result["crossover"] = {"models": out, "median_cold": med(colds), "NUMPY_BELOW": NUMPY_BELOW,
+                           "load": [la0, la1]}
+
+
+def crossing(ns, a, b):
+    """The N (interpolated in log-log) at which a, rising faster, first reaches b; None when it
+    does not on the grid."""
+    import math
+    for k, n in enumerate(ns):
+        if a[k] >= b[k]:
+            if k == 0:
+                return float(n)
+            # log(a/b) is linear in log N between the grid points
+            d0, d1 = math.log(a[k - 1] / b[k - 1]), math.log(a[k] / b[k])
+            t = d0 / (d0 - d1) if d0 != d1 else 1.0
+            return math.exp(math.log(ns[k - 1]) + t * (math.log(n) - math.log(ns[k - 1])))
+    return None
+
+
+# -- compile budget -------------------------------------------------------------------------
+_RECORD = r"""
+import atexit, gc, json, os, sys, time
+from numba.core import event
+from numba.core.dispatcher import Dispatcher
+stack, spans = [], []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        stack.append((ev.data["dispatcher"], time.perf_counter(), [0.0]))
+    def on_end(self, ev):
+        d, t0, inner = stack.pop()
+        dt = time.perf_counter() - t0
+        spans.append((d, dt, dt - inner[0]))
+        if stack:
+            stack[-1][2][0] += dt
+event.register("numba:compile", Listener())
+def name(d):
+    f = d.py_func
+    label = f"{f.__module__}.{f.__qualname__}"
+    cells = [c.cell_contents for c in (f.__closure__ or ())]
+    simple = [c for c in cells if isinstance(c, (bool, int, float, str))]
+    funcs = [getattr(c, "__name__", "") for c in cells if callable(c)]
+    return label + (f"[{','.join(map(str, funcs + simple))}]" if cells else "")
+def dump():
+    kernels = {}
+    for d, dt, own in spans:
+        k = kernels.setdefault(name(d), {"seconds": 0.0, "own_seconds": 0.0, "events": 0})
+        k["seconds"] += dt; k["own_seconds"] += own; k["events"] += 1
+    disp = [o for o in gc.get_objects() if isinstance(o, Dispatcher)]
+    sigs = {}
+    for d in disp:
+        if d.signatures:
+            st = d.stats
+            sigs[name(d)] = {"signatures": len(d.signatures),
+                             "cache_hits": sum(st.cache_hits.values()),
+                             "cache_misses": sum(st.cache_misses.values())}
+    json.dump({"kernels": kernels, "dispatchers": sigs,
+               "wall_s": time.perf_counter() - T0}, open(os.environ["BENCH_STARTUP_OUT"], "w"))
+T0 = time.perf_counter()
+atexit.register(dump)
+from brdfviz_cli.main import cli
+sys.argv = ["brdfviz", *sys.argv[1:]]
+cli.main(sys.argv[1:], prog_name="brdfviz", standalone_mode=False)
+"""
+
+
+def compile_stats(cli_args, env, tmp):
+    """Compile events and dispatcher signatures of one brdfviz run (in a fresh process)."""
+    path = os.path.join(tmp, "compile-stats.json")
+    env = dict(env, BENCH_STARTUP_OUT=path)
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", _RECORD, *cli_args], env=env, check=True,
+                   stdout=subprocess.DEVNULL, cwd=tmp)
+    wall_s = time.perf_counter() - t
+    with open(path) as fh:
+        raw = json.load(fh)
+    kernels = []
+    for k, v in raw["kernels"].items():
+        sig = raw["dispatchers"].get(k, {})
+        kernels.append({"name": k, "seconds": v["own_seconds"], "inclusive_s": v["seconds"],
+                        "variants": sig.get("signatures", 0),
+                        "cache_hits": sig.get("cache_hits", 0),
+                        "cache_misses": sig.get("cache_misses", 0)})
+    kernels.sort(key=lambda k: -k["seconds"])
+    variants = sum(d["signatures"] for d in raw["dispatchers"].values())
+    return {"wall_s": wall_s, "variants": variants, "dispatchers": len(raw["dispatchers"]),
+            "compile_s": sum(k["seconds"] for k in kernels),
+            "cache_hits": sum(d["cache_hits"] for d in raw["dispatchers"].values()),
+            "cache_misses": sum(d["cache_misses"] for d in raw["dispatchers"].values()),
+            "kernels": kernels}
+
+
+def part_compile(args, env, result, tmp):
+    print("\n## compile budget: brdfviz demo, empty numba cache, then the cache it filled")
+    la0 = say_load("before")
+    cache = tempfile.mkdtemp(prefix="numba-demo-", dir=tmp)
+    cold = compile_stats(["demo", os.path.join(tmp, "demo-cold")], child_env(cache), tmp)
+    warm = compile_stats(["demo", os.path.join(tmp, "demo-warm")], child_env(cache), tmp)
+    plain = wall([BRDFVIZ, "demo", os.path.join(tmp, "demo-plain")], child_env(cache))
+    la1 = say_load("after")
+    print(f"  cold: {fmt_s(cold['wall_s'])}, {cold['variants']} compiled variants in "
+          f"{cold['dispatchers']} dispatchers, {cold['compile_s']:.0f} s compiling "
+          f"({cold['cache_misses']} cache misses)")
+    print(f"  warm: {fmt_s(warm['wall_s'])} with compile events recorded, {fmt_s(plain)} "
+          f"without; {warm['compile_s']:.1f} s loading {warm['cache_hits']} variants from "
+          f"the cache, {warm['cache_misses']} misses")
+    rows = [(f"{k['seconds']:.2f}", str(k["variants"]), k["name"]) for k in cold["kernels"]]
+    print(table(("compile s", "variants", "kernel"), rows))
+    result["compile"] = {"cold": cold, "warm": warm, "warm_plain_s": plain, "load": [la0, la1]}
+
+
+# -- fresh clones ---------------------------------------------------------------------------
+def part_clone(targets, result, tmp):
+    print("\n## fresh clone: make " + " / make ".join(targets))
+    out = {}
+    for target in targets:
+        la0 = say_load("before")
+        d = os.path.join(tmp, f"clone-{target}")
+        subprocess.run(["git", "clone", "-q", ROOT, d], check=True)
+        env = child_env(None)
+        env.pop("VIRTUAL_ENV", None)
+        env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                      if not p.startswith(BIN))
+        t = time.perf_counter()
+        p = subprocess.run(["make", target], cwd=d, env=env, capture_output=True, text=True)
+        total = time.perf_counter() - t
+        la1 = say_load("after")
+        pip = _stamp_time(d, ".venv/.created", ".venv/.installed-test" if target == "test"
+                          else ".venv/.installed")
+        tail = p.stdout.strip().splitlines()[-1:] if p.stdout.strip() else []
+        out[target] = {"seconds": total, "returncode": p.returncode, "set_up_s": pip,
+                       "last_line": tail[0] if tail else "", "load": [la0, la1]}
+        print(f"  make {target}: {fmt_s(total)} (exit {p.returncode}); of it .venv and pip "
+              f"{fmt_s(pip) if pip else '?'}; {tail[0] if tail else ''}")
+        shutil.rmtree(d, ignore_errors=True)
+    result["clone"] = out
+
+
+def _stamp_time(d, first, last):
+    try:
+        a = os.path.getmtime(os.path.join(d, first))
+        b = os.path.getmtime(os.path.join(d, last))
+        venv = os.path.getctime(os.path.join(d, ".venv"))
+        return b - min(a, venv)
+    except OSError:
+        return None
+
+
+# -- the issue's table ----------------------------------------------------------------------
+def part_rows(result):
+    print("\n## the issue's table: before (00416d0) / now (this run) / goal")
+    rows = []
+    cmd = result.get("commands")
+    comp = result.get("compile")
+    clone = result.get("clone", {})
+    for target in ("demo", "test"):
+        key = f"make {target} (fresh clone)"
+        c = clone.get(target)
+        now = (f"{fmt_s(c['seconds'])} (set-up {fmt_s(c['set_up_s'])})" if c and c["set_up_s"]
+               else fmt_s(c["seconds"]) if c else "run with --clone demo,test")
+        if target == "demo" and comp:
+            now += f"; {comp['cold']['variants']} variants"
+        rows.append((key, *BEFORE[key][:1], now, BEFORE[key][1]))
+    if cmd:
+        c, w = cmd["cold_median_s"], cmd["warm_median_s"]
+        rows.append(("first run, empty cache: raster / sphere / eval",
+                     BEFORE["first run, empty cache: raster / sphere / eval"][0],
+                     f"{c['raster --out r.png']:.1f} / {c['sphere --out s.png']:.1f} / "
+                     f"{c['eval (one pair)']:.1f} s (lobe {c['lobe 3D PNG']:.1f} s)",
+                     "each <= 10 s"))
+    if comp:
+        rows.append(("compiling everything the demo uses",
+                     BEFORE["compiling everything the demo uses"][0],
+                     f"{comp['cold']['compile_s']:.0f} s of a {fmt_s(comp['cold']['wall_s'])} "
+                     f"cold demo (warm {fmt_s(comp['warm_plain_s'])})", "<= 60 s"))
+    if cmd:
+        h, p = w["brdfviz --help"], w["python -c pass"]
+        e = w["eval (one pair)"]
+        rows.append(("warm eval / brdfviz --help", "1.3 s, 7.8x",
+                     f"{e:.2f} s, {e / h:.2f}x (--help {h:.2f} s, python {p:.2f} s)", "<= 2x"))
+        for key, name, goal in (("warm sphere --out s.png", "sphere --out s.png", 1.0),
+                                ("warm lobe 3D PNG", "lobe 3D PNG", 1.5)):
+            rows.append((key, BEFORE[key][0], f"{w[name]:.2f} s ({w[name] / h:.1f}x --help, "
+                                              f"{w[name] / p:.1f}x python)", f"<= {goal} s"))
+    for key, where in ELSEWHERE.items():
+        rows.append((key, "see the issue", f"measured by {where}", "see the issue"))
+    print(table(("row", "before", "now", "goal"), rows))
+    result["rows"] = rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="fewer repeats and models, no cold demo (a few minutes)")
+    ap.add_argument("--only", help=f"comma-separated parts of: {', '.join(PARTS)}")
+    ap.add_argument("--repeat", type=int, help="warm runs per command (default 7, quick 3)")
+    ap.add_argument("--cold-repeat", type=int,
+                    help="runs with an empty numba cache per command (default 2, quick 1)")
+    ap.add_argument("--clone", default="", help="also time make demo and/or make test in a "
+                    "fresh clone: demo, test or demo,test")
+    ap.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
+    args = ap.parse_args()
+    args.only = tuple(p for p in (args.only or "").split(",") if p) or None
+    for p in args.only or ():
+        if p not in PARTS:
+            ap.error(f"--only {p}: not one of {', '.join(PARTS)}")
+    args.repeat = args.repeat or (3 if args.quick else 7)
+    args.cold_repeat = args.cold_repeat or (1 if args.quick else 2)
+    clone = tuple(t for t in args.clone.split(",") if t)
+    for t in clone:
+        if t not in ("demo", "test"):
+            ap.error(f"--clone {t}: give demo, test or demo,test")
+    parts = args.only or PARTS
+    if args.quick and not args.only:
+        parts = tuple(p for p in parts if p != "compile")
+    env = child_env()
+    result = {"load_before": os.getloadavg(), "quick": args.quick, "repeat": args.repeat,
+              "cold_repeat": args.cold_repeat, "python": sys.version.split()[0]}
+    print(f"bench_startup: {'quick' if args.quick else 'full'} run, {args.repeat} warm and "
+          f"{args.cold_repeat} cold runs; load average {os.getloadavg()[0]:.2f}; "
+          f"{os.cpu_count()} cores")
+    if "PYTHONDONTWRITEBYTECODE" in os.environ:
+        print("  (PYTHONDONTWRITEBYTECODE is set here; the children run without it, as a "
+              "user's Python does)")
+    with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
+        if "commands" not in parts and "crossover" in parts:     # the crossover needs a cache
+            os.makedirs(os.path.join(tmp, "out"), exist_ok=True)
+            wall(argv_of("eval (one pair)", os.path.join(tmp, "out")),
+                 child_env(os.path.join(tmp, "numba-warm")))
+        for part, fn in (("imports", part_imports), ("commands", part_commands),
+                         ("crossover", part_crossover), ("compile", part_compile)):
+            if part in parts:
+                fn(args, env, result, tmp)
+        if clone:
+            part_clone(clone, result, tmp)
+        if "rows" in parts:
+            part_rows(result)
+    result["load_after"] = os.getloadavg()
+    print(f"\nload average before {result['load_before'][0]:.2f}, after "
+          f"{result['load_after'][0]:.2f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(result, fh, indent=1, default=str)
+
+
+if __name__ == "__main__":
+    main()
