@@ -7,6 +7,10 @@ at grazing; wi = wo = n). float32: finite, and within a per-model bound of float
 
 from functools import partial
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -99,8 +103,9 @@ def model_of(case):
 
 
 def kernels_of(model):
-    """f and f_cos of ``model`` with the numba kernel (the default backend, "auto", takes the
-    numpy reference for calls this small); ``backend="numpy"`` still selects the reference."""
+    """f and f_cos of ``model`` with the numba kernel, named (the default, "auto", picks it too
+    in this process, which has imported numba); ``backend="numpy"`` still selects the
+    reference."""
     return (partial(model.f, backend="numba"), partial(model.f_cos, backend="numba"))
 
 
@@ -281,3 +286,46 @@ def test_half_vector_twin_is_geometry_half_vector():
     assert got.tobytes() == want.tobytes()
     assert np.array_equal(want[-1], [0, 0, 1])
     np.testing.assert_allclose(want[-2], [0, np.sqrt(0.5), np.sqrt(0.5)], rtol=1e-15)
+
+
+# -- backend="auto" ----------------------------------------------------------------------------
+
+_AUTO = r"""
+import json, sys
+import numpy as np
+from brdfviz import make_brdf
+from brdfviz.brdf import base
+m = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=0.9)
+wi, wo = np.array([0.0, 0.6, 0.8]), np.array([0.0, -0.6, 0.8])
+steps = []
+for rows in [1, 1, base.NUMPY_BELOW // 2, base.NUMPY_BELOW // 2, 1, 1]:
+    f = m.f(np.tile(wi, (rows, 1)), np.tile(wo, (rows, 1)))
+    steps.append([f[0].tolist(), "numba" in sys.modules])
+print(json.dumps({"steps": steps, "numpy": m.f(wi, wo, backend="numpy").tolist()}))
+"""
+
+
+def test_auto_takes_numpy_until_the_budget_then_numba():
+    """In a fresh process "auto" leaves numba unimported for small calls, moves to the kernel
+    once the rows given to numpy would reach NUMPY_BELOW, and stays there; every call's value
+    is the reference's to 1e-12."""
+    out = json.loads(subprocess.run([sys.executable, "-c", _AUTO], capture_output=True,
+                                    text=True, check=True).stdout)
+    loaded = [s[1] for s in out["steps"]]
+    assert loaded == [False, False, False, True, True, True]
+    for value, _ in out["steps"]:
+        np.testing.assert_allclose(value, out["numpy"], rtol=1e-12)
+    assert out["steps"][0][0] == out["numpy"]          # the numpy path is the reference
+
+
+def test_auto_takes_numba_once_it_is_imported():
+    """This process has imported numba (the kernels above): "auto" is the kernel bit for bit,
+    at one row as at many; an unknown backend is refused."""
+    model = model_of("ggx-schlick-diffuse")
+    wi, wo = direction_pairs(n=64)
+    for f in ("f", "f_cos"):
+        auto, numba = getattr(model, f)(wi, wo), getattr(model, f)(wi, wo, backend="numba")
+        assert np.array_equal(auto, numba)
+        assert np.array_equal(getattr(model, f)(wi[:1], wo[:1]), numba[:1])
+    with pytest.raises(brdfviz.ParameterError, match="backend"):
+        model.f(wi, wo, backend="gpu")

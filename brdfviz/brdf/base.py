@@ -7,6 +7,8 @@ vector helpers the formulas use (``cos_theta``, ``both_above``, ``half_vector``,
 :mod:`brdfviz.geometry`.
 """
 
+import sys
+
 import numpy as np
 
 from ..errors import InputError, ParameterError
@@ -15,17 +17,30 @@ from ..params import Param, Parametrized  # noqa: F401  (Param is part of this m
 
 BACKENDS = ("auto", "numba", "numpy")
 
-#: ``backend="auto"`` (the default of :meth:`BRDF.f` and :meth:`BRDF.f_cos`) evaluates fewer
-#: rows than this with the numpy reference and the rest with the numba kernel. Once loaded, a
-#: kernel is at least as fast as numpy at every size (one row included), but its first call in
-#: a process imports numba and loads the kernel from numba's cache (~1 s here); this is the
-#: number of rows for which the numpy references take about as long as that, measured by
-#: ``benchmarks/bench_startup.py --only crossover`` (the median over the models of the size at
-#: which one call in a fresh process costs the same with either backend). So a command that
-#: evaluates a handful of values never loads numba. The rule depends on the size of the call
-#: only, so the same call gives the same numbers in every process. Code that evaluates many
-#: times (fitting) asks for ``backend="numba"``: there the start-up is paid once.
+#: ``backend="auto"`` (the default of :meth:`BRDF.f` and :meth:`BRDF.f_cos`) takes the numba
+#: kernel whenever numba is already imported in the process (a loaded kernel is as fast as the
+#: numpy reference at one row and 4-15x faster at 10^6: ``benchmarks/bench_startup.py --only
+#: crossover``). Until then it takes the numpy reference while the rows evaluated with numpy
+#: in this process, this call's included, stay below this budget, and numba from there on.
+#: numba's start-up in a fresh process (import and loading the kernel from its cache) costs
+#: 1.1-3.8 s here, as long as the numpy references take for 3-20 million rows; a budget of
+#: 2^19 rows of numpy work (0.07-0.5 s) is well below that, so a command that evaluates a
+#: handful of values, or one 512^2 picture, never loads numba, and a process that keeps
+#: evaluating (a fit, a notebook) pays at most that much numpy time before it moves to the
+#: kernels for good. The backends agree to 1e-12 (tests/test_kernels.py), so which one a call
+#: took can change its result by no more than that.
 NUMPY_BELOW = 1 << 19
+_numpy_rows = 0     # rows evaluated by "auto" with the numpy reference in this process
+
+
+def auto_backend(rows):
+    """The backend ``backend="auto"`` takes for a call of ``rows`` direction pairs (see
+    :data:`NUMPY_BELOW`); counts the rows it gives to numpy."""
+    global _numpy_rows
+    if "numba" in sys.modules or _numpy_rows + rows >= NUMPY_BELOW:
+        return "numba"
+    _numpy_rows += rows
+    return "numpy"
 
 
 def prepare_directions(wi, wo):
@@ -90,8 +105,9 @@ class BRDF(Parametrized):
     def f(self, wi, wo, *, backend="auto"):
         """f_r(wi, wo) in 1/sr, shape (..., channels), zero when either direction is not above
         the horizon (cos θ <= 0). Directions are unit vectors in the local frame (n = +z).
-        ``backend``: "numba" (the kernel), "numpy" (the reference) or "auto", the numpy
-        reference below :data:`NUMPY_BELOW` direction pairs and the kernel from there on."""
+        ``backend``: "numba" (the kernel), "numpy" (the reference) or "auto": the numpy
+        reference for the first few calls of a process that has not imported numba, the
+        kernel from there on (:data:`NUMPY_BELOW`)."""
         return self._evaluate(wi, wo, False, backend)
 
     def f_cos(self, wi, wo, *, backend="auto"):
@@ -104,7 +120,7 @@ class BRDF(Parametrized):
             raise ParameterError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
         wi, wo, shape = prepare_directions(wi, wo)
         if backend == "auto":
-            backend = "numpy" if len(wi) < NUMPY_BELOW else "numba"
+            backend = auto_backend(len(wi))
         if backend == "numpy":
             if not (np.isfinite(wi).all() and np.isfinite(wo).all()):
                 raise_non_finite()

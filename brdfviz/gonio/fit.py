@@ -327,8 +327,7 @@ def _start_values(space, starts):
 # -- evaluation -----------------------------------------------------------------------------
 
 def _f_cos(brdf, wi, wo, channels):
-    # numba: a fit evaluates the model hundreds of times, so its kernel's start-up pays off
-    out = brdf.f_cos(wi, wo, backend="numba")
+    out = brdf.f_cos(wi, wo)
     return out[:, :channels] if out.shape[1] != channels and channels == 1 else out
 
 
@@ -384,7 +383,7 @@ def fit_errors(table, brdf, metric="cbrt-cos", rows=None):
         part = rows[start:start + _CHUNK]
         wi, wo = table.wi[part], table.wo[part]
         ci = np.maximum(wi[:, 2], 0)[:, None]
-        f = brdf.f(wi, wo, backend="numba")[:, :c]
+        f = brdf.f(wi, wo)[:, :c]
         fc = _f_cos(brdf, wi, wo, c) if brdf.COSINE_FORM else f * ci   # f_cos exact at grazing
         tab = table.value[part]
         r = metric_transform(fc, metric) - metric_transform(tab * ci, metric)
