@@ -49,6 +49,7 @@ import numbers
 
 import numpy as np
 
+from .brdf.base import auto_backend
 from .errors import ParameterError
 from .geometry import cross, dot
 from .lights import Directional
@@ -175,13 +176,15 @@ def intersect_spheres(origins, directions, centers, radii, *, backend="numba"):
     >>> t.tolist(), i.tolist()
     ([4.0, inf], [0, -1])
     """
-    from .kernels.sphere import intersect_kernel
     args = [np.ascontiguousarray(a, dtype=np.float64).reshape(shape) for a, shape in
             ((origins, (-1, 3)), (directions, (-1, 3)), (centers, (-1, 3)), (radii, (-1,)))]
+    if backend == "auto":        # as BRDF.f's "auto": numpy until numba pays (NUMPY_BELOW)
+        backend = auto_backend(len(args[0]))
     if backend == "numpy":
         return intersect_numpy(*args)
     if backend != "numba":
-        raise ParameterError(f"backend={backend!r} is not one of numba, numpy")
+        raise ParameterError(f"backend={backend!r} is not one of auto, numba, numpy")
+    from .kernels.sphere import intersect_kernel   # here: the numpy path does not load numba
     return intersect_kernel(*args)
 
 
@@ -237,7 +240,7 @@ def _render(scene, samples, plan_sets, backend):
     return images
 
 
-def render_sphere(scene, *, samples=None, lights=None, every_term=False, backend="numba"):
+def render_sphere(scene, *, samples=None, lights=None, every_term=False, backend="auto"):
     """Render a scene's spheres: linear radiance, (H, W, C) float32, row 0 at the top.
 
     Parameters
@@ -250,9 +253,10 @@ def render_sphere(scene, *, samples=None, lights=None, every_term=False, backend
     every_term : bool, optional
         Shade with :meth:`ShadingPlan.full` (every light type and the ambient term, for
         timing what the plan saves; the image is the same).
-    backend : {"numba", "numpy"}, optional
-        numba kernels (default) or the numpy references, for both the intersection and the
-        BRDF.
+    backend : {"auto", "numba", "numpy"}, optional
+        numba kernels, the numpy references, or (default) "auto", which takes numpy for a
+        small scene in a process that has not loaded numba and numba from there on
+        (:data:`brdfviz.brdf.base.NUMPY_BELOW`); for both the intersection and the BRDF.
 
     Returns
     -------

@@ -329,3 +329,30 @@ def test_auto_takes_numba_once_it_is_imported():
         assert np.array_equal(getattr(model, f)(wi[:1], wo[:1]), numba[:1])
     with pytest.raises(brdfviz.ParameterError, match="backend"):
         model.f(wi, wo, backend="gpu")
+
+
+_SPHERE = r"""
+import sys
+import numpy as np
+from brdfviz.scene import default_scene_path
+from brdfviz.scene_file import load_scene
+from brdfviz.sphere import render_sphere
+np.save(sys.argv[1], render_sphere(load_scene(default_scene_path())))
+print("numba" in sys.modules)
+"""
+
+
+def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
+    """The default scene (256², "auto") is rendered by the numpy references in a fresh process,
+    and the image is the kernels' bit for bit."""
+    from brdfviz.scene import default_scene_path
+    from brdfviz.scene_file import load_scene
+    from brdfviz.sphere import render_sphere
+    path = tmp_path / "image.npy"
+    out = subprocess.run([sys.executable, "-c", _SPHERE, str(path)], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == "False"
+    image = np.load(path)
+    assert image.shape == (256, 256, 3) and image.max() > 0.1
+    np.testing.assert_array_equal(image, render_sphere(load_scene(default_scene_path()),
+                                                       backend="numba"))
