@@ -53,6 +53,8 @@ def test_import_pyvista_selects_the_class():
     import os
     pv = bv.import_pyvista()
     assert os.environ[bv.ENV] == bv.window_class() and pv.OFF_SCREEN
+    from pyvista.plotting import tools      # the probe's answer spares pyvista its own check
+    assert tools.SUPPORTS_PLOTTING is True
     plotter = pv.Plotter(off_screen=True, window_size=[16, 16])
     assert plotter.render_window.GetClassName() == bv.window_class()
     plotter.close()

@@ -203,4 +203,18 @@ def import_pyvista(interactive=False):
     if not interactive:
         os.environ[ENV] = window_class()
     pyvista.OFF_SCREEN = not interactive
+    _plotting_is_supported(pyvista)
     return pyvista
+
+
+def _plotting_is_supported(pyvista):
+    """Tell pyvista that it can render here, which the probe (or the display check) has just
+    shown: otherwise its first Plotter asks ``xset -q`` and, without xset, makes an OpenGL
+    window to find out (0.2-0.4 s of every picture, measured). pyvista caches its answer in
+    ``pyvista.plotting.tools.SUPPORTS_PLOTTING``; a pyvista without it simply asks."""
+    try:                       # every caller renders, so pyvista.plotting is needed anyway
+        from pyvista.plotting import tools
+    except ImportError:
+        return
+    if hasattr(tools, "SUPPORTS_PLOTTING"):
+        tools.SUPPORTS_PLOTTING = True
