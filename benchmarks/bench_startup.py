@@ -9,7 +9,9 @@ Parts (all by default, in this order):
   (``brdfviz_cli.main``), numba, colour-science, pyvista and matplotlib (its pyplot), each in
   a fresh process: the median cumulative import time and the modules that cost most.
 - ``commands``: the wall time of each command as a user runs it (a fresh process from start
-  to exit, output to /dev/null): ``python -c pass`` and ``brdfviz --help`` (the peers), one
+  to exit, output to /dev/null): ``python -c pass`` and ``brdfviz --help`` (the peers;
+  also the imports of numpy and of pyvista's plotting, the floors of ``eval`` and of a 3D
+  picture), one
   pair with ``eval``, the default ``sphere``, a 3D ``lobe`` PNG and the default ``raster``.
   *Warm*: the median of ``repeat`` runs after one untimed run, with numba's cache filled;
   *cold*: ``cold-repeat`` runs each with a fresh, empty ``NUMBA_CACHE_DIR``. The commands
@@ -19,7 +21,10 @@ Parts (all by default, in this order):
   of direction pairs N: warm (kernel loaded, median of repeated calls) and with numba's
   start-up counted (a fresh process that imports numba and loads the kernel from the cache,
   as a command's single call does). The cold crossover is the N from which one call in a
-  fresh process is faster with numba; ``brdfviz.brdf.base.NUMPY_BELOW`` is set from it.
+  fresh process is faster with numba; the budget ``brdfviz.brdf.base.NUMPY_BELOW`` of
+  ``backend="auto"`` (numpy rows per process before it moves to numba, numba at once when
+  numba is already imported) is chosen well below it: the table shows what the budget costs
+  in numpy time against numba's start-up.
 - ``compile``: ``brdfviz demo`` with an empty numba cache and then with the cache it filled,
   each in a fresh process that records numba's compile events: the number of compiled
   variants (signatures of the dispatchers after the demo), compile time per kernel, cache
@@ -63,6 +68,9 @@ PARTS = ("imports", "commands", "crossover", "compile", "rows")
 COMMANDS = {
     "python -c pass": ([sys.executable, "-c", "pass"], False),
     "brdfviz --help": (["--help"], True),
+    "python -c 'import numpy'": ([sys.executable, "-c", "import numpy"], False),
+    "python -c 'import pyvista.plotting'": ([sys.executable, "-c", "import pyvista.plotting"],
+                                            False),
     "eval (one pair)": (["eval", "cook-torrance", "-p", "alpha=0.3", "-p", "fresnel=schlick",
                          "-p", "f0=0.9", "--wi", "30,0", "--wo", "30,180"], True),
     "sphere --out s.png": (["sphere", "--out", "{out}/s.png"], True),
@@ -219,8 +227,7 @@ def part_commands(args, env, result, tmp):
                           "cold_median_s": {n: med(v) for n, v in cold.items()}}
     if not args.quick and args.only and "commands" in args.only:
         print("\n  what the cold runs compile (one more cold run each, with compile events "
-              "recorded; numba is imported first there, so these are not timings of the "
-              "command):")
+              "recorded, so these are not timings of the command):")
         result["commands"]["compiled"] = {}
         for n in COLD:
             d = tempfile.mkdtemp(prefix="numba-cold-", dir=tmp)
@@ -307,8 +314,13 @@ def part_crossover(args, env, result, tmp):
     print(table(("model", "N=1 µs numpy/numba", f"ns/pair N={ns[-1]:,}", "numba start",
                  "warm crossover", "cold crossover"), rows))
     colds = [v["cold_crossover"] for v in out.values() if v["cold_crossover"] is not None]
-    print(f"  median cold crossover {med(colds):,.0f} pairs; brdfviz.brdf.base.NUMPY_BELOW = "
-          f"{NUMPY_BELOW:,}")
+    budget = [NUMPY_BELOW * v["numpy_s"][ns[-1]] / ns[-1] for v in out.values()]
+    starts = [v["numba_start_s"] for v in out.values()]
+    print(f"  median cold crossover {med(colds):,.0f} pairs "
+          f"({len(out) - len(colds)} of {len(out)} models beyond {ns[-1]:,}); "
+          f"brdfviz.brdf.base.NUMPY_BELOW = {NUMPY_BELOW:,} rows, "
+          f"{min(budget):.2f}-{max(budget):.2f} s of numpy work against a numba start of "
+          f"{min(starts):.2f}-{max(starts):.2f} s")
     print("  warm crossover: the first N at which the loaded kernel is as fast as numpy; "
           "numba start: a fresh process's first numba call (import, cache load) less a warm "
           "call")
@@ -333,20 +345,35 @@ def crossing(ns, a, b):
 
 # -- compile budget -------------------------------------------------------------------------
 _RECORD = r"""
-import atexit, gc, json, os, sys, time
-from numba.core import event
-from numba.core.dispatcher import Dispatcher
+import atexit, gc, importlib.abc, importlib.machinery, json, os, sys, time
 stack, spans = [], []
-class Listener(event.Listener):
-    def on_start(self, ev):
-        stack.append((ev.data["dispatcher"], time.perf_counter(), [0.0]))
-    def on_end(self, ev):
-        d, t0, inner = stack.pop()
-        dt = time.perf_counter() - t0
-        spans.append((d, dt, dt - inner[0]))
-        if stack:
-            stack[-1][2][0] += dt
-event.register("numba:compile", Listener())
+def listen():
+    from numba.core import event
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            stack.append((ev.data["dispatcher"], time.perf_counter(), [0.0]))
+        def on_end(self, ev):
+            d, t0, inner = stack.pop()
+            dt = time.perf_counter() - t0
+            spans.append((d, dt, dt - inner[0]))
+            if stack:
+                stack[-1][2][0] += dt
+    event.register("numba:compile", Listener())
+class AfterNumba(importlib.abc.MetaPathFinder):
+    # registers the listener right after the command imports numba (if it does), so that the
+    # command runs as it would: backend="auto" reads whether numba is imported
+    def find_spec(self, name, path, target=None):
+        if name != "numba":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        run = spec.loader.exec_module
+        def exec_module(module):
+            run(module)
+            listen()
+        spec.loader.exec_module = exec_module
+        return spec
+sys.meta_path.insert(0, AfterNumba())
 def name(d):
     f = d.py_func
     label = f"{f.__module__}.{f.__qualname__}"
@@ -355,6 +382,11 @@ def name(d):
     funcs = [getattr(c, "__name__", "") for c in cells if callable(c)]
     return label + (f"[{','.join(map(str, funcs + simple))}]" if cells else "")
 def dump():
+    if "numba" not in sys.modules:
+        json.dump({"kernels": {}, "dispatchers": {}, "wall_s": time.perf_counter() - T0},
+                  open(os.environ["BENCH_STARTUP_OUT"], "w"))
+        return
+    from numba.core.dispatcher import Dispatcher
     kernels = {}
     for d, dt, own in spans:
         k = kernels.setdefault(name(d), {"seconds": 0.0, "own_seconds": 0.0, "events": 0})
