@@ -153,17 +153,45 @@ def normalize(v, name="direction"):
     return v / np.sqrt(dot(v, v))[..., None]
 
 
-def spherical_to_cartesian(theta, phi):
-    """Unit vector from polar angle θ (from +z) and azimuth φ (from +x toward +y).
+def cos_sin(angle):
+    """(cos, sin) of angles in radians, exactly 0 and ±1 at the multiples of π/2 within 8π.
+
+    An angle given in degrees reaches these exactly (90°, 180°, ...), where floating point
+    gives cos(π/2) = 6e-17 and sin(π) = 1.2e-16: θ = 90° would lie above the horizon and
+    φ = 180° off the plane of φ = 0. An angle within a few ulps of k π/2 is taken as k π/2.
 
     Examples
     --------
-    >>> spherical_to_cartesian(np.pi / 2, 0.0).round(12)
+    >>> [float(x) for x in cos_sin(np.radians(90.0))], [float(x) for x in cos_sin(np.pi)]
+    ([0.0, 1.0], [-1.0, 0.0])
+    """
+    a = _float(angle)
+    c, s = np.cos(a), np.sin(a)
+    q = np.rint(a / (np.pi / 2))
+    on = (np.abs(a - q * (np.pi / 2)) <= 4 * np.finfo(a.dtype).eps * np.abs(a)) & (np.abs(q) <= 16)
+    if np.any(on):
+        k = np.mod(q, 4).astype(np.int64)
+        c = np.where(on, np.array([1, 0, -1, 0], a.dtype)[k], c)
+        s = np.where(on, np.array([0, 1, 0, -1], a.dtype)[k], s)
+    return c, s
+
+
+def spherical_to_cartesian(theta, phi):
+    """Unit vector from polar angle θ (from +z) and azimuth φ (from +x toward +y).
+
+    Exact at the quadrant angles (:func:`cos_sin`): θ = π/2 is on the horizon (z = 0).
+
+    Examples
+    --------
+    >>> spherical_to_cartesian(np.pi / 2, 0.0)
     array([1., 0., 0.])
+    >>> spherical_to_cartesian(np.radians(30.0), np.pi)[1]
+    np.float64(0.0)
     """
     theta, phi = np.broadcast_arrays(_float(theta), _float(phi))
-    sin_theta = np.sin(theta)
-    return np.stack([sin_theta * np.cos(phi), sin_theta * np.sin(phi), np.cos(theta)], axis=-1)
+    cos_t, sin_t = cos_sin(theta)
+    cos_p, sin_p = cos_sin(phi)
+    return np.stack([sin_t * cos_p, sin_t * sin_p, cos_t], axis=-1)
 
 
 def cartesian_to_spherical(w):

@@ -237,7 +237,7 @@ def test_bad_npz_exit_2(tmp_path, rng):
                           "'value' has nan")
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
     assert_one_line_error(run("convert", tmp_path / "junk.npz", tmp_path / "o.csv"),
-                          "junk.npz", "not a readable .npz")
+                          "junk.npz", "not an .npz archive")
     assert_one_line_error(run("convert", tmp_path / "t.npz", tmp_path / "o.txt"),
                           "unknown table type '.txt'")
     assert_one_line_error(run("convert", tmp_path / "nothere.npz", tmp_path / "o.csv"),

@@ -56,6 +56,9 @@ from .base import BRDF, Param
 LOOKUPS = ("nearest", "trilinear")
 NEIGHBOURS = 8                      # samples per bin when resampling a scattered table
 HALF_PI = math.pi / 2
+#: φd within this of π is taken as 0 (φd and φd + π agree): at a mirror pair φd is 0 or π
+#: only by the sign of a rounding error (sin 180° = 1.2e-16), which must not pick the bin
+PHI_D_TIE = 1e-12
 
 
 # -- the numpy reference ------------------------------------------------------------------------
@@ -70,6 +73,7 @@ def bin_coordinates(wi, wo):
     wo = np.where(above[:, None], wo, n).astype(np.float64)
     theta_h, _, theta_d, phi_d = to_half_diff(wi, wo)
     phi_d = np.where(phi_d < 0, phi_d + np.pi, phi_d)      # reciprocity: φd and φd + π agree
+    phi_d = np.where(phi_d > np.pi - PHI_D_TIE, 0.0, phi_d)  # the tie at φd = 0 ≡ π
     return (np.sqrt(np.minimum(theta_h / HALF_PI, 1.0)), np.minimum(theta_d / HALF_PI, 1.0),
             np.minimum(phi_d / np.pi, 1.0), above)
 

@@ -8,10 +8,10 @@ Sampling patterns (``grid``):
 - ``"merl"``: the half/difference grid of :mod:`brdfviz.tables.grid` at ``dims`` (nθh, nθd,
   nφd; MERL's 90, 90, 180 by default), one sample at each bin centre: 3D, enough for
   isotropic materials.
-- ``"regular"``: a regular angular grid for isotropic materials: θi and θo at the centres of
-  steps of ``step_theta_deg`` over [0, 90) (so never grazing, never at the pole's singular
-  azimuth), φi = 0 (the light arm stays in one plane), φo = 0, ``step_phi_deg``, ... < 360.
-  Row order θi slowest, then θo, then φo.
+- ``"regular"``: a regular angular grid for isotropic materials (:mod:`brdfviz.tables.grid`):
+  θi and θo at the centres of steps of ``step_theta_deg`` over [0, 90) (so never grazing,
+  never at the pole's singular azimuth), φi = 0 (the light arm stays in one plane), φo = 0,
+  ``step_phi_deg``, ... < 360. Row order θi slowest, then θo, then φo.
 - ``"anisotropic"``: the same with φi also stepped over [0, 360): 4D, for anisotropic
   materials. Row order θi, φi, θo, φo.
 - ``"directions"``: the direction pairs of an (N, 6) ``.npy`` file (``directions``; wi x y z
@@ -46,7 +46,6 @@ brdfviz.errors.ParameterError: instrument: noise=-1 is out of range [0, 10]
 """
 
 import dataclasses
-import math
 import numbers
 import os
 
@@ -54,8 +53,7 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from ..files import read_directions_npy, read_toml
-from ..geometry import spherical_to_cartesian
-from ..tables.grid import MERL_DIMS, bin_centres
+from ..tables.grid import MERL_DIMS, angular_directions, angular_size, bin_centres
 from ..tomlcheck import Place, choice, integer, number, table
 
 PATTERNS = ("merl", "regular", "anisotropic", "directions")
@@ -204,24 +202,13 @@ def load_instrument(path):
 
 
 # -- sampling patterns --------------------------------------------------------------------------
-def _thetas(step):
-    n = max(1, int(math.floor(90.0 / step + 1e-9)))
-    return np.radians((np.arange(n) + 0.5) * step)
-
-
-def _phis(step):
-    n = max(1, int(math.ceil(360.0 / step - 1e-9)))
-    return np.radians(np.arange(n) * step)
-
-
 def pattern_size(inst):
     """The number of samples of the instrument's pattern."""
     if inst.grid == "merl":
         return inst.dims[0] * inst.dims[1] * inst.dims[2]
     if inst.grid == "directions":
         return len(_directions_file(inst.directions)[0])
-    nt, nf = len(_thetas(inst.steps[0])), len(_phis(inst.steps[1]))
-    return nt * nt * nf * (nf if inst.grid == "anisotropic" else 1)
+    return angular_size(inst.grid, inst.steps)
 
 
 _DIRECTIONS = {}
@@ -243,16 +230,4 @@ def pattern_directions(inst, start, stop):
     if inst.grid == "directions":
         wi, wo = _directions_file(inst.directions)
         return wi[start:stop], wo[start:stop]
-    th, ph = _thetas(inst.steps[0]), _phis(inst.steps[1])
-    idx = np.arange(start, stop)
-    nt, nf = len(th), len(ph)
-    idx, k_po = np.divmod(idx, nf)
-    idx, k_to = np.divmod(idx, nt)
-    if inst.grid == "anisotropic":
-        idx, k_pi = np.divmod(idx, nf)
-        phi_i = ph[k_pi]
-    else:
-        phi_i = np.zeros(len(idx))
-    wi = spherical_to_cartesian(th[idx], phi_i)
-    wo = spherical_to_cartesian(th[k_to], ph[k_po])
-    return wi, wo
+    return angular_directions(inst.grid, inst.steps, start, stop)

@@ -26,7 +26,7 @@ from ..brdf.tabulated import Tabulated
 from ..errors import InputError
 from ..geometry import frame
 from ..tables import open_sink, table_format
-from ..tables.grid import MERL_DIMS, grid_directions
+from ..tables.grid import ANGULAR_GRIDS, MERL_DIMS, grid_directions
 from ..tables.merl import MERL_BYTES
 from ..tables.table import Table, TableSpec
 from .instrument import Instrument, pattern_directions, pattern_size
@@ -181,7 +181,12 @@ def measure(brdf, instrument=None, *, seed=None, truth=False):
     else:
         wi, wo = pattern_directions(inst, 0, n)
     return Table(wi, wo, value, valid, inst.grid, tr, table_meta(brdf, inst, seed),
-                 inst.dims if inst.grid == "merl" else None)
+                 inst.dims if inst.grid == "merl" else None, steps=_steps(inst))
+
+
+def _steps(inst):
+    """The angular steps a table of the instrument's pattern records (None off those grids)."""
+    return inst.steps if inst.grid in ANGULAR_GRIDS else None
 
 
 def on_merl_grid(table, lookup="trilinear"):
@@ -273,7 +278,7 @@ def write_measurement(brdf, instrument, path, *, seed=None, truth=False, chunk=C
     t0 = time.perf_counter()
     n = pattern_size(inst)
     spec = TableSpec(n, brdf.channels, inst.grid, inst.dims if inst.grid == "merl" else None,
-                     table_meta(brdf, inst, seed), truth=truth)
+                     table_meta(brdf, inst, seed), truth=truth, steps=_steps(inst))
     valid = 0
     with open_sink(path, spec) as sink:
         for start, wi, wo, value, ok, t in generate(brdf, inst, seed, truth=truth, chunk=chunk):

@@ -36,6 +36,8 @@ def _coords(ix, iy, iz, ox, oy, oz):
     phi_d = math.atan2(yp, dx)
     if phi_d < 0:
         phi_d = phi_d + math.pi
+    if phi_d > math.pi - 1e-12:           # tabulated.PHI_D_TIE: φd = π is φd = 0
+        phi_d = 0.0
     return (math.sqrt(min(theta_h / HALF_PI, 1.0)), min(theta_d / HALF_PI, 1.0),
             min(phi_d / math.pi, 1.0))
 

@@ -7,9 +7,11 @@ holds the 90 x 90 x 180 grid, 3 channels, no truth).
 CSV (text, one sample a row)::
 
     # brdfviz table 1
-    # units: "angles in degrees: theta from the normal, phi from +x toward +y; f_r in 1/sr, no cosine"
+    # units: {"f_r": "1/sr, without the cosine", "angles": "degrees"}
+    # frame: "the surface's local frame: normal +z; theta from +z, phi from +x toward +y"
+    # convention: "wi points toward the light, wo toward the viewer, both away from the surface"
     # grid: "merl"
-    # dims: [90, 90, 180]
+    # dims: [90, 90, 180]              (or steps_deg: [dtheta, dphi] of an angular grid)
     # channels: ["R", "G", "B"]
     # model: "cook-torrance"          (then params, instrument, seed, ...: every meta key)
     theta_i,phi_i,theta_o,phi_o,R,G,B[,truth_R,...][,stored_R,stored_G,stored_B],valid
@@ -17,16 +19,23 @@ CSV (text, one sample a row)::
 
 Every header value is JSON. Numbers are written with Python's ``repr`` (the shortest text
 that reads back to the same float64), so reading a CSV back gives the very same values;
-directions are recomputed from the grid for a MERL-grid table (bit for bit), else from the
-angles (to rounding). ``stored_*`` columns carry a MERL file's own numbers (see
+directions are recomputed from the grid for a MERL-grid table or an angular grid with its
+steps (bit for bit), else from the angles (to rounding). A ``units`` header other than ours
+(angles in degrees, f_r in 1/sr) is an error. ``stored_*`` columns carry a MERL file's own numbers (see
 :attr:`Table.stored`). A CSV without ``#`` lines (another tool's) is read as a ``directions``
 table if it has the columns above; ``valid`` is optional there, and without it a sample with
 a negative value is empty (MERL's convention). A sample marked valid with a negative f_r is
 an error.
 
-NPZ (``numpy.savez`` layout, uncompressed): arrays ``wi``, ``wo``, ``value``, ``valid`` and
-optionally ``truth`` and ``stored``, plus ``header``, a JSON string with the grid, dims and
-metadata. Loaded without pickle.
+NPZ (``numpy.savez_compressed`` layout: a zip of deflated ``.npy`` arrays): ``header``, a JSON
+string with the same keys as the CSV's (units of f_r and unit vectors), ``wi``, ``wo``,
+``value``, ``valid`` and optionally ``truth`` and ``stored``; the directions of a grid and the
+values of a MERL file's numbers are left out, as they follow from the header
+(:mod:`brdfviz.tables.npz`). Read without pickle, every size checked before decompressing.
+
+Limits (:mod:`brdfviz.tables.table`), checked by every reader before it allocates and by every
+writer: at most :data:`MAX_ROWS` samples, :data:`MAX_CHANNELS` channels, f_r finite in [0,
+:data:`MAX_VALUE`] 1/sr.
 
 Writing is streamed chunk by chunk through a *sink* (:func:`open_sink`), the path that
 ``brdfviz.gonio.write_measurement`` uses for tables larger than memory; every file goes to a
@@ -53,16 +62,19 @@ Examples
 import contextlib
 import os
 
+import numpy as np
+
 from ..errors import InputError
 from ..files import atomic_output
 from .csv import CsvSink, read_csv
 from .grid import MERL_DIMS
 from .merl import MerlWriter, check_merl_table, read_merl, stored_of, to_stored
 from .npz import NpzSink, read_npz
-from .table import GRIDS, Table, TableSpec
+from .table import (GRIDS, MAX_CHANNELS, MAX_ROWS, MAX_VALUE, Table, TableSpec, check_size,
+                    check_values)
 
-__all__ = ["FORMATS", "GRIDS", "MERL_DIMS", "Table", "TableSpec", "open_sink", "read_table",
-           "table_format", "write_table"]
+__all__ = ["FORMATS", "GRIDS", "MAX_CHANNELS", "MAX_ROWS", "MAX_VALUE", "MERL_DIMS", "Table",
+           "TableSpec", "open_sink", "read_table", "table_format", "write_table"]
 
 FORMATS = {".binary": "merl", ".csv": "csv", ".npz": "npz"}
 
@@ -103,12 +115,32 @@ class _MerlSink:
         pass
 
 
+class _CheckedSink:
+    """A format's sink behind the writers' checks: every chunk's f_r and truth finite in [0,
+    MAX_VALUE] (so nothing is written that the readers refuse)."""
+
+    def __init__(self, sink, path):
+        self.sink, self.what = sink, f"cannot write {os.fspath(path)}"
+
+    def write(self, start, wi, wo, value, valid, truth=None, stored=None):
+        if not np.isfinite(value).all():
+            raise InputError(f"{self.what}: f_r has NaN or infinite values (in rows from "
+                             f"{start + 1})")
+        check_values(self.what, "f_r", value, rows=valid, first=start + 1)
+        if truth is not None:
+            check_values(self.what, "the noise-free f_r", truth, first=start + 1)
+        self.sink.write(start, wi, wo, value, valid, truth, stored)
+
+
 @contextlib.contextmanager
 def open_sink(path, spec):
     """A context manager yielding a sink for a table described by ``spec`` (a
     :class:`TableSpec`), written to ``path`` atomically: call ``sink.write(start, wi, wo, value,
-    valid, truth=None, stored=None)`` for consecutive chunks of rows."""
+    valid, truth=None, stored=None)`` for consecutive chunks of rows. A table beyond the size
+    limits is refused before anything is written; a chunk whose f_r is not finite or beyond
+    :data:`MAX_VALUE` is an error (and no file is left)."""
     fmt = table_format(path, "--out")
+    check_size(f"cannot write {os.fspath(path)}: the table", spec.n, spec.channels)
     if fmt == "merl":
         check_merl_table(spec, path)          # before a temporary file is made
     with atomic_output(path, "w" if fmt == "csv" else "wb") as fh:
@@ -119,7 +151,7 @@ def open_sink(path, spec):
         else:
             sink = NpzSink(fh, spec, path)
         try:
-            yield sink
+            yield _CheckedSink(sink, path)
             sink.close()
         finally:
             if hasattr(sink, "discard"):

@@ -1,10 +1,16 @@
-"""The Rusinkiewicz half/difference grid of MERL tables, at any resolution (nθh, nθd, nφd).
+"""The grids of tables: the Rusinkiewicz half/difference grid of MERL tables, at any resolution
+(nθh, nθd, nφd), and the angular grids of the emulated gonioreflectometer.
 
 Bin i of θh covers θh/(π/2) in [(i/nθh)², ((i+1)/nθh)²) (a square-root mapping that puts more
 bins near the specular peak); bins of θd and φd are uniform over [0, π/2) and [0, π) (φd and
 φd + π are the same by reciprocity). A bin's direction pair is its centre in index space:
 θh = ((i + 0.5)/nθh)² π/2, θd = (j + 0.5)/nθd · π/2, φd = (k + 0.5)/nφd · π, with φh = 0. Bins
 are in file order, index = φd + nφd·(θd + nθd·θh).
+
+The angular grids (``regular``, ``anisotropic``) have steps (Δθ, Δφ) in degrees: θi and θo
+at the centres of the steps over [0°, 90°) (so never grazing, never at the pole's singular
+azimuth), φo = 0, Δφ, ... below 360°, and φi = 0 (``regular``, isotropic materials) or stepped
+as φo (``anisotropic``). Rows are θi slowest, then φi (anisotropic), θo, φo.
 
 References
 ----------
@@ -20,8 +26,11 @@ Examples
 """
 
 import functools
+import math
 
 import numpy as np
+
+from ..geometry import spherical_to_cartesian
 
 #: the half/difference grid of a MERL ``.binary`` file: nθh, nθd, nφd
 MERL_DIMS = (90, 90, 180)
@@ -79,3 +88,46 @@ def grid_directions(dims=MERL_DIMS):
     for a in (wi, wo):
         a.setflags(write=False)
     return wi, wo
+
+
+# -- angular grids ------------------------------------------------------------------------------
+ANGULAR_GRIDS = ("regular", "anisotropic")
+
+
+def angular_axes(steps):
+    """(θ, φ) in radians of the angular grid of steps (Δθ, Δφ) degrees (module docstring)."""
+    step_theta, step_phi = steps
+    nt = max(1, int(math.floor(90.0 / step_theta + 1e-9)))
+    nf = max(1, int(math.ceil(360.0 / step_phi - 1e-9)))
+    return (np.radians((np.arange(nt) + 0.5) * step_theta),
+            np.radians(np.arange(nf) * step_phi))
+
+
+def angular_size(grid, steps):
+    """The number of rows of the ``"regular"`` or ``"anisotropic"`` grid of ``steps``."""
+    nt, nf = (len(a) for a in angular_axes(steps))
+    return nt * nt * nf * (nf if grid == "anisotropic" else 1)
+
+
+def angular_directions(grid, steps, start=0, stop=None):
+    """(wi, wo), each (n, 3): rows ``start``..``stop`` of the ``"regular"`` or
+    ``"anisotropic"`` grid of ``steps`` (Δθ, Δφ) degrees, in the module docstring's order.
+
+    Examples
+    --------
+    >>> wi, wo = angular_directions("regular", (45, 90))
+    >>> wi.shape, np.degrees(np.arccos(wo[:4, 2])).round(6).tolist()
+    ((16, 3), [22.5, 22.5, 22.5, 22.5])
+    """
+    th, ph = angular_axes(steps)
+    stop = angular_size(grid, steps) if stop is None else stop
+    idx = np.arange(start, stop)
+    nt, nf = len(th), len(ph)
+    idx, k_po = np.divmod(idx, nf)
+    idx, k_to = np.divmod(idx, nt)
+    if grid == "anisotropic":
+        idx, k_pi = np.divmod(idx, nf)
+        phi_i = ph[k_pi]
+    else:
+        phi_i = np.zeros(len(idx))
+    return spherical_to_cartesian(th[idx], phi_i), spherical_to_cartesian(th[k_to], ph[k_po])

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import InputError
 from ..files import reading
 from .grid import MERL_DIMS, grid_directions
-from .table import Table
+from .table import Table, check_values
 
 #: stored number × scale = f_r, per channel (red, green, blue)
 MERL_SCALE = np.array([1.0 / 1500, 1.15 / 1500, 1.66 / 1500])
@@ -56,6 +56,19 @@ def stored_of(table):
                 np.where(table.valid[:, None], table.value, 0)):
             return s
     return to_stored(table.value, table.valid)
+
+
+def check_stored(what, stored):
+    """An InputError unless MERL numbers ``stored`` (n, 3) are finite and, in valid bins (>= 0
+    in every channel), times the scale at most the table limit MAX_VALUE."""
+    bad = ~np.isfinite(stored).all(axis=1)
+    if bad.any():
+        b = np.flatnonzero(bad)
+        raise InputError(f"{what} is garbled: {b.size} bins hold NaN or infinite numbers "
+                         f"(first: bin {b[0]}); MERL values are finite")
+    valid = (stored >= 0).all(axis=1)
+    check_values(what, "f_r (a stored MERL number x its scale)",
+                 np.where(valid[:, None], stored, 0) * MERL_SCALE, rows=valid)
 
 
 def check_merl_table(table, path):
@@ -118,11 +131,7 @@ def read_merl(path):
     if len(data) != 3 * MERL_BINS:
         raise InputError(f"{what} is truncated while reading; a MERL file has {MERL_BYTES} bytes")
     stored = data.astype(np.float64).reshape(3, MERL_BINS).T
-    bad = ~np.isfinite(stored)
-    if bad.any():
-        b = np.flatnonzero(bad.any(axis=1))
-        raise InputError(f"{what} is garbled: {b.size} bins hold NaN or infinite numbers "
-                         f"(first: bin {b[0]}); MERL values are finite")
+    check_stored(what, stored)
     valid = (stored >= 0).all(axis=1)          # a bin negative in any channel is empty
     wi, wo = grid_directions(MERL_DIMS)
     value = np.where(valid[:, None], stored * MERL_SCALE, 0.0)
