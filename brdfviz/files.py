@@ -17,7 +17,7 @@ from pathlib import Path
 from .errors import InputError
 
 __all__ = [
-    "DATA_DIR", "atomic_output", "check_writable", "jsonable", "output_directory", "read_directions_npy",
+    "DATA_DIR", "atomic_output", "atomic_path", "check_writable", "jsonable", "output_directory", "read_directions_npy",
     "read_toml", "reading", "write_atomic", "write_bytes_atomic", "write_json_atomic",
     "write_npy_atomic", "write_text_atomic",
 ]
@@ -143,6 +143,31 @@ def atomic_output(path, mode="wb"):
         if not done:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix=""):
+    """Context manager yielding the name of a temporary file beside ``path``, for writers that
+    write by name (VTK, which picks the format from ``suffix``); on success it becomes ``path`` with the mode the umask gives (as
+    :func:`atomic_output`), on any error it is removed."""
+    path = os.fspath(path)
+    check_writable(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    try:
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.",
+                                   suffix=suffix or ".part")
+        os.close(fd)
+    except OSError as e:
+        raise InputError(f"cannot write {path}: {_reason(e)}") from None
+    try:
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except OSError as e:
+        raise InputError(f"cannot write {path}: {_reason(e)}") from None
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
 
 
 def write_atomic(path, mode, write):

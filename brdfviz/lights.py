@@ -17,6 +17,9 @@ from .errors import InputError, ParameterError
 from .params import Param, Parametrized
 
 LIGHTS = {}
+#: the largest intensity (W/sr), irradiance or ambient light (W/m²): with f_r at most
+#: brdfviz.tables.MAX_VALUE (1e20 1/sr) every rendered radiance stays finite in float32
+MAX_POWER = 1e15
 
 
 def register(cls):
@@ -77,13 +80,13 @@ class Directional(Light):
     parameter  default    unit    range         meaning
     =========  =========  ======  ============  ==================================
     direction  (0,0,-1)   -       non-zero      way the light travels
-    irradiance 1          W/m²    [0, inf)      irradiance normal to the beam
+    irradiance 1          W/m²    [0, 1e15]     irradiance normal to the beam
     =========  =========  ======  ============  ==================================
     """
 
     name = "directional"
     PARAMS = (Param("direction", (0.0, 0.0, -1.0), "-", kind="vector", doc="way the light travels"),
-              Param("irradiance", 1.0, "W/m²", 0, None, "color", doc="irradiance normal to the beam"))
+              Param("irradiance", 1.0, "W/m²", 0, MAX_POWER, "color", doc="irradiance normal to the beam"))
 
     def _validate(self):
         self._wi = -_unit(self.direction, self.name, "direction")
@@ -102,7 +105,7 @@ class Point(Light):
     parameter  default  unit   range       meaning
     =========  =======  =====  ==========  =================================
     position   (0,0,5)  m      finite      where the light is
-    intensity  1        W/sr   [0, inf)    radiant intensity
+    intensity  1        W/sr   [0, 1e15]   radiant intensity
     =========  =======  =====  ==========  =================================
 
     A point light at the shaded point brings nothing there (see :func:`_toward`).
@@ -110,7 +113,7 @@ class Point(Light):
 
     name = "point"
     PARAMS = (Param("position", (0.0, 0.0, 5.0), "m", kind="vector", doc="light position"),
-              Param("intensity", 1.0, "W/sr", 0, None, "color", doc="radiant intensity"))
+              Param("intensity", 1.0, "W/sr", 0, MAX_POWER, "color", doc="radiant intensity"))
 
     def illuminate(self, points):
         wi, d2 = _toward(self.position, _points(points))
@@ -139,7 +142,7 @@ class Spot(Light):
     =========  =========  =======  ===========================  ==========================
     position   (0,0,5)    m        finite                       where the light is
     direction  (0,0,-1)   -        non-zero                     axis (way the light travels)
-    intensity  1          W/sr     [0, inf)                     intensity on the axis
+    intensity  1          W/sr     [0, 1e15]                    intensity on the axis
     cone_deg   30         degrees  (0, 180)                     θ_max, the cut-off
     exponent   1          1        [0, 1e6]                     f (power falloff)
     falloff    power      -        power | smoothstep | linear  the angular profile
@@ -151,7 +154,7 @@ class Spot(Light):
     name = "spot"
     PARAMS = (Param("position", (0.0, 0.0, 5.0), "m", kind="vector", doc="light position"),
               Param("direction", (0.0, 0.0, -1.0), "-", kind="vector", doc="axis, way the light travels"),
-              Param("intensity", 1.0, "W/sr", 0, None, "color", doc="intensity on the axis"),
+              Param("intensity", 1.0, "W/sr", 0, MAX_POWER, "color", doc="intensity on the axis"),
               Param("cone_deg", 30.0, "degrees", 1e-6, 179.999, doc="cut-off angle θ_max"),
               Param("exponent", 1.0, "1", 0, 1e6, doc="exponent f of the power falloff"),
               Param("falloff", "power", "-", kind="choice", choices=("power", "smoothstep", "linear"),
@@ -193,15 +196,15 @@ class Spot(Light):
 class Ambient(Light):
     r"""The lecture's ambient term: a surface reflects k_a c_a whatever its orientation.
 
-    =========  =======  =====  ========  ======================
-    parameter  default  unit   range     meaning
-    =========  =======  =====  ========  ======================
-    color      0        W/m²   [0, inf)  ambient light c_a
-    =========  =======  =====  ========  ======================
+    =========  =======  =====  =========  ======================
+    parameter  default  unit   range      meaning
+    =========  =======  =====  =========  ======================
+    color      0        W/m²   [0, 1e15]  ambient light c_a
+    =========  =======  =====  =========  ======================
     """
 
     name = "ambient"
-    PARAMS = (Param("color", 0.0, "W/m²", 0, None, "color", doc="ambient light c_a"),)
+    PARAMS = (Param("color", 0.0, "W/m²", 0, MAX_POWER, "color", doc="ambient light c_a"),)
 
     def illuminate(self, points):
         p = _points(points)

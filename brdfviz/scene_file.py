@@ -157,11 +157,13 @@ from .spectra.sources import (
     rgb_of_reflectance,
 )
 from .textures import diffuse_target, read_texture
-from .tomlcheck import Place, choice, file, integer, number, table, vector
+from .tomlcheck import MAX_COORDINATE, Place, choice, file, integer, number, table, vector
 
 __all__ = ["SceneError", "load_scene", "scene_from_dict", "scene_with"]
 
 MIN_BANDS = 2               # a model with one colour value has 3 channels (params.Parametrized)
+MAX_EXPOSURE = 64           # stops: 2**64 is far beyond any display, and finite
+MAX_SCALE = 1e6             # a mesh's scale: its coordinates (at most MAX_COORDINATE) stay finite
 MESH_SHAPES = {"uv-sphere": (3, 4096, 32), "icosphere": (0, 8, 3)}   # low, high, default
 
 
@@ -268,7 +270,8 @@ def _render(d, at):
     mode = choice(d.get("mode", "rgb"), at["mode"], ("rgb", "spectral"))
     n = integer(d.get("bands", DEFAULT_BANDS), at["bands"], MIN_BANDS, 401)
     samples = integer(d.get("samples", 1), at["samples"], 1, MAX_SAMPLES)
-    exposure = number(d.get("exposure", 0.0), at["exposure"], unit="stops")
+    exposure = number(d.get("exposure", 0.0), at["exposure"], -MAX_EXPOSURE, MAX_EXPOSURE,
+                      unit="stops")
     bands = None
     if mode == "spectral":
         bands = Bands.from_n(n)
@@ -303,8 +306,8 @@ def _camera(d, at):
         fov = number(d.get("fov_deg", 30.0), at["fov_deg"], 0, 180, open_low=True,
                       open_high=True, unit="degrees")
     else:
-        view_width = number(d.get("view_width", 3.0), at["view_width"], 0, open_low=True,
-                             unit="world units")
+        view_width = number(d.get("view_width", 3.0), at["view_width"], 0, MAX_COORDINATE,
+                            open_low=True, unit="world units")
     width = integer(d.get("width", 256), at["width"], 1, MAX_SIDE, "a whole number of pixels")
     height = integer(d.get("height", 256), at["height"], 1, MAX_SIDE, "a whole number of pixels")
     if width * height > MAX_PIXELS:
@@ -478,7 +481,8 @@ def _sphere(obj, at, materials, colours):
     table(obj, at, SPHERE_KEYS)
     name = _material_ref(obj, at, materials)
     center = vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"])
-    radius = number(obj.get("radius", 1.0), at["radius"], 0, open_low=True, unit="world units")
+    radius = number(obj.get("radius", 1.0), at["radius"], 0, MAX_COORDINATE, open_low=True,
+                    unit="world units")
     return Sphere(center, radius, materials[name], name,
                   _texture(obj, at, materials[name], colours))
 
@@ -501,7 +505,7 @@ def _mesh(obj, at, materials, colours):
         resolution = integer(obj.get("resolution", default), at["resolution"], low, high)
     return {"type": "mesh", "path": path, "shape": shape, "resolution": resolution,
             "center": vector(obj.get("center", [0.0, 0.0, 0.0]), at["center"]),
-            "scale": number(obj.get("scale", 1.0), at["scale"], 0, open_low=True),
+            "scale": number(obj.get("scale", 1.0), at["scale"], 0, MAX_SCALE, open_low=True),
             "material": name, "brdf": materials[name],
             "texture": _texture(obj, at, materials[name], colours)}
 

@@ -93,18 +93,46 @@ def checker(size=256, squares=8, low=0.1, high=0.9):
     return Texture(np.repeat(grey[:, :, None], 3, axis=2).astype(np.float64))
 
 
+#: the most pixels of a texture image, checked from its header before it is decoded (a
+#: 27 KB PNG can declare 15000 x 15000): 8192 x 4096
+MAX_TEXTURE_PIXELS = 1 << 25
+
+
 def read_texture(path):
     """A texture from an 8-bit sRGB image file (PNG, ...), decoded to linear with
-    colour-science's sRGB transfer function (IEC 61966-2-1)."""
+    colour-science's sRGB transfer function (IEC 61966-2-1).
+
+    The image's size is read from its header and checked against :data:`MAX_TEXTURE_PIXELS`
+    before anything is decoded; whatever Pillow raises on a damaged file is one InputError.
+    """
+    import struct
+    import zlib
+
     from PIL import Image
     path = os.fspath(path)
+    what = f"texture file {path}"
+    # Pillow's own errors on malformed files are not all OSError (SyntaxError, ValueError,
+    # struct.error, zlib.error, EOFError, DecompressionBombError)
+    damaged = (OSError, ValueError, SyntaxError, EOFError, struct.error, zlib.error,
+               Image.DecompressionBombError)
     try:
-        with Image.open(path) as im:
-            rgb = np.asarray(im.convert("RGB"), dtype=np.float64) / 255.0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")        # Pillow's warnings precede our error
+            with Image.open(path) as im:
+                w, h = im.size
+                if w * h > MAX_TEXTURE_PIXELS:
+                    raise InputError(f"{what} is {w} x {h} pixels; a texture has at most "
+                                     f"{MAX_TEXTURE_PIXELS} pixels")
+                rgb = np.asarray(im.convert("RGB"), dtype=np.float64) / 255.0
     except FileNotFoundError:
-        raise InputError(f"texture file {path} does not exist") from None
-    except OSError as e:
-        raise InputError(f"cannot read texture file {path}: {e}") from None
+        raise InputError(f"{what} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} is a directory; give a PNG or JPEG file") from None
+    except damaged as e:
+        text = " ".join(str(e).split())[:160] or type(e).__name__
+        raise InputError(f"cannot read {what}: {text}") from None
+    if rgb.ndim != 3 or rgb.shape[0] == 0 or rgb.shape[1] == 0:
+        raise InputError(f"{what} has no pixels")
     colour = import_colour()
     return Texture(np.asarray(colour.cctf_decoding(rgb, function="sRGB"), dtype=np.float64),
                    path)

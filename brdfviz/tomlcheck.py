@@ -159,8 +159,14 @@ def integer(v, at, low, high, what="an integer"):
     return int(v)
 
 
+#: the largest |coordinate| of a position in a file (world units): beyond it the squares of
+#: the renderers' geometry would overflow
+MAX_COORDINATE = 1e12
+
+
 def vector(v, at):
-    """Three finite numbers as a read-only float64 array of shape (3,).
+    """Three finite numbers, each at most :data:`MAX_COORDINATE` in magnitude, as a read-only
+    float64 array of shape (3,).
 
     Examples
     --------
@@ -173,6 +179,9 @@ def vector(v, at):
     a = np.array(v, dtype=np.float64)
     if not np.all(np.isfinite(a)):
         raise at.error(f"={v!r} has a non-finite component; give 3 finite numbers [x, y, z]")
+    if np.abs(a).max() > MAX_COORDINATE:
+        raise at.error(f"={v!r} has a component beyond {MAX_COORDINATE:g} in magnitude; give 3 "
+                       f"numbers in [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]")
     a.setflags(write=False)
     return a
 

@@ -4,12 +4,17 @@ Bad input of any kind (a click usage error, a malformed flag value, or a
 :class:`brdfviz.errors.BrdfvizError` from the library) ends the program with exactly one line
 on stderr, ``brdfviz: error: <message>``, and exit status 2; a
 :class:`brdfviz.errors.BrdfvizWarning` prints as one ``brdfviz: warning: <message>`` line.
+SIGINT, SIGTERM and SIGHUP unwind the command as an error does (every file being written is
+removed, as nothing half-written is ever left) and end it with one line, ``brdfviz: error:
+interrupted by SIGTERM``, and exit status 2.
 
 Importing this module imports click and the command modules only: numpy, numba, scipy and
 matplotlib are imported inside the commands, so ``brdfviz --help`` answers at once.
 """
 
+import contextlib
 import importlib
+import signal
 import sys
 import warnings
 
@@ -44,6 +49,50 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, *, 
         _next(message, category, filename, lineno, file, line)
 
 
+#: the signals that stop a command cleanly: the stack unwinds (every atomic write removes its
+#: temporary file, every temporary directory goes) and one line says which signal came
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised in the main thread by a stop signal (a KeyboardInterrupt, so that no
+    ``except Exception`` of the library or of a dependency swallows it)."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.name = signal.Signals(signum).name
+
+
+class _Stopped(BaseException):
+    """An :class:`Interrupted` carried past click, which would print a blank line for it."""
+
+
+def _on_signal(signum, frame):
+    for s in STOP_SIGNALS:                 # a second signal must not cut the clean-up short
+        signal.signal(s, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def _signals_caught():
+    """Within: stop signals raise :class:`Interrupted` (in the main thread, the only one that
+    can take them); the handlers before are restored after (the command may run in-process,
+    under a test runner)."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {s: signal.getsignal(s) for s in STOP_SIGNALS}
+    for s, handler in before.items():
+        if handler is not signal.SIG_IGN:          # nohup's SIG_IGN stays
+            signal.signal(s, _on_signal)
+    try:
+        yield
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+
+
 def fail(message):
     """Print ``brdfviz: error: <message>`` as one line on stderr and exit with status 2."""
     click.echo(f"{PROG}: error: {one_line(message)}", err=True)
@@ -54,10 +103,16 @@ class BrdfvizGroup(click.Group):
     """A click group that runs its commands with ``standalone_mode=False`` and turns every
     bad-input exception into one line on stderr and exit status 2 (see the module doc)."""
 
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as e:
+            raise _Stopped(getattr(e, "name", "SIGINT")) from None
+
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-        with warnings.catch_warnings():
+        with _signals_caught(), warnings.catch_warnings():
             previous = warnings.showwarning
             warnings.showwarning = lambda *a, **k: _show_warning(*a, **k, _next=previous)
             try:
@@ -66,9 +121,10 @@ class BrdfvizGroup(click.Group):
             except click.exceptions.NoArgsIsHelpError as e:
                 click.echo(e.ctx.get_help())  # `brdfviz` alone: the help, as for --help
                 sys.exit(0)
+            except _Stopped as e:
+                fail(f"interrupted by {e.args[0]}")
             except click.Abort:
-                click.echo(f"{PROG}: aborted", err=True)
-                sys.exit(1)
+                fail("aborted")
             except click.ClickException as e:
                 fail(e.format_message())
             except Exception as e:            # noqa: BLE001 - only the library's own errors

@@ -175,7 +175,7 @@ BAD = [
      ["camera.fov_deg is not used by an orthographic camera"]),
     (CAMERA + 'type = "orthographic"\nview_width = -1\n', ["camera.view_width=-1 is out of"]),
     ('camera = 3\n', ["camera=3 must be a table"]),
-    (SPHERE + "radius = 0\n" + MATERIAL, ["objects[0].radius=0 is out of range (0, inf)"]),
+    (SPHERE + "radius = 0\n" + MATERIAL, ["objects[0].radius=0 is out of range (0, 1e+12]"]),
     (SPHERE + "radius = -2\n" + MATERIAL,
      ["objects[0].radius=-2 is out of range"]),
     ('[[objects]]\ntype = "sphere"\nmaterial = "m"\ncentre = [0, 0, 0]\n' + MATERIAL,

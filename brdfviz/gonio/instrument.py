@@ -117,6 +117,31 @@ class Instrument:
         d["dims"] = list(d["dims"])
         return d
 
+    def record(self):
+        """The settings in effect, as a table's metadata records them: those of
+        :meth:`as_dict` without the ones the pattern does not use (the steps of an angular
+        grid as (Δθ, Δφ) after any ``step_theta_deg``/``step_phi_deg``, ``dims`` of the MERL
+        grid only, ``directions`` of a directions pattern only). It loads back as the same
+        instrument (:func:`instrument_from_dict`).
+
+        Examples
+        --------
+        >>> r = Instrument(grid="regular", step_theta_deg=15, step_phi_deg=10).record()
+        >>> r["step_theta_deg"], r["step_phi_deg"], "step_deg" in r, "dims" in r
+        (15.0, 10.0, False, False)
+        """
+        d = self.as_dict()
+        if self.grid in ("regular", "anisotropic"):
+            d["step_theta_deg"], d["step_phi_deg"] = self.steps
+        else:
+            del d["step_theta_deg"], d["step_phi_deg"]
+        del d["step_deg"]
+        if self.grid != "merl":
+            del d["dims"]
+        if self.grid != "directions":
+            del d["directions"]
+        return d
+
 
 #: key -> (kind, low, high) of the checks; degrees and 1/sr as the module doc says
 _RULES = {

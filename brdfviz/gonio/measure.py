@@ -144,7 +144,7 @@ def generate(brdf, inst, seed, *, truth=False, chunk=CHUNK):
 def table_meta(brdf, inst, seed):
     """The metadata a measured table records."""
     names = ["R", "G", "B"] if brdf.channels == 3 else [f"ch{i}" for i in range(brdf.channels)]
-    return {"model": brdf.name, "params": brdf.to_dict(), "instrument": inst.as_dict(),
+    return {"model": brdf.name, "params": brdf.to_dict(), "instrument": inst.record(),
             "seed": seed, "channels": names}
 
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from ..brdf.base import BRDF
 from ..errors import InputError, ParameterError
-from ..files import check_writable
+from ..files import atomic_path, check_writable
 from ..spectra.colorimetry import linear_srgb_to_xyz
 from .contact import font_path
 from .vtk import import_pyvista
@@ -297,20 +297,9 @@ def write_lobes_vtp(meshes, labels, path):
     merged = parts[0] if len(parts) == 1 else parts[0].append_polydata(*parts[1:])
     merged.field_data["labels"] = np.array([str(s) for s in labels])
     merged.field_data["wi"] = np.asarray(meshes[0].wi)[None, :]
-    # VTK writes by file name: write a temporary file beside the target, then rename it
-    import tempfile
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.",
-                               suffix=".vtp")
-    os.close(fd)
-    try:
+    # VTK writes by file name: a temporary file beside the target, renamed over it
+    with atomic_path(path, ".vtp") as tmp:
         merged.save(tmp, binary=True)
-        os.replace(tmp, path)
-    except OSError as e:
-        raise InputError(f"cannot write {os.fspath(path)}: {e.strerror or e}") from None
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 

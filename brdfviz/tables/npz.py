@@ -149,8 +149,10 @@ def _read_members(zf, what):
     rows = {k: h[0][0] for k, h in headers.items() if k != "header"}
     if rows:
         n = rows.get("valid", rows.get("stored", next(iter(rows.values()))))
-        columns = {k: h[0][1] for k, h in headers.items() if k in ("value", "truth")}
-        c = columns.get("value", columns.get("truth", 3))
+        # channels from value (or truth): its second axis, or its first if it is (C, N),
+        # so that a transposed value array is blamed, not the arrays that agree with it
+        shape = next((headers[k][0] for k in ("value", "truth") if k in headers), (n, 3))
+        c = shape[0] if shape[1] == n and shape[0] != n else shape[1]
         check_size(what, n, c)
         want = {"wi": (n, 3), "wo": (n, 3), "value": (n, c), "valid": (n,), "truth": (n, c),
                 "stored": (n, 3)}
