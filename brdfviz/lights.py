@@ -67,7 +67,8 @@ def _toward(position, points):
     stays finite and the light's effect on every other point is unchanged.
     """
     d = position - points
-    d2 = np.sum(d * d, axis=-1)
+    with np.errstate(over="ignore"):    # a light 1e200 away: d² = inf, E = 0, wi = 0
+        d2 = np.sum(d * d, axis=-1)
     safe = np.where(d2 > 0, d2, 1)
     return np.where((d2 > 0)[..., None], d / np.sqrt(safe)[..., None], 0), d2
 

@@ -247,24 +247,27 @@ def test_exact_horizon_is_the_horizon():
     assert all(v == 0 for v in json.loads(out)["f_r"])
 
 
-def test_mirror_pair_lands_in_one_bin(tmp_path, rng):
-    """At the exact mirror pair φd is 0 or π by a rounding error; the command line (angles in
-    degrees) and exact vectors must pick the same bin."""
+def test_mirror_pair_lands_in_one_bin(rng):
+    """At the mirror pair φd is 0 or π by the sign of a rounding error (sin 180° = 1.2e-16):
+    wo a hair to either side of the plane of incidence, or exactly in it, must pick the same
+    bin in both backends; and the command line's 30,180 is exactly in the plane."""
     from brdfviz import make_brdf
+    from brdfviz.brdf.tabulated import Tabulated
+    from brdfviz.gonio import Instrument
     from brdfviz.gonio.measure import measure
-    t = measure(make_brdf("cook-torrance", alpha=0.3), seed=1)
+    t = measure(make_brdf("cook-torrance", alpha=0.3), Instrument(dims=(16, 16, 32)), seed=1)
     t = Table(t.wi, t.wo, t.value * rng.uniform(0.5, 1.5, t.value.shape), t.valid, "merl",
-              meta=t.meta)
-    path = tmp_path / "t.npz"
-    write_table(t, path)
-    s = np.sin(np.radians(30.0))
-    c = np.cos(np.radians(30.0))
+              meta=t.meta, dims=t.dims)                  # bins that differ from their neighbours
+    s, c = np.sin(np.radians(30.0)), np.cos(np.radians(30.0))
+    wi = np.tile([s, 0.0, c], (3, 1))
+    wo = np.array([[-s, y, c] for y in (-1.2e-16, 0.0, 1.2e-16)])
     for lookup in ("nearest", "trilinear"):
-        brdf = make_brdf("tabulated", path=str(path), lookup=lookup)
-        exact = brdf.f(np.array([s, 0.0, c]), np.array([-s, 0.0, c]))
-        cli = json.loads(ok("eval", "tabulated", "-p", f"path={path}", "-p", f"lookup={lookup}",
-                            "--wi", "30,0", "--wo", "30,180", "--json").stdout)["f_r"]
-        np.testing.assert_array_equal(np.asarray(cli), np.ravel(exact))
+        m = Tabulated.from_table(t, lookup=lookup)
+        for backend in ("numpy", "numba"):
+            f = m.f(wi, wo, backend=backend)
+            assert np.array_equal(f[0], f[1]) and np.array_equal(f[1], f[2]), (lookup, backend, f)
+    from brdfviz.geometry import spherical_to_cartesian
+    assert spherical_to_cartesian(np.radians(30.0), np.radians(180.0))[1] == 0
 
 
 # -- mutations through the library readers ------------------------------------------------------

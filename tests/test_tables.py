@@ -268,3 +268,79 @@ def test_failed_write_keeps_the_old_file(tmp_path, rng):
     with pytest.raises(InputError, match="directions grid"):
         write_table(small_table(rng), path)
     assert path.read_bytes() == b"old" and os.listdir(tmp_path) == ["t.binary"]
+
+
+# -- the compact NPZ layout ---------------------------------------------------------------------
+
+def _members(path):
+    import zipfile
+    with zipfile.ZipFile(path) as z:
+        return [i.filename for i in z.infolist()], {i.date_time for i in z.infolist()}
+
+
+def test_npz_of_a_merl_file_is_smaller_than_it_and_the_same_table(merl_file, tmp_path):
+    """The NPZ of a MERL file keeps MERL's numbers only (deflated float64): no larger than 1.2
+    times the .binary (issue 15), and it reads back as the very same table."""
+    ok("convert", merl_file, tmp_path / "a.npz")
+    names, times = _members(tmp_path / "a.npz")
+    assert names == ["header.npy", "stored.npy"] and times == {(1980, 1, 1, 0, 0, 0)}
+    assert os.path.getsize(tmp_path / "a.npz") <= 1.2 * MERL_SIZE
+    a, b = read_table(merl_file), read_table(tmp_path / "a.npz")
+    for k in ("wi", "wo", "value", "valid", "stored"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
+
+
+def test_npz_of_an_angular_grid_stores_no_directions(tmp_path):
+    inst = Instrument(grid="anisotropic", step_theta_deg=30, step_phi_deg=90, noise=0.01)
+    table = measure(make_brdf("lambert", reflectance=0.3), inst, seed=2)
+    write_table(table, tmp_path / "a.npz")
+    names, _ = _members(tmp_path / "a.npz")
+    assert "wi.npy" not in names and "wo.npy" not in names
+    back = read_table(tmp_path / "a.npz")
+    assert back.steps == (30.0, 90.0) and back.grid == "anisotropic"
+    for k in ("wi", "wo", "value", "valid"):
+        assert np.array_equal(getattr(back, k), getattr(table, k)), k
+    # the instrument record says the steps in effect, not the defaults (issue 14, 9)
+    rec = back.meta["instrument"]
+    assert (rec["step_theta_deg"], rec["step_phi_deg"]) == (30, 90)
+    assert "step_deg" not in rec and "dims" not in rec
+    # and the header says the frame and the convention of the directions
+    assert "normal +z" in back.meta["frame"] and "toward the light" in back.meta["convention"]
+
+
+def test_old_uncompressed_npz_still_reads(rng, tmp_path):
+    """An NPZ in the layout written before (numpy.savez, float64 wi/wo/value, the old units
+    text) reads as it did."""
+    import json
+    table = small_table(rng, truth=False)
+    old_units = ("angles in degrees: theta from the normal, phi from +x toward +y; f_r in 1/sr, "
+                 "no cosine")
+    header = {"units": old_units, "grid": "directions", "channels": ["R", "G", "B"], "seed": 5}
+    np.savez(tmp_path / "old.npz", wi=table.wi, wo=table.wo, value=table.value,
+             valid=table.valid, header=np.array(json.dumps(header)))
+    back = read_table(tmp_path / "old.npz")
+    for k in ("wi", "wo", "value", "valid"):
+        assert np.array_equal(getattr(back, k), getattr(table, k)), k
+    assert back.meta["seed"] == 5
+
+
+def test_npz_sizes_are_checked_before_decompressing(tmp_path):
+    """A member whose .npy header claims 2^40 rows is refused from its header: no memory is
+    asked for it (a MemoryError or a long wait would show here)."""
+    import io
+    import zipfile
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False,
+                                               "shape": (2 ** 40, 3)})
+    with zipfile.ZipFile(tmp_path / "big.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("header.npy", b"")
+        z.writestr("value.npy", buf.getvalue())
+    with zipfile.ZipFile(tmp_path / "big2.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        h = io.BytesIO()
+        np.save(h, np.array('{"grid": "directions"}'))
+        z.writestr("header.npy", h.getvalue())
+        z.writestr("value.npy", buf.getvalue())
+    with pytest.raises(InputError, match="header"):
+        read_table(tmp_path / "big.npz")
+    with pytest.raises(InputError, match="1099511627776 samples"):
+        read_table(tmp_path / "big2.npz")

@@ -59,6 +59,9 @@ HALF_PI = math.pi / 2
 #: φd within this of π is taken as 0 (φd and φd + π agree): at a mirror pair φd is 0 or π
 #: only by the sign of a rounding error (sin 180° = 1.2e-16), which must not pick the bin
 PHI_D_TIE = 1e-12
+#: θh at most this is taken as 0: at the mirror pair the half vector is the normal but for
+#: rounding, whose direction (φh) would turn φd anywhere; there φh = 0, so φd = φi (folded)
+THETA_H_TIE = 1e-12
 
 
 # -- the numpy reference ------------------------------------------------------------------------
@@ -72,6 +75,9 @@ def bin_coordinates(wi, wo):
     wi = np.where(above[:, None], wi, n).astype(np.float64)
     wo = np.where(above[:, None], wo, n).astype(np.float64)
     theta_h, _, theta_d, phi_d = to_half_diff(wi, wo)
+    at_normal = theta_h <= THETA_H_TIE                     # the mirror pair's tie (see above)
+    theta_h = np.where(at_normal, 0.0, theta_h)
+    phi_d = np.where(at_normal, np.arctan2(wi[:, 1], wi[:, 0]), phi_d)
     phi_d = np.where(phi_d < 0, phi_d + np.pi, phi_d)      # reciprocity: φd and φd + π agree
     phi_d = np.where(phi_d > np.pi - PHI_D_TIE, 0.0, phi_d)  # the tie at φd = 0 ≡ π
     return (np.sqrt(np.minimum(theta_h / HALF_PI, 1.0)), np.minimum(theta_d / HALF_PI, 1.0),

@@ -26,6 +26,8 @@ def _coords(ix, iy, iz, ox, oy, oz):
     r = math.sqrt(sx * sx + sy * sy + sz * sz)
     hx, hy, hz = sx / r, sy / r, sz / r
     rho = math.sqrt(hx * hx + hy * hy)
+    if rho <= 1e-12:                      # tabulated.THETA_H_TIE: h is the normal, φh = 0
+        rho = 0.0
     cp, sp = (hx / rho, hy / rho) if rho > 0 else (1.0, 0.0)
     xp = cp * ix + sp * iy
     yp = cp * iy - sp * ix

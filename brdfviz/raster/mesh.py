@@ -266,16 +266,7 @@ def _mesh_of(vertices, triangles, normals, uv, what, name):
         raise InputError(f"{what} has no vertices; give an .obj or .ply file with triangles")
     if len(triangles) == 0:
         raise InputError(f"{what} has no triangles (no polygon faces)")
-    bad = ~np.isfinite(vertices).all(axis=1)
-    if bad.any():
-        raise InputError(f"{what}: vertex {int(np.flatnonzero(bad)[0])} has a NaN or infinite "
-                         f"coordinate ({int(bad.sum())} such); vertices must be finite")
-    big = np.abs(vertices).max(axis=1) > MAX_COORDINATE
-    if big.any():
-        i = int(np.flatnonzero(big)[0])
-        raise InputError(f"{what}: vertex {i} has the coordinate "
-                         f"{float(np.abs(vertices[i]).max()):g}; coordinates are at most "
-                         f"{MAX_COORDINATE:g} in magnitude ({int(big.sum())} such)")
+    _check_vertices(vertices, what)
     if normals is not None:
         length = np.linalg.norm(np.clip(normals, -1e150, 1e150), axis=1)
         if np.all(np.isfinite(normals)) and np.all(length > 0):
@@ -292,6 +283,21 @@ def _mesh_of(vertices, triangles, normals, uv, what, name):
             uv = None
     return Mesh(np.ascontiguousarray(vertices, dtype=np.float64),
                 np.ascontiguousarray(triangles, dtype=np.int64), normals, uv, name)
+
+
+def _check_vertices(vertices, what, first=0):
+    """An InputError naming the first vertex (numbered from ``first``) with a NaN, infinite
+    or huge coordinate, before any geometry is computed from them."""
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        raise InputError(f"{what}: vertex {int(np.flatnonzero(bad)[0]) + first} has a NaN or "
+                         f"infinite coordinate ({int(bad.sum())} such); vertices must be finite")
+    big = np.abs(vertices).max(axis=1, initial=0) > MAX_COORDINATE
+    if big.any():
+        i = int(np.flatnonzero(big)[0])
+        raise InputError(f"{what}: vertex {i + first} has the coordinate "
+                         f"{float(np.abs(vertices[i]).max()):g}; coordinates are at most "
+                         f"{MAX_COORDINATE:g} in magnitude ({int(big.sum())} such)")
 
 
 def _fans(corners, offsets, n_vertices, what, where):
@@ -375,6 +381,7 @@ def _read_obj(fh, what):
             raise InputError(f"{what} has more than {MAX_MESH_VERTICES} texture coordinates "
                              f"or normals")
     vertices = np.array(v, dtype=np.float64).reshape(-1, 3)
+    _check_vertices(vertices, what, first=1)            # OBJ numbers its vertices from 1
     if not corners:
         return vertices, np.zeros((0, 3), np.int64), None, None
     c = np.array(corners, dtype=np.int64)
