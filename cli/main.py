@@ -14,6 +14,7 @@ matplotlib are imported inside the commands, so ``brdfviz --help`` answers at on
 
 import contextlib
 import importlib
+import os
 import signal
 import sys
 import warnings
@@ -99,6 +100,17 @@ def fail(message):
     sys.exit(2)
 
 
+def _quiet_after(message):
+    """:func:`fail`, and nothing more on stderr: what a dependency says while it is torn down
+    at exit after a signal (a half-started dask cluster's atexit traceback) is not for the
+    user, who asked for the stop."""
+    try:
+        fail(message)
+    finally:
+        sys.stderr.flush()
+        sys.stderr = open(os.devnull, "w")
+
+
 class BrdfvizGroup(click.Group):
     """A click group that runs its commands with ``standalone_mode=False`` and turns every
     bad-input exception into one line on stderr and exit status 2 (see the module doc)."""
@@ -122,7 +134,7 @@ class BrdfvizGroup(click.Group):
                 click.echo(e.ctx.get_help())  # `brdfviz` alone: the help, as for --help
                 sys.exit(0)
             except _Stopped as e:
-                fail(f"interrupted by {e.args[0]}")
+                _quiet_after(f"interrupted by {e.args[0]}")
             except click.Abort:
                 fail("aborted")
             except click.ClickException as e:
