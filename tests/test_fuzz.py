@@ -396,3 +396,33 @@ def test_seeded_tables_are_byte_identical(tmp_path, fmt):
     for k in (1, 2):
         ok(*args, "--out", tmp_path / f"{k}.{fmt}")
     assert (tmp_path / f"1.{fmt}").read_bytes() == (tmp_path / f"2.{fmt}").read_bytes()
+
+
+LONG_COMMANDS = {
+    "gif": ["sphere", "phong", "-p", "ks=0.3", "--animate", "spin.gif", "--size", "1024x1024",
+            "--samples", "4"],
+    "campaign": ["campaign", str(DATA_DIR / "campaigns" / "gloss-study.toml"), "--out", "run"],
+    "bench": ["bench", "--quick", "--out", "bench"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(LONG_COMMANDS))
+def test_sigterm_during_a_long_command_is_one_line(tmp_path, name):
+    """SIGTERM a few seconds into a long command: one line, exit 2, no traceback, and no
+    temporary file (a campaign keeps its finished tasks to resume: its store may stay)."""
+    proc = subprocess.Popen([sys.executable, "-c", CLI, *LONG_COMMANDS[name]], cwd=tmp_path,
+                            env={**os.environ, "NUMBA_NUM_THREADS": "1"},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(4)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 2, err
+    assert err.splitlines()[-1] == "brdfviz: error: interrupted by SIGTERM", err
+    assert "Traceback" not in err
+    left = [os.path.join(d, f) for d, _, fs in os.walk(tmp_path) for f in fs
+            if f.endswith(".part") or f.startswith(".")]
+    left = [f for f in left if "campaign.zarr" not in f]
+    assert left == [], left
