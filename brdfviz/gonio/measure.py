@@ -210,18 +210,22 @@ def estimate(brdf, inst, fmt, *, truth=False):
     n, c = pattern_size(inst), brdf.channels
     columns = c * (2 if truth else 1)
     evals = n * (inst.aperture_samples if inst.aperture_deg > 0 else 1) * (2 if truth and _perturbs(inst) else 1)
+    spill = 0
     if fmt == "merl":
         size = MERL_BYTES
     elif fmt == "npz":
-        size = n * (8 * (6 + columns) + 1) + 2048
+        # at most the arrays stored, uncompressed (deflate makes it smaller: about 0.7 of
+        # that for noisy float64); a grid's directions are not stored (tables.npz)
+        stored_directions = 0 if inst.grid in ("merl",) + ANGULAR_GRIDS else 6
+        size = n * (8 * (stored_directions + columns) + 1) + 2048
+        # the arrays spilled beside it while writing (directions too, off the MERL grid)
+        spill = n * (8 * ((0 if inst.grid == "merl" else 6) + columns) + 1)
     else:
         size = n * (19 * (4 + columns) + 3) + 1024
-    seconds = evals * COST_EVAL + size * COST_BYTE * (2 if fmt == "npz" else 1)
+    seconds = evals * COST_EVAL + (size + spill) * COST_BYTE
     if fmt == "csv":
         seconds += n * (4 + columns) * COST_CSV_NUMBER
-    # an NPZ is assembled from spilled arrays beside it: twice its size on disk meanwhile
-    return {"samples": n, "bytes": size, "disk_bytes": size * (2 if fmt == "npz" else 1),
-            "seconds": seconds}
+    return {"samples": n, "bytes": size, "disk_bytes": size + spill, "seconds": seconds}
 
 
 def check_output(brdf, inst, path, *, truth=False):
