@@ -12,6 +12,8 @@ import json
 import math
 import os
 import tempfile
+import tokenize
+import warnings
 from pathlib import Path
 
 from .errors import InputError
@@ -222,6 +224,36 @@ def jsonable(obj):
     return obj
 
 # -- arrays of directions -----------------------------------------------------------------------
+#: the most rows of a directions file (as many as a table may have)
+MAX_DIRECTIONS = 1 << 25
+
+
+def _check_npy_size(path, columns, max_rows, what):
+    """An InputError if the ``.npy`` header at ``path`` declares more than ``max_rows`` rows of
+    ``columns`` or more data than the file holds, read from the header before any data (an
+    archive or a damaged header is left to :func:`numpy.load` to name)."""
+    import numpy as np
+    with open(path, "rb") as fh:
+        try:
+            version = np.lib.format.read_magic(fh)
+            read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                    else np.lib.format.read_array_header_2_0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                shape, _, dtype = read(fh, max_header_size=10000)
+        except (ValueError, SyntaxError, TypeError, EOFError, OverflowError,
+                tokenize.TokenError):
+            return
+        start = fh.tell()
+    if len(shape) != 2 or shape[1] != columns:
+        return                                  # named by the shape check after loading
+    if shape[0] > max_rows:
+        raise InputError(f"{what} declares {shape[0]} rows; at most {max_rows} are read")
+    if os.path.getsize(path) < start + shape[0] * columns * dtype.itemsize:
+        raise InputError(f"{what} is truncated: its header declares {shape[0]} rows of "
+                         f"{columns}, more than the file holds")
+
+
 def read_directions_npy(path):
     """Direction pairs from an (N, 6) float ``.npy``: wi x y z, then wo x y z, local frame.
 
@@ -233,9 +265,13 @@ def read_directions_npy(path):
     import numpy as np
     path = os.fspath(path)
     with reading(f"directions file {path}", ".npy"):
+        _check_npy_size(path, 6, MAX_DIRECTIONS, f"directions file {path}")
         try:
-            arr = np.load(path, allow_pickle=False)
-        except (ValueError, EOFError) as e:
+            with warnings.catch_warnings():     # the header parser's on a damaged header
+                warnings.simplefilter("ignore")
+                arr = np.load(path, allow_pickle=False)
+        except (ValueError, EOFError, SyntaxError, TypeError, OverflowError,
+                tokenize.TokenError) as e:            # what numpy's header parser raises
             raise InputError(f"directions file {path} is not a readable .npy array "
                              f"({' '.join(str(e).split()) or type(e).__name__})") from None
     if not isinstance(arr, np.ndarray):

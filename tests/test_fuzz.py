@@ -24,7 +24,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from brdfviz.errors import BrdfvizError
-from brdfviz.files import DATA_DIR
+from brdfviz.files import DATA_DIR, read_directions_npy
 from brdfviz.gonio import load_instrument
 from brdfviz.gonio.campaign import load_campaign
 from brdfviz.materials import load_material
@@ -65,6 +65,14 @@ def _zip(path, members, compression=zipfile.ZIP_STORED):
     with zipfile.ZipFile(path, "w", compression) as z:
         for name, data in members.items():
             z.writestr(name, data)
+
+
+def _zip_bytes(members):
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return buf.getvalue()
 
 
 def _table_arrays(n=4, c=3):
@@ -205,6 +213,15 @@ CASES = [
     ("merl-dims-huge", _convert("t.binary", struct.pack("<3i", 2**30, 2**30, 2**30)), ["t.binary"]),
     ("merl-nan", _convert("t.binary", struct.pack("<3i", 90, 90, 180)
                           + np.full((MERL_BYTES - 12) // 8, np.nan).tobytes()), ["t.binary", "NaN"]),
+    # a directions file for gonio --grid directions
+    ("directions-npy-huge-shape", lambda t: (t / "d.npy").write_bytes(
+        _npy_header((2 ** 40, 6)) + b"\0" * 64) and
+     ["gonio", "lambert", "--grid", "directions", "--directions", t / "d.npy", "--out",
+      t / "o.csv"], ["d.npy", "1099511627776"]),
+    ("directions-npz-renamed", lambda t: (t / "d.npy").write_bytes(
+        _zip_bytes({"a.npy": _npy(np.zeros(3))})) and
+     ["gonio", "lambert", "--grid", "directions", "--directions", t / "d.npy", "--out",
+      t / "o.csv"], ["d.npy", ".npz"]),
     # TOML files
     ("scene-light-1e300", _render(lambda t: _scene(
         t, '[[objects]]\ntype = "sphere"\nmaterial = "m"\n[[lights]]\ntype = "point"\n'
@@ -294,6 +311,7 @@ def _valid_files(tmp):
                        b'saturation = 2.0\n', load_instrument)
     files["c.toml"] = ((DATA_DIR / "campaigns" / "tiny.toml").read_bytes(), load_campaign)
     files["t.png"] = (_png(8, 8), read_texture)
+    files["d.npy"] = (_npy(np.array([[0.3, 0.1, 0.9, -0.2, 0.1, 0.95]] * 4)), read_directions_npy)
     return files
 
 
@@ -334,7 +352,7 @@ def _mutate(data, mutation):
 
 
 @pytest.mark.parametrize("name", ["t.csv", "t.npz", "m.obj", "m.ply", "a.ply", "s.toml",
-                                  "m.toml", "i.toml", "c.toml", "t.png"])
+                                  "m.toml", "i.toml", "c.toml", "t.png", "d.npy"])
 def test_mutated_files_are_an_error_or_finite(valid_files, tmp_path_factory, name):
     data, reader = valid_files[name]
     work = tmp_path_factory.mktemp("mutated")

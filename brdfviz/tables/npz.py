@@ -24,6 +24,8 @@ import json
 import os
 import struct
 import tempfile
+import tokenize
+import warnings
 import zipfile
 import zlib
 
@@ -99,11 +101,13 @@ def _read_header(f, name, what):
     """(shape, fortran_order, dtype) of the ``.npy`` member ``f``, read from its header only."""
     try:
         version = np.lib.format.read_magic(f)
-        if version == (1, 0):
-            return np.lib.format.read_array_header_1_0(f, max_header_size=10000)
-        if version == (2, 0):
-            return np.lib.format.read_array_header_2_0(f, max_header_size=10000)
-    except (ValueError, SyntaxError, TypeError) as e:
+        with warnings.catch_warnings():     # the header parser's, on a damaged header
+            warnings.simplefilter("ignore")
+            if version == (1, 0):
+                return np.lib.format.read_array_header_1_0(f, max_header_size=10000)
+            if version == (2, 0):
+                return np.lib.format.read_array_header_2_0(f, max_header_size=10000)
+    except (ValueError, SyntaxError, TypeError, OverflowError, tokenize.TokenError) as e:
         raise InputError(f"{what}: member {name!r} is not a .npy array "
                          f"({' '.join(str(e).split())[:100]})") from None
     raise InputError(f"{what}: member {name!r} is a .npy array of version {version}; "
