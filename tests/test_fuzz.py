@@ -444,3 +444,16 @@ def test_sigterm_during_a_long_command_is_one_line(tmp_path, name):
             if f.endswith(".part") or f.startswith(".")]
     left = [f for f in left if "campaign.zarr" not in f]
     assert left == [], left
+
+
+def test_strange_but_valid_files_read_right(tmp_path):
+    """What is odd but well formed reads as meant: a UTF-8 byte-order mark before a CSV's
+    columns, Windows line ends, an OBJ with negative (relative) indices and quads."""
+    (tmp_path / "bom.csv").write_bytes("\ufefftheta_i,phi_i,theta_o,phi_o,R,G,B\r\n"
+                                       "30,0,30,180,0.1,0.2,0.3\r\n".encode("utf-8"))
+    t = read_table(tmp_path / "bom.csv")
+    assert t.value.tolist() == [[0.1, 0.2, 0.3]] and t.valid.all()
+    np.testing.assert_array_equal(t.wo[0], [-np.sin(np.radians(30.0)), 0.0, np.cos(np.radians(30.0))])
+    (tmp_path / "q.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf -4 -3 -2 -1\n")
+    m = read_mesh(tmp_path / "q.obj")
+    assert m.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
