@@ -364,10 +364,22 @@ def start_local_cluster(workers):
     OpenMP layer) and a Client on it: ``(cluster, client)``; close both when done."""
     import logging
 
+    import signal
+    import threading
+
     from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.CRITICAL,
-                           env={name: "1" for name in THREAD_VARIABLES})
+    # The worker processes are stopped by this one (a signal here closes the cluster), not by
+    # the Ctrl-C a terminal sends the whole process group, which would end each mid-import
+    # with a traceback: they are started with SIGINT ignored, which they inherit.
+    main = threading.current_thread() is threading.main_thread()
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL,
+                               env={name: "1" for name in THREAD_VARIABLES})
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, before)
     return cluster, Client(cluster)
 
 
