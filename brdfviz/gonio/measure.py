@@ -26,7 +26,7 @@ from ..brdf.tabulated import Tabulated
 from ..errors import InputError
 from ..geometry import frame
 from ..tables import open_sink, table_format
-from ..tables.grid import MERL_DIMS, grid_directions
+from ..tables.grid import ANGULAR_GRIDS, MERL_DIMS, grid_directions
 from ..tables.merl import MERL_BYTES
 from ..tables.table import Table, TableSpec
 from .instrument import Instrument, pattern_directions, pattern_size
@@ -144,7 +144,7 @@ def generate(brdf, inst, seed, *, truth=False, chunk=CHUNK):
 def table_meta(brdf, inst, seed):
     """The metadata a measured table records."""
     names = ["R", "G", "B"] if brdf.channels == 3 else [f"ch{i}" for i in range(brdf.channels)]
-    return {"model": brdf.name, "params": brdf.to_dict(), "instrument": inst.as_dict(),
+    return {"model": brdf.name, "params": brdf.to_dict(), "instrument": inst.record(),
             "seed": seed, "channels": names}
 
 
@@ -181,7 +181,12 @@ def measure(brdf, instrument=None, *, seed=None, truth=False):
     else:
         wi, wo = pattern_directions(inst, 0, n)
     return Table(wi, wo, value, valid, inst.grid, tr, table_meta(brdf, inst, seed),
-                 inst.dims if inst.grid == "merl" else None)
+                 inst.dims if inst.grid == "merl" else None, steps=_steps(inst))
+
+
+def _steps(inst):
+    """The angular steps a table of the instrument's pattern records (None off those grids)."""
+    return inst.steps if inst.grid in ANGULAR_GRIDS else None
 
 
 def on_merl_grid(table, lookup="trilinear"):
@@ -205,18 +210,22 @@ def estimate(brdf, inst, fmt, *, truth=False):
     n, c = pattern_size(inst), brdf.channels
     columns = c * (2 if truth else 1)
     evals = n * (inst.aperture_samples if inst.aperture_deg > 0 else 1) * (2 if truth and _perturbs(inst) else 1)
+    spill = 0
     if fmt == "merl":
         size = MERL_BYTES
     elif fmt == "npz":
-        size = n * (8 * (6 + columns) + 1) + 2048
+        # at most the arrays stored, uncompressed (deflate makes it smaller: about 0.7 of
+        # that for noisy float64); a grid's directions are not stored (tables.npz)
+        stored_directions = 0 if inst.grid in ("merl",) + ANGULAR_GRIDS else 6
+        size = n * (8 * (stored_directions + columns) + 1) + 2048
+        # the arrays spilled beside it while writing (directions too, off the MERL grid)
+        spill = n * (8 * ((0 if inst.grid == "merl" else 6) + columns) + 1)
     else:
         size = n * (19 * (4 + columns) + 3) + 1024
-    seconds = evals * COST_EVAL + size * COST_BYTE * (2 if fmt == "npz" else 1)
+    seconds = evals * COST_EVAL + (size + spill) * COST_BYTE
     if fmt == "csv":
         seconds += n * (4 + columns) * COST_CSV_NUMBER
-    # an NPZ is assembled from spilled arrays beside it: twice its size on disk meanwhile
-    return {"samples": n, "bytes": size, "disk_bytes": size * (2 if fmt == "npz" else 1),
-            "seconds": seconds}
+    return {"samples": n, "bytes": size, "disk_bytes": size + spill, "seconds": seconds}
 
 
 def check_output(brdf, inst, path, *, truth=False):
@@ -273,7 +282,7 @@ def write_measurement(brdf, instrument, path, *, seed=None, truth=False, chunk=C
     t0 = time.perf_counter()
     n = pattern_size(inst)
     spec = TableSpec(n, brdf.channels, inst.grid, inst.dims if inst.grid == "merl" else None,
-                     table_meta(brdf, inst, seed), truth=truth)
+                     table_meta(brdf, inst, seed), truth=truth, steps=_steps(inst))
     valid = 0
     with open_sink(path, spec) as sink:
         for start, wi, wo, value, ok, t in generate(brdf, inst, seed, truth=truth, chunk=chunk):

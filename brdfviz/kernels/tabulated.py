@@ -26,6 +26,8 @@ def _coords(ix, iy, iz, ox, oy, oz):
     r = math.sqrt(sx * sx + sy * sy + sz * sz)
     hx, hy, hz = sx / r, sy / r, sz / r
     rho = math.sqrt(hx * hx + hy * hy)
+    if rho <= 1e-12:                      # tabulated.THETA_H_TIE: h is the normal, φh = 0
+        rho = 0.0
     cp, sp = (hx / rho, hy / rho) if rho > 0 else (1.0, 0.0)
     xp = cp * ix + sp * iy
     yp = cp * iy - sp * ix
@@ -36,6 +38,8 @@ def _coords(ix, iy, iz, ox, oy, oz):
     phi_d = math.atan2(yp, dx)
     if phi_d < 0:
         phi_d = phi_d + math.pi
+    if phi_d > math.pi - 1e-12:           # tabulated.PHI_D_TIE: φd = π is φd = 0
+        phi_d = 0.0
     return (math.sqrt(min(theta_h / HALF_PI, 1.0)), min(theta_d / HALF_PI, 1.0),
             min(phi_d / math.pi, 1.0))
 
