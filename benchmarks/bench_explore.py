@@ -52,10 +52,11 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 
 # in the page: time from the next keydown to the load of the next sphere and lobe images
 WATCH = """() => {
-  const out = window.__bench = {t0: null, sphere: null, lobe: null};
+  const out = window.__bench = {t0: null, sphere: null, lobe: null, origin: performance.timeOrigin};
   const watch = (img, key) => {
     const obs = new MutationObserver(() => {
       obs.disconnect();
+      out[key + '_src'] = performance.now();
       img.addEventListener('load', () => { out[key] = performance.now(); }, {once: true});
     });
     obs.observe(img, {attributes: true, attributeFilter: ['src']});
@@ -125,8 +126,45 @@ def alpha_path(spec):
     return "alpha"
 
 
-def browser_steps(page, ident, repeat, direction):
-    """[(sphere ms, lobe ms, server sphere ms, server lobe ms)] of ``repeat`` slider steps."""
+#: the steps of a redraw in the server's trace (--trace), each timed from the one before:
+#: (name in the table, event that ends it); the first from the keydown
+SPHERE_STEPS = (("to the server", "receive trame.trigger"), ("job queued", "submit sphere_a"),
+                ("job started", "start sphere_a"), ("computed", "end sphere_a"),
+                ("result taken", "job done sphere_a"), ("state sent", "sent sphere_a"),
+                ("to the img", "@sphere_src"), ("decoded", "@sphere"))
+LOBE_STEPS = (("to the server", "receive trame.trigger"), ("job queued", "submit lobe"),
+              ("job started", "start lobe"), ("geometry", "end lobe"),
+              ("result taken", "job done lobe"), ("VTK scene", "lobe updated"),
+              ("rendered", "lobe rendered"), ("JPEG", "lobe encoded"),
+              ("to the img", "@lobe_src"), ("decoded", "@lobe"))
+
+
+def trace_steps(trace, r, steps):
+    """Milliseconds of each of ``steps`` in one slider step (``r``: the page's times), from
+    the server's trace file; None where an event is missing."""
+    t0 = r["origin"] + r["t0"]
+    events = []
+    for line in Path(trace).read_text().splitlines():
+        t, _, event = line.split(" ", 2)
+        if t0 - 5 <= 1e3 * float(t) <= t0 + 5000:
+            events.append((1e3 * float(t), event))
+    out, last = [], t0
+    for _, marker in steps:
+        if marker.startswith("@"):
+            t = r["origin"] + r[marker[1:]]
+        else:
+            t = next((t for t, e in events if t >= last - 0.05 and e.startswith(marker)), None)
+        if t is None:
+            out.append(None)
+            continue
+        out.append(t - last)
+        last = t
+    return out
+
+
+def browser_steps(page, ident, repeat, direction, trace=None):
+    """[(sphere ms, lobe ms, server sphere ms, server lobe ms, sphere steps, lobe steps)] of
+    ``repeat`` slider steps (the steps from ``trace``, the server's trace file, if given)."""
     thumb = slider_thumb(page, ident)
     out = []
     for k in range(repeat):
@@ -139,7 +177,9 @@ def browser_steps(page, ident, repeat, direction):
         wait_idle(page)
         server = page.evaluate("window.trame.state.get('timings')")
         out.append((r["sphere"] - r["t0"], r["lobe"] - r["t0"], server["sphere_a"],
-                    server["lobe"]))
+                    server["lobe"],
+                    trace and trace_steps(trace, r, SPHERE_STEPS),
+                    trace and trace_steps(trace, r, LOBE_STEPS)))
     return out
 
 
@@ -170,6 +210,25 @@ def peer_times(spec, kind, repeat):
     return np.median(np.array(times), axis=0)
 
 
+def print_breakdown(breakdown):
+    """Print (and return) the median of each step of the sphere's and the lobe's redraw,
+    per light."""
+    out = {}
+    for k, (view, steps) in enumerate((("sphere 256²", SPHERE_STEPS),
+                                      ("lobe", LOBE_STEPS))):
+        print(f"{view}, each step from the one before (median ms; the first from the keydown):")
+        print(f"  {'light':<12}" + "".join(f"{name:>14}" for name, _ in steps))
+        for kind, rows in breakdown.items():
+            med = []
+            for j in range(len(steps)):
+                vals = [r[k][j] for r in rows if r[k] and r[k][j] is not None]
+                med.append(float(np.median(vals)) if vals else None)
+            out.setdefault(view, {})[kind] = dict(zip((n for n, _ in steps), med))
+            print(f"  {kind:<12}" + "".join(f"{'-' if m is None else f'{m:.1f}':>14}"
+                                            for m in med))
+    return out
+
+
 def cold_start(tables, material):
     out = {}
     from playwright.sync_api import sync_playwright
@@ -196,6 +255,9 @@ def main():
     ap.add_argument("--material", default=str(ROOT / "data" / "materials" / "plastic.toml"))
     ap.add_argument("--cold", action="store_true")
     ap.add_argument("--json")
+    ap.add_argument("--trace", action="store_true",
+                    help="also time each step of a redraw, from the server's trace "
+                         "(BRDFVIZ_EXPLORE_TRACE) and the page")
     a = ap.parse_args()
     from playwright.sync_api import sync_playwright
     from brdfviz.materials import read_material
@@ -206,7 +268,12 @@ def main():
     print(f"brdfviz explore {os.path.relpath(a.material, ROOT)}: {a.repeat} slider steps "
           f"({ident}) per light; load average {load[0][0]:.2f} {load[0][1]:.2f}")
     result = {"material": os.path.basename(a.material), "repeat": a.repeat, "lights": {}}
-    proc, url, _ = start_server(["--tables", tables, a.material])
+    env, trace = None, None
+    if a.trace:
+        trace = os.path.join(tables, "..", f"bench-explore-trace-{os.getpid()}.txt")
+        env = dict(os.environ, BRDFVIZ_EXPLORE_TRACE=trace)
+    proc, url, _ = start_server(["--tables", tables, a.material], env)
+    breakdown = {}
     try:
         with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
             context, page = open_page(p, url, profile)
@@ -214,7 +281,10 @@ def main():
             for kind in ("directional", "point", "spot"):
                 page.evaluate("(k) => window.trame.state.set('light_kind', k)", kind)
                 wait_idle(page)
-                steps = np.array(browser_steps(page, ident, a.repeat, "ArrowRight"))
+                raw = browser_steps(page, ident, a.repeat, "ArrowRight", trace)
+                steps = np.array([x[:4] for x in raw])
+                if trace:
+                    breakdown[kind] = [x[4:] for x in raw]
                 result["lights"][kind] = {
                     "browser_sphere_ms": float(np.median(steps[:, 0])),
                     "browser_sphere_p90_ms": float(np.percentile(steps[:, 0], 90)),
@@ -240,9 +310,11 @@ def main():
               f"{r['browser_lobe_ms']:>12.1f} ms {r['browser_lobe_p90_ms']:>6.1f} "
               f"{r['server_lobe_ms']:>7.1f} {r['peer_lobe_ms']:>8.1f} "
               f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f}")
-    print("browser: keydown to the new image loaded in the page (the lobe after the sphere: "
-          "both redrawn for one step); server: the view's own time on the server; library: "
-          "the same work called directly (median ms)")
+    print("browser: keydown to the new image loaded in the page (both redrawn for one step); "
+          "server: the view's own time on the server, from its job's start to the image sent; "
+          "library: the same work called directly (median ms)")
+    if breakdown:
+        result["steps"] = print_breakdown(breakdown)
     if a.cold:
         result["start"] = cold_start(tables, a.material)
         for label, r in result["start"].items():

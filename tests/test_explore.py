@@ -229,6 +229,24 @@ class TestViews:
         assert stats["max"] == pytest.approx(image.reshape(-1, 3).max(axis=0).tolist())
         assert shown.std() > 10                                      # not blank
 
+    def test_srgb8_is_encode_render(self):
+        """The explorer's sRGB encoding gives encode_render's bytes: a dense sweep of [0, 1.2]
+        (every rounding boundary of the 8-bit code is crossed), the OETF's knee, ends, inf
+        and tiny values, at several exposures; a NaN is refused as encode_render refuses it."""
+        from brdfviz.images import encode_render
+        scene = views.sphere_scene(8)
+        rng = np.random.default_rng(3)
+        values = np.concatenate([np.linspace(0.0, 1.2, 300_000), [0.0031308, 0.0031309, -1.0,
+                                 np.inf, -np.inf, 1e-300, 5e-324, 1.0, 0.5], rng.random(30) ** 4])
+        image = np.resize(values, (len(values) // 3, 1, 3))
+        for ev in (0.0, 1.0, -2.5, 8.0):
+            np.testing.assert_array_equal(views.srgb8(image, scene, ev),
+                                          encode_render(image, scene, ev))
+        bad = image.copy()
+        bad[0, 0, 1] = np.nan
+        with pytest.raises(InputError, match="NaN"):
+            views.srgb8(bad, scene, 0.0)
+
     def test_raster_strategies_differ(self):
         from PIL import Image
         scene = views.sphere_scene(64)

@@ -4,21 +4,27 @@ its state, and the work that redraws the views when the state changes.
 Threads: trame runs an asyncio event loop; the page's messages, the VTK window of the 3D
 lobe (:class:`~brdfviz.explorer.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
 server renders, the page shows the image and sends the mouse back) and the state all live on
-that loop's thread, which therefore computes nothing else. The views are computed in two
-lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres,
-the rasterizer, the lobe's geometry) runs every numba kernel of the explorer, so numba's
-parallel kernels are never entered from two threads at once (its default threading layer
-does not allow it); the slow lane (the polar plot, the slices and the albedo curve, drawn by
-matplotlib, and the numbers, all with the models' numpy references) waits while the fast lane
-has work, so that a slow plot does not hold back the next sphere (a matplotlib figure with
-its constrained layout takes 0.1-0.5 s here; the albedo curve is computed three angles at a
-time).
+that loop's thread, which therefore computes little else. The views are computed in three
+lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres and
+the rasterizer) runs every numba kernel of the explorer, so numba's parallel kernels are never
+entered from two threads at once (its default threading layer does not allow it); the lobe
+lane computes the lobe's geometry (numpy) at the same time, so the two views a change is
+judged by are computed side by side; the slow lane (the polar plot, the slices and the albedo
+curve, drawn by matplotlib, and the numbers, all with the models' numpy references) waits
+while the other two have work, so that a slow plot does not hold back the next sphere (a
+matplotlib figure with its constrained layout takes 0.1-0.5 s here; the albedo curve is
+computed three angles at a time).
 
 Redraws: a change marks the views that depend on it; each lane draws its marked views in the
 order of :data:`ORDER` (the lit sphere and the lobe first, the albedo curve last), each from
 the values of the moment it starts, reading the page's messages between views, so a slider
 dragged faster than the views can follow costs one redraw per view, with the latest values,
-not one per message.
+not one per message. The first view of an idle lane starts on its worker at once, while the
+page's message is still being answered; a sphere's image is sent before the next job starts
+(a job holding the GIL would hold the message back by a switch interval at every step of the
+send), and the tessellated sphere and sphere B wait until the lobe is drawn. The lobe is
+rendered on the loop's thread, encoded as JPEG on its worker and handed straight to the
+remote view (:meth:`Explorer._send_lobe`).
 
 Files: the page can read nothing but the tables of the start-up directory
 (:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
@@ -44,14 +50,16 @@ __all__ = ["Explorer", "ORDER", "LOBE_RESOLUTION", "SPHERE_SIZE"]
 #: the views, in the order they are redrawn
 ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
          "slice_b", "albedo")
-#: the views drawn on the event loop's thread (numba) and on the worker thread (numpy only)
-LANES = {"fast": ("sphere_a", "lobe", "raster", "sphere_b"),
+#: the views of each lane (a worker thread each): every numba kernel in "fast", the lobe's
+#: geometry (numpy) in "lobe", the plots and numbers (matplotlib, numpy) in "slow"
+LANES = {"fast": ("sphere_a", "raster", "sphere_b"), "lobe": ("lobe",),
          "slow": ("polar", "read_a", "read_b", "slice_a", "slice_b", "albedo")}
+#: views that wait until the lit sphere A and the lobe are on their way to the page
+SECOND = ("raster", "sphere_b")
+LOBE_JPEG_QUALITY = 95      #: the lobe image after a change (no chroma subsampling)
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
 LOBE_SIZE = (560, 440)
-STALE_POLL_S = 0.004        #: how often to ask VTK for a lobe image still being encoded
-STALE_POLLS = 60
 ALBEDO_CHUNK = 3            #: incidence angles of the albedo curve computed at a time
 
 #: which views a change of each state variable redraws
@@ -79,6 +87,41 @@ NUMBERS = (("theta_i", 45.0, 0.0, 90.0), ("phi_i", 0.0, 0.0, 360.0),
            ("light_distance", 4.0, 1.1, 20.0), ("light_cone", 10.0, 1.0, 90.0),
            ("light_exponent", 2.0, 0.0, 1000.0), ("exposure", 0.0, -8.0, 8.0),
            ("tessellation", 16, 3, 256), ("phi_d", 90.0, 0.0, 180.0))
+
+
+_trace_file = None
+
+
+def _t(event):
+    """Note ``event`` in the trace file, with the time (s since the epoch, as the page's
+    ``performance.timeOrigin + performance.now()``) and the thread."""
+    if _trace_file is not None:
+        import threading
+        _trace_file.write(f"{time.time():.6f} {threading.current_thread().name} {event}\n")
+
+
+def start_trace(path):
+    """Write the redraws' steps and every WebSocket message received and sent to ``path``
+    (lines of: time, thread, event), for benchmarks/bench_explore.py ``--trace``; the command
+    starts it when ``BRDFVIZ_EXPLORE_TRACE`` names a file."""
+    global _trace_file
+    if _trace_file is not None:
+        return
+    import wslink.protocol as wp
+    _trace_file = open(path, "a", buffering=1, encoding="utf-8")
+    send, receive = wp.WslinkHandler.sendWrappedMessage, wp.WslinkHandler.onCompleteMessage
+
+    async def traced_send(self, rpcid, content, *args, **kwargs):
+        keys = sorted(content) if isinstance(content, dict) else type(content).__name__
+        _t(f"send {rpcid} {keys}")
+        await send(self, rpcid, content, *args, **kwargs)
+        _t(f"sent {rpcid}")
+
+    async def traced_receive(self, rpc, client_id):
+        _t(f"receive {rpc.get('method')} {str(rpc.get('args'))[:80]}")
+        return await receive(self, rpc, client_id)
+    wp.WslinkHandler.sendWrappedMessage = traced_send
+    wp.WslinkHandler.onCompleteMessage = traced_receive
 
 
 def kernel_threads():
@@ -133,6 +176,9 @@ class Explorer:
 
     def __init__(self, materials=(), tables=None, name="brdfviz-explore"):
         from trame.app import get_server
+        import os
+        if os.environ.get("BRDFVIZ_EXPLORE_TRACE"):
+            start_trace(os.environ["BRDFVIZ_EXPLORE_TRACE"])
         self.tables = TableDirectory(tables)
         specs = [dict(m) for m in materials] or [self._default_material()]
         self.specs = {"a": specs[0], "b": specs[1] if len(specs) > 1 else
@@ -147,8 +193,9 @@ class Explorer:
                       for lane in LANES}
         self._dirty = {lane: set() for lane in LANES}
         self._tasks = {}
-        self._fast_idle = asyncio.Event()
-        self._fast_idle.set()
+        self._idle = {lane: asyncio.Event() for lane in LANES}
+        for event in self._idle.values():
+            event.set()
         self._pngs = {}                 # view -> the PNG bytes shown
         self._albedo = {}               # material key -> Albedo curve (cached per material)
         self._scene = None
@@ -368,7 +415,9 @@ class Explorer:
 
     # -- redraws ------------------------------------------------------------------------------
     def invalidate(self, *views):
-        """Mark ``views`` for redrawing and make sure their drawing tasks run."""
+        """Mark ``views`` for redrawing and make sure their drawing tasks run. The first view
+        of an idle lane starts on its worker now, while the page's message is still being
+        answered."""
         from trame.app import asynchronous
         self.state.busy = True
         for lane, names in LANES.items():
@@ -376,57 +425,111 @@ class Explorer:
             if not marked:
                 continue
             self._dirty[lane].update(marked)
-            if lane == "fast":
-                self._fast_idle.clear()
+            self._idle[lane].clear()
             task = self._tasks.get(lane)
             if task is None or task.done():
-                self._tasks[lane] = asynchronous.create_task(self._work(lane))
+                first = None
+                if lane != "slow":
+                    name = self._next(lane)
+                    if name is not None and name not in SECOND:
+                        first = (name, time.perf_counter(), self._submit(lane, name))
+                    elif name is not None:
+                        self._dirty[lane].add(name)
+                self._tasks[lane] = asynchronous.create_task(self._work(lane, first))
+
+    def _next(self, lane):
+        """The next marked view of ``lane`` to draw (None: none), taken off the marks."""
+        dirty = self._dirty[lane]
+        while dirty:
+            name = min(dirty, key=ORDER.index)
+            dirty.discard(name)
+            if not (name.endswith("_b") and not self.state.compare):
+                return name
+        return None
+
+    def _submit(self, lane, name):
+        _t(f"submit {name}")
+        job = self._job(name)
+
+        def traced():
+            _t(f"start {name}")
+            try:
+                return job()
+            finally:
+                _t(f"end {name}")
+        return asyncio.get_running_loop().run_in_executor(self.pools[lane], traced)
 
     def _busy(self):
         return any(self._dirty.values()) or any(
             t is not None and not t.done() and t is not asyncio.current_task()
             for t in self._tasks.values())
 
-    async def _work(self, lane):
+    async def _first_views_done(self):
+        """Wait until the fast and the lobe lanes have no work (the views a change is judged
+        by come first)."""
+        while not (self._idle["fast"].is_set() and self._idle["lobe"].is_set()):
+            await asyncio.wait([asyncio.ensure_future(self._idle[k].wait())
+                                for k in ("fast", "lobe")], return_when=asyncio.ALL_COMPLETED)
+
+    async def _work(self, lane, first=None):
         """Draw the marked views of ``lane`` on the lane's own worker thread (see the module
-        docstring); the slow lane waits while the fast one has work."""
-        loop = asyncio.get_running_loop()
-        dirty = self._dirty[lane]
-        await asyncio.sleep(0)                  # take in the rest of the page's message
-        while dirty:
-            name = min(dirty, key=ORDER.index)
-            dirty.discard(name)
-            if name.endswith("_b") and not self.state.compare:
-                continue
-            if lane == "slow":
-                await self._fast_idle.wait()    # the fast lane first: the worker would slow it
-            t0 = time.perf_counter()
-            try:
-                if name == "albedo":
-                    result = await self._albedo_png()
+        docstring): the slow lane waits while the others have work, and the views of
+        :data:`SECOND` wait until the lobe is drawn."""
+        try:
+            while first is not None or self._dirty[lane]:
+                if first is not None:
+                    (name, t0, future), first = first, None
                 else:
-                    result = await loop.run_in_executor(self.pools[lane], self._job(name))
-                with self.state:
-                    self._show(name, result)
-                if name == "lobe":
-                    await self._deliver_lobe()
-            except BrdfvizError as e:
-                with self.state:
-                    self.state.notice = f"{name}: {e}"
-            except Exception as e:               # noqa: BLE001 - keep serving; say what broke
-                traceback.print_exc(file=sys.stderr)
-                with self.state:
-                    self.state.notice = f"{name}: internal error {type(e).__name__}: {e}"
-            ms = 1e3 * (time.perf_counter() - t0)
-            self.timings.setdefault(name, []).append(ms)
+                    name = self._next(lane)
+                    if name is None:
+                        break
+                    if lane == "slow":
+                        await self._first_views_done()
+                    elif name in SECOND:
+                        await self._idle["lobe"].wait()
+                    t0 = time.perf_counter()
+                    future = None if name == "albedo" else self._submit(lane, name)
+                await self._draw(name, t0, future)
+                await asyncio.sleep(0)          # new messages first: they may mark views again
+        finally:
+            self._idle[lane].set()
             with self.state:
-                self.state.timings = {**self.state.timings, name: round(ms, 2)}
-                self.state.ver = {**self.state.ver, name: self.state.ver.get(name, 0) + 1}
-            await asyncio.sleep(0)              # new messages first: they may mark views again
-        if lane == "fast":
-            self._fast_idle.set()
-        with self.state:
-            self.state.busy = self._busy()
+                self.state.busy = self._busy()
+
+    async def _draw(self, name, t0, future):
+        """Finish view ``name`` (its job ``future`` running on a worker) and send it."""
+        try:
+            result = await (self._albedo_png() if future is None else future)
+            _t(f"job done {name}")
+            if name == "lobe":
+                with self.state:
+                    self._show_lobe(result)
+                await self._send_lobe(t0)
+            with self.state:
+                if name != "lobe":
+                    self._show(name, result)
+                self._timed(name, t0)
+            _t(f"shown {name}")
+            if name in LANES["fast"]:
+                await self.server.network_completion      # on its way before the next job
+            _t(f"sent {name}")
+        except BrdfvizError as e:
+            with self.state:
+                self.state.notice = f"{name}: {e}"
+                self._timed(name, t0)
+        except Exception as e:               # noqa: BLE001 - keep serving; say what broke
+            traceback.print_exc(file=sys.stderr)
+            with self.state:
+                self.state.notice = f"{name}: internal error {type(e).__name__}: {e}"
+                self._timed(name, t0)
+
+    def _timed(self, name, t0):
+        """Record the server's time for view ``name``, from its job's start (shown to the
+        page, for benchmarks/bench_explore.py)."""
+        ms = 1e3 * (time.perf_counter() - t0)
+        self.timings.setdefault(name, []).append(ms)
+        self.state.timings = {**self.state.timings, name: round(ms, 2)}
+        self.state.ver = {**self.state.ver, name: self.state.ver.get(name, 0) + 1}
 
     async def _albedo_png(self):
         """The albedo curves, computed a few angles at a time on the worker (between them the
@@ -442,7 +545,7 @@ class Explorer:
             if text not in self._albedo:
                 parts = []
                 for k in range(0, len(ALBEDO_THETA_DEG), ALBEDO_CHUNK):
-                    await self._fast_idle.wait()
+                    await self._first_views_done()
                     parts.append(await loop.run_in_executor(
                         self.pools["slow"], views.albedo_curve, brdf,
                         ALBEDO_THETA_DEG[k:k + ALBEDO_CHUNK]))
@@ -450,7 +553,7 @@ class Explorer:
                     self._albedo.clear()
                 self._albedo[text] = views.join_albedo(parts)
             curves.append((label, self._albedo[text]))
-        await self._fast_idle.wait()
+        await self._first_views_done()
         return await loop.run_in_executor(self.pools["slow"], views.albedo_png, curves, theta_i)
 
     def _materials(self):
@@ -474,9 +577,14 @@ class Explorer:
             return lambda: views.raster_png(scene, brdf, light, shading, n)
         if name == "lobe":
             from ..plots.lobe import lobe_mesh
+            from .lobe3d import vertex_normals
             res, cos, log = int(s.lobe_res), bool(s.lobe_cos), bool(s.lobe_log)
-            return lambda: [lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
-                            for b in brdfs]
+
+            def lobe():
+                meshes = [lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
+                          for b in brdfs]
+                return meshes, [vertex_normals(m.points, m.faces) for m in meshes], phi_i
+            return lobe
         if name == "polar":
             cos, log = bool(s.lobe_cos), bool(s.lobe_log)
             return lambda: views.polar_png(brdfs, labels, theta_i, phi_i, cos=cos, log=log)
@@ -489,24 +597,52 @@ class Explorer:
             return lambda: views.readout(brdf, theta_i, phi_i)
         raise ParameterError(f"no view {name!r}")
 
+    def _show_lobe(self, result):
+        """Put the new lobe into the VTK scene (on the event loop's thread, which owns the
+        window) and its readout into the state."""
+        import numpy as np
+        s = self.state
+        meshes, normals, phi_i = result
+        labels = self._materials()[1]
+        s.lobe_scale = self._lobe.update(meshes, labels, phi_i, normals=normals)
+        _t("lobe updated")
+        info = []
+        for lab, m in zip(labels, meshes):
+            k = int(np.argmax(m.value))
+            w = m.wo[k]
+            theta = math.degrees(math.atan2(math.hypot(w[0], w[1]), w[2]))
+            phi = math.degrees(math.atan2(w[1], w[0])) % 360
+            info.append(f"{lab}: peak {m.value[k]:.6g} at θo = {theta:.4g}°, φo = {phi:.4g}°")
+        s.lobe_info = info
+
+    async def _send_lobe(self, t0):
+        """Render the lobe, encode it (JPEG, on the lobe's worker) and hand it to the page's
+        remote view as trame-vtk's image delivery does. trame-vtk's own path (render, a JPEG
+        encoded on a VTK thread, handed over once the next request finds it done) took 60-90
+        ms more per change here, and it renders the window twice."""
+        from .views import encode_jpeg
+        frame = self._lobe.frame()
+        _t("lobe rendered")
+        jpeg = await asyncio.get_running_loop().run_in_executor(
+            self.pools["lobe"], encode_jpeg, frame, LOBE_JPEG_QUALITY)
+        _t("lobe encoded")
+        protocol = self.server.protocol
+        delivery = protocol and next((p for p in protocol.getLinkProtocols()
+                                      if hasattr(p, "push_render")), None)
+        if delivery is None:
+            return
+        window = self._lobe.render_window
+        view_id = str(delivery.get_global_id(window))
+        if view_id not in delivery.tracking_views:
+            return                              # no page shows it yet
+        h, w = frame.shape[:2]
+        delivery.publish("viewport.image.push.subscription", {
+            "image": jpeg, "format": "jpeg", "id": view_id, "global_id": view_id,
+            "stale": False, "mtime": window.GetMTime(), "size": [w, h], "memsize": len(jpeg),
+            "workTime": round(1e3 * (time.perf_counter() - t0)), "localTime": 0})
+
     def _show(self, name, result):
         s = self.state
-        if name == "lobe":
-            labels = self._materials()[1]
-            peaks = self._lobe.update(result, labels, float(s.phi_i))
-            self.lobe_view.update()
-            import numpy as np
-            info = []
-            for lab, m in zip(labels, result):
-                k = int(np.argmax(m.value))
-                w = m.wo[k]
-                theta = math.degrees(math.atan2(math.hypot(w[0], w[1]), w[2]))
-                phi = math.degrees(math.atan2(w[1], w[0])) % 360
-                info.append(f"{lab}: peak {m.value[k]:.6g} at θo = {theta:.4g}°, "
-                            f"φo = {phi:.4g}°")
-            s.lobe_info = info
-            s.lobe_scale = peaks
-            return
         if name in ("read_a", "read_b"):
             s[name] = {"f_mirror": _numbers(result["f_mirror"], "1/sr"),
                        "albedo": _numbers(result["albedo"])}
@@ -534,29 +670,6 @@ class Explorer:
         labels = [_label(self.specs["a"])]
         self._lobe.update([lobe_mesh(self.brdfs["a"], 45.0, resolution=LOBE_RESOLUTION)],
                           labels)
-
-    async def _deliver_lobe(self):
-        """Send the new lobe image as soon as VTK has encoded it. VTK encodes the JPEG on a
-        thread of its own, so the push right after the render finds it still being encoded
-        and sends nothing; trame-vtk asks again only after 0.5 s (each change reached the page
-        0.6-0.8 s late, measured with benchmarks/bench_explore.py). Asking its image delivery
-        again every few milliseconds, without a new render, hands the image over once it is
-        there; the worker waits meanwhile, since a numba kernel on it would hold the GIL."""
-        protocol = self.server.protocol
-        if protocol is None:
-            return
-        app = protocol.getSharedObject("app")
-        window = self._lobe.render_window
-        delivery = next((p for p in protocol.getLinkProtocols() if hasattr(p, "push_render")),
-                        None)
-        if app is None or delivery is None:
-            return
-        view_id = str(delivery.get_global_id(window))
-        for _ in range(STALE_POLLS):
-            if not app.GetHasImagesBeingProcessed(window):
-                return
-            await asyncio.sleep(STALE_POLL_S)
-            delivery.push_render(view_id)
 
     def reset_lobe_camera(self):
         self._lobe.reset_camera()

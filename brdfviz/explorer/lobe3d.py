@@ -31,10 +31,9 @@ def vertex_normals(points, faces):
     horizon, where f_r = 0)."""
     a, b, c = (points[faces[:, k]] for k in range(3))
     fn = np.cross(b - a, c - a)                          # twice the area times the unit normal
-    n = np.zeros_like(points)
-    for k in range(3):
-        for j in range(3):
-            n[:, j] += np.bincount(faces[:, k], weights=fn[:, j], minlength=len(points))
+    corners = faces.ravel()                              # each face's normal to its 3 corners
+    n = np.stack([np.bincount(corners, weights=np.repeat(fn[:, j], 3), minlength=len(points))
+                  for j in range(3)], axis=1)
     length = np.sqrt(np.einsum("ij,ij->i", n, n))
     flat = length <= 1e-300
     n[flat] = (0.0, 0.0, 1.0)
@@ -116,22 +115,26 @@ class LiveLobe:
         self._title.GetTextProperty().SetFontSize(12)
 
     # -- contents ---------------------------------------------------------------------------
-    def update(self, meshes, labels, phi_i=0.0, title=None):
+    def update(self, meshes, labels, phi_i=0.0, title=None, normals=None):
         """Show ``meshes`` (all for one light direction) with their ``labels``; ``phi_i`` in
-        degrees places the camera. Returns the largest radius shown."""
+        degrees places the camera; ``normals``: each mesh's :func:`vertex_normals` if already
+        computed (the explorer does it on a worker thread). Returns the largest radius shown."""
         meshes = list(meshes)
+        if normals is None:
+            normals = [vertex_normals(m.points, m.faces) for m in meshes]
         key = (len(meshes), len(meshes[0].points))
         if key != self._key:
             self._rebuild(meshes, labels)
         scale = max(float(np.max(m.value, initial=0.0)) for m in meshes)
         scale = scale if scale > 0 else 1.0
-        for slot, m in zip(self._lobes, meshes):
-            poly = slot["poly"]
-            poly.points = np.ascontiguousarray(m.points)
-            poly.point_data["value"] = m.value
-            poly.point_data.set_array(vertex_normals(m.points, m.faces), "Normals")
-            poly.point_data.active_normals_name = "Normals"
-            poly.Modified()
+        for slot, m, n in zip(self._lobes, meshes, normals):
+            # into the arrays VTK already has (the grid, and so the faces, are the same)
+            for view, data, array in ((slot["points"], m.points, slot["poly"].GetPoints()),
+                                      (slot["value"], m.value, slot["value_array"]),
+                                      (slot["normals"], n, slot["normals_array"])):
+                view[...] = data
+                array.Modified()
+            slot["poly"].Modified()
         if len(meshes) == 1:
             self._lobes[0]["actor"].mapper.scalar_range = (0.0, scale)
             q = "f_r cos θo" if meshes[0].cos else "f_r"
@@ -179,7 +182,14 @@ class LiveLobe:
                 text.GetTextProperty().SetFontSize(13)
                 self._texts.append(text)
             actor.prop.interpolation = "gouraud"
-            self._lobes.append({"poly": poly, "actor": actor})
+            poly.point_data.set_array(vertex_normals(m.points, m.faces), "Normals")
+            poly.point_data.active_normals_name = "Normals"
+            pd = poly.GetPointData()
+            self._lobes.append({"poly": poly, "actor": actor, "points": poly.points,
+                                "value": poly.point_data["value"],
+                                "value_array": pd.GetArray("value"),
+                                "normals": poly.point_data["Normals"],
+                                "normals_array": pd.GetArray("Normals")})
         if len(meshes) > 1:
             pl.enable_depth_peeling()
         else:
@@ -238,6 +248,18 @@ class LiveLobe:
     @property
     def render_window(self):
         return self.plotter.render_window
+
+    def frame(self):
+        """Render now and read the picture back, (H, W, 3) uint8, row 0 at the top (what
+        :meth:`screenshot` gives, without pyvista's second render and image filter)."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+        window = self.render_window
+        window.Render()
+        w, h = window.GetSize()
+        pixels = vtkUnsignedCharArray()
+        window.GetPixelData(0, 0, w - 1, h - 1, 0, pixels, 0)     # the back buffer
+        return np.ascontiguousarray(vtk_to_numpy(pixels).reshape(h, w, 3)[::-1])
 
     # the picture (H, W, 3) uint8 and closing, as LobeFigure's (both only use self.plotter)
     screenshot = LobeFigure.screenshot

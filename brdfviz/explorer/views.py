@@ -33,7 +33,8 @@ from ..errors import ParameterError
 __all__ = ["SphereLight", "LIGHT_TYPES", "SHADINGS", "sphere_scene", "scene_lights",
            "sphere_png", "raster_png", "polar_png", "slice_png", "albedo_png", "albedo_curve",
            "join_albedo",
-           "readout", "encode_png", "figure_png", "drag_direction", "ALBEDO_THETA_DEG"]
+           "readout", "encode_png", "encode_jpeg", "srgb8", "figure_png", "drag_direction",
+           "ALBEDO_THETA_DEG"]
 
 LIGHT_TYPES = ("directional", "point", "spot")
 #: the rasterizer's strategies as the page names them
@@ -112,6 +113,34 @@ def encode_png(rgb8):
     return buf.getvalue()
 
 
+def encode_jpeg(rgb8, quality=95):
+    """JPEG bytes of an (H, W, 3) uint8 image (Pillow, no chroma subsampling: 1-2 ms for the
+    lobe's 560 x 440, against 15-20 ms for a PNG of it)."""
+    from PIL import Image
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb8)).save(buf, format="JPEG", quality=int(quality),
+                                                     subsampling=0)
+    return buf.getvalue()
+
+
+def srgb8(image, scene, exposure):
+    """:func:`brdfviz.images.encode_render` of a render of ``scene``, the same bytes, without
+    colour-science's checks and scalings (two thirds of its time for a 256² RGB render): linear
+    sRGB as float32, times 2**exposure, clipped to [0, 1], the sRGB OETF (IEC 61966-2-1, as
+    ``colour.cctf_encoding``), rounded. A spectral scene goes through ``encode_render``."""
+    from ..errors import InputError
+    from ..images import encode_render
+    a = np.asarray(image)
+    if scene.bands is not None or a.ndim != 3 or a.shape[-1] != 3:
+        return encode_render(image, scene, exposure)
+    a = a.astype(np.float32).astype(np.float64)
+    if np.isnan(a).any():
+        raise InputError("linear_rgb has a NaN value; values must be numbers")
+    a = np.clip(a * 2.0 ** float(exposure), 0.0, 1.0)
+    v = np.where(a <= 0.0031308, a * 12.92, 1.055 * a ** (1 / 2.4) - 0.055)
+    return np.rint(v * 255.0).astype(np.uint8)
+
+
 def figure_png(fig, dpi=None):
     """PNG bytes of a matplotlib figure."""
     buf = io.BytesIO()
@@ -133,23 +162,21 @@ def sphere_png(scene, brdf, light):
     """``(png, stats)``: the analytic lit sphere (:func:`brdfviz.render_sphere`) of ``brdf``
     under ``light``, 8-bit sRGB at ``light.exposure``; ``stats["max"]`` the largest radiance
     per channel (W/(m² sr))."""
-    from ..images import encode_render
     from ..sphere import render_sphere
     lit = _with(scene, brdf, light)
     image = render_sphere(lit)
-    return encode_png(encode_render(image, lit, light.exposure)), _stats(image)
+    return encode_png(srgb8(image, lit, light.exposure)), _stats(image)
 
 
 def raster_png(scene, brdf, light, shading="phong", tessellation=16):
     """``(png, stats)``: the sphere as a UV sphere of ``tessellation`` segments, rasterized with
     ``shading`` (flat | gouraud | phong, :mod:`brdfviz.raster`)."""
-    from ..images import encode_render
     from ..raster import RasterScene
     if shading not in SHADINGS:
         raise ParameterError(f"shading {shading!r} is not one of {', '.join(SHADINGS)}")
     lit = _with(scene, brdf, light)
     image = RasterScene(lit, tessellation=int(tessellation)).render(shading)
-    return encode_png(encode_render(image, lit, light.exposure)), _stats(image)
+    return encode_png(srgb8(image, lit, light.exposure)), _stats(image)
 
 
 # -- plots ----------------------------------------------------------------------------------
