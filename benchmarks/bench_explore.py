@@ -2,7 +2,7 @@
 ``brdfviz explore``, against the same work done by the library directly.
 
     python benchmarks/bench_explore.py [--repeat 15] [--material FILE.toml] [--cold]
-                                       [--json out.json]
+                                       [--trace] [--json out.json]
     NUMBA_NUM_THREADS=2 python benchmarks/bench_explore.py ...   # the kernels on two threads
 
 1. Starts the real command (``brdfviz explore --no-browser``, listening on 127.0.0.1, a free
@@ -13,11 +13,17 @@
    times, waiting for every view to be drawn between steps (each step is a warm redraw, not
    one of a burst). In the page it times, from the keydown, the moment the new sphere image
    (256², a PNG) has loaded and the moment the new lobe image (the remote view's JPEG of the
-   off-screen VTK window) has loaded. The server's own time for each view (the worker's
-   computation and the update of the state) is read from the page's state.
+   off-screen VTK window) has loaded. The server's own time for each view (from its job's
+   start to its image sent) is read from the page's state. The lobe is drawn after the
+   sphere, so its time includes the sphere's.
 3. The peer, in this process: :func:`brdfviz.explorer.views.sphere_png` (``render_sphere``,
-   sRGB encoding, PNG) and ``lobe_mesh`` + :class:`~brdfviz.explorer.lobe3d.LiveLobe`
-   update + render for the same material, light and sizes: what the page adds is the ratio.
+   sRGB encoding, PNG) and :func:`~brdfviz.explorer.lobe3d.live_lobe_mesh` +
+   :class:`~brdfviz.explorer.lobe3d.LiveLobe` update, render and read-back + JPEG, for the
+   same material, light and sizes: what the page adds is the ratio (for the lobe, also
+   against the sphere's and the lobe's work together, "to both").
+   ``--trace``: the server writes its trace (``BRDFVIZ_EXPLORE_TRACE``) and each step of the
+   two redraws is timed, from the keydown through the server's receipt of the message, the
+   job's queue and computation, the send, to the image in the page and decoded.
 The server runs numba's kernels on one thread unless ``NUMBA_NUM_THREADS`` is set
 (:func:`brdfviz.explorer.app.kernel_threads`); the variable reaches the server and the peer
 alike, so running the script with and without it compares the two.
@@ -184,12 +190,13 @@ def browser_steps(page, ident, repeat, direction, trace=None):
 
 
 def peer_times(spec, kind, repeat):
-    """(sphere ms, lobe ms) medians of the library doing a view's work directly."""
+    """(sphere ms, lobe ms) medians of the library doing a view's work directly: the sphere's
+    render, sRGB encoding and PNG; the lobe's mesh (:func:`live_lobe_mesh`), the update of the
+    VTK scene, its render and read-back and the JPEG."""
     from brdfviz.explorer import controls, views
-    from brdfviz.explorer.app import LOBE_RESOLUTION, LOBE_SIZE, SPHERE_SIZE
-    from brdfviz.explorer.lobe3d import LiveLobe
-    from brdfviz.explorer.app import kernel_threads
-    from brdfviz.plots.lobe import lobe_mesh
+    from brdfviz.explorer.app import (LOBE_JPEG_QUALITY, LOBE_RESOLUTION, LOBE_SIZE,
+                                      SPHERE_SIZE, kernel_threads)
+    from brdfviz.explorer.lobe3d import LiveLobe, live_lobe_mesh
     kernel_threads()                        # numba's threads as the server's fast lane has them
     brdf = controls.build(spec)
     scene = views.sphere_scene(SPHERE_SIZE)
@@ -201,8 +208,8 @@ def peer_times(spec, kind, repeat):
         t0 = time.perf_counter()
         views.sphere_png(scene, b, light)
         t1 = time.perf_counter()
-        live.update([lobe_mesh(b, 45.0 + (k % 2), resolution=LOBE_RESOLUTION)], ["m"])
-        live.render_window.Render()         # (pyvista's render() skips a window not shown)
+        live.update([live_lobe_mesh(b, 45.0 + (k % 2), resolution=LOBE_RESOLUTION)], ["m"])
+        views.encode_jpeg(live.frame(), LOBE_JPEG_QUALITY)
         t2 = time.perf_counter()
         if k:
             times.append((1e3 * (t1 - t0), 1e3 * (t2 - t1)))
@@ -301,7 +308,7 @@ def main():
     load.append(os.getloadavg())
     head = (f"{'light':<12} {'sphere (browser)':>17} {'p90':>6} {'server':>7} {'library':>8} "
             f"{'ratio':>6} | {'lobe (browser)':>15} {'p90':>6} {'server':>7} {'library':>8} "
-            f"{'ratio':>6}")
+            f"{'ratio':>6} {'to both':>8}")
     print(head)
     for kind, r in result["lights"].items():
         print(f"{kind:<12} {r['browser_sphere_ms']:>14.1f} ms {r['browser_sphere_p90_ms']:>6.1f} "
@@ -309,10 +316,13 @@ def main():
               f"{r['browser_sphere_ms'] / r['peer_sphere_ms']:>6.2f} | "
               f"{r['browser_lobe_ms']:>12.1f} ms {r['browser_lobe_p90_ms']:>6.1f} "
               f"{r['server_lobe_ms']:>7.1f} {r['peer_lobe_ms']:>8.1f} "
-              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f}")
-    print("browser: keydown to the new image loaded in the page (both redrawn for one step); "
-          "server: the view's own time on the server, from its job's start to the image sent; "
-          "library: the same work called directly (median ms)")
+              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f} "
+              f"{r['browser_lobe_ms'] / (r['peer_lobe_ms'] + r['peer_sphere_ms']):>8.2f}")
+    print("browser: keydown to the new image loaded in the page (both redrawn for one step, "
+          "the lobe after the sphere); server: the view's own time on the server, from its "
+          "job's start to the image sent; library: the same work called directly (median ms); "
+          "ratio: browser / library; to both: the lobe's browser time / the library's sphere "
+          "and lobe")
     if breakdown:
         result["steps"] = print_breakdown(breakdown)
     if a.cold:

@@ -276,6 +276,33 @@ class TestLiveLobe:
         np.testing.assert_allclose(m @ [1, 0, 0, 1], [2.2, 2.0, 4.6, 1.0], atol=1e-12)
         np.testing.assert_allclose(np.linalg.det(m[:3, :3]), 8.0)
 
+    @pytest.mark.parametrize("cos,log", [(False, False), (True, False), (False, True)])
+    def test_live_mesh_is_lobe_mesh(self, cos, log, tmp_path):
+        """The explorer's lobe (the models' kernels, the grid kept) is the library's lobe_mesh
+        (numpy references) to rounding, for a sum, a table and a model at grazing light; a
+        resolution below the minimum is refused as lobe_mesh refuses it."""
+        from brdfviz.explorer.lobe3d import live_lobe_mesh
+        from brdfviz.materials import load_material
+        from brdfviz.plots.lobe import lobe_mesh
+        from brdfviz.gonio import Instrument, measure
+        from brdfviz.tables import write_table
+        write_table(measure(make_brdf("cook-torrance", alpha=0.3, reflectance=0.3),
+                            Instrument(dims=(8, 8, 16)), seed=0), tmp_path / "t.npz")
+        table = make_brdf("tabulated", path=str(tmp_path / "t.npz"))
+        for brdf, theta, phi in ((load_material(MATERIALS / "plastic.toml"), 45.0, 0.0),
+                                 (table, 30.0, 40.0),
+                                 (make_brdf("ward", alpha=0.05), 89.0, 200.0)):
+            a = live_lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
+            b = lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
+            np.testing.assert_array_equal(a.faces, b.faces)
+            np.testing.assert_allclose(a.f, b.f, rtol=1e-12, atol=1e-300)
+            np.testing.assert_allclose(a.points, b.points, rtol=1e-12, atol=1e-300)
+            np.testing.assert_allclose(a.value, b.value, rtol=1e-12, atol=1e-300)
+            assert (a.cos, a.log, a.channel) == (b.cos, b.log, b.channel)
+            np.testing.assert_array_equal(a.wi, b.wi)
+        with pytest.raises(ParameterError):
+            live_lobe_mesh(make_brdf("lambert"), 45.0, resolution=4)
+
     def test_update_in_place(self):
         from brdfviz.explorer.lobe3d import LiveLobe
         from brdfviz.plots.lobe import lobe_mesh

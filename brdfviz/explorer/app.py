@@ -4,27 +4,28 @@ its state, and the work that redraws the views when the state changes.
 Threads: trame runs an asyncio event loop; the page's messages, the VTK window of the 3D
 lobe (:class:`~brdfviz.explorer.lobe3d.LiveLobe`, shown by trame-vtk's remote view: the
 server renders, the page shows the image and sends the mouse back) and the state all live on
-that loop's thread, which therefore computes little else. The views are computed in three
-lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres and
-the rasterizer) runs every numba kernel of the explorer, so numba's parallel kernels are never
-entered from two threads at once (its default threading layer does not allow it); the lobe
-lane computes the lobe's geometry (numpy) at the same time, so the two views a change is
-judged by are computed side by side; the slow lane (the polar plot, the slices and the albedo
-curve, drawn by matplotlib, and the numbers, all with the models' numpy references) waits
-while the other two have work, so that a slow plot does not hold back the next sphere (a
-matplotlib figure with its constrained layout takes 0.1-0.5 s here; the albedo curve is
-computed three angles at a time).
+that loop's thread, which therefore computes little else. The views are computed in two
+lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres,
+the lobe's geometry, the rasterizer) runs every numba kernel of the explorer, so numba's
+parallel kernels are never entered from two threads at once (its default threading layer
+does not allow it); the slow lane (the polar plot, the slices and the albedo curve, drawn by
+matplotlib, and the numbers, all with the models' numpy references) waits while the fast lane
+has work, so that a slow plot does not hold back the next sphere (a matplotlib figure with
+its constrained layout takes 0.1-0.5 s here; the albedo curve is computed three angles at a
+time). The sphere and the lobe are computed one after the other, not side by side: both
+hold the GIL most of the time (a numba kernel without ``nogil``, numpy on arrays of 16k
+points), so on two threads the sphere took 1.5 times as long and the pair no less
+(measured in one process, the machine busy).
 
 Redraws: a change marks the views that depend on it; each lane draws its marked views in the
 order of :data:`ORDER` (the lit sphere and the lobe first, the albedo curve last), each from
 the values of the moment it starts, reading the page's messages between views, so a slider
 dragged faster than the views can follow costs one redraw per view, with the latest values,
-not one per message. The first view of an idle lane starts on its worker at once, while the
-page's message is still being answered; a sphere's image is sent before the next job starts
-(a job holding the GIL would hold the message back by a switch interval at every step of the
-send), and the tessellated sphere and sphere B wait until the lobe is drawn. The lobe is
-rendered on the loop's thread, encoded as JPEG on its worker and handed straight to the
-remote view (:meth:`Explorer._send_lobe`).
+not one per message. The first view of the idle fast lane starts on its worker at once,
+while the page's message is still being answered; each image is sent before the lane's next
+job starts (a job holding the GIL would hold the message back by a switch interval at every
+step of the send). The lobe is rendered on the loop's thread, encoded as JPEG on the worker
+and handed straight to the remote view (:meth:`Explorer._send_lobe`).
 
 Files: the page can read nothing but the tables of the start-up directory
 (:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
@@ -50,12 +51,10 @@ __all__ = ["Explorer", "ORDER", "LOBE_RESOLUTION", "SPHERE_SIZE"]
 #: the views, in the order they are redrawn
 ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
          "slice_b", "albedo")
-#: the views of each lane (a worker thread each): every numba kernel in "fast", the lobe's
-#: geometry (numpy) in "lobe", the plots and numbers (matplotlib, numpy) in "slow"
-LANES = {"fast": ("sphere_a", "raster", "sphere_b"), "lobe": ("lobe",),
+#: the views of each lane (a worker thread each): the views a change is judged by and every
+#: numba kernel in "fast", the plots and numbers (matplotlib, numpy) in "slow"
+LANES = {"fast": ("sphere_a", "lobe", "raster", "sphere_b"),
          "slow": ("polar", "read_a", "read_b", "slice_a", "slice_b", "albedo")}
-#: views that wait until the lit sphere A and the lobe are on their way to the page
-SECOND = ("raster", "sphere_b")
 LOBE_JPEG_QUALITY = 95      #: the lobe image after a change (no chroma subsampling)
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
@@ -429,12 +428,10 @@ class Explorer:
             task = self._tasks.get(lane)
             if task is None or task.done():
                 first = None
-                if lane != "slow":
+                if lane == "fast":
                     name = self._next(lane)
-                    if name is not None and name not in SECOND:
+                    if name is not None:
                         first = (name, time.perf_counter(), self._submit(lane, name))
-                    elif name is not None:
-                        self._dirty[lane].add(name)
                 self._tasks[lane] = asynchronous.create_task(self._work(lane, first))
 
     def _next(self, lane):
@@ -464,17 +461,9 @@ class Explorer:
             t is not None and not t.done() and t is not asyncio.current_task()
             for t in self._tasks.values())
 
-    async def _first_views_done(self):
-        """Wait until the fast and the lobe lanes have no work (the views a change is judged
-        by come first)."""
-        while not (self._idle["fast"].is_set() and self._idle["lobe"].is_set()):
-            await asyncio.wait([asyncio.ensure_future(self._idle[k].wait())
-                                for k in ("fast", "lobe")], return_when=asyncio.ALL_COMPLETED)
-
     async def _work(self, lane, first=None):
         """Draw the marked views of ``lane`` on the lane's own worker thread (see the module
-        docstring): the slow lane waits while the others have work, and the views of
-        :data:`SECOND` wait until the lobe is drawn."""
+        docstring); the slow lane waits while the fast one has work."""
         try:
             while first is not None or self._dirty[lane]:
                 if first is not None:
@@ -484,9 +473,7 @@ class Explorer:
                     if name is None:
                         break
                     if lane == "slow":
-                        await self._first_views_done()
-                    elif name in SECOND:
-                        await self._idle["lobe"].wait()
+                        await self._idle["fast"].wait()
                     t0 = time.perf_counter()
                     future = None if name == "albedo" else self._submit(lane, name)
                 await self._draw(name, t0, future)
@@ -545,7 +532,7 @@ class Explorer:
             if text not in self._albedo:
                 parts = []
                 for k in range(0, len(ALBEDO_THETA_DEG), ALBEDO_CHUNK):
-                    await self._first_views_done()
+                    await self._idle["fast"].wait()
                     parts.append(await loop.run_in_executor(
                         self.pools["slow"], views.albedo_curve, brdf,
                         ALBEDO_THETA_DEG[k:k + ALBEDO_CHUNK]))
@@ -553,7 +540,7 @@ class Explorer:
                     self._albedo.clear()
                 self._albedo[text] = views.join_albedo(parts)
             curves.append((label, self._albedo[text]))
-        await self._first_views_done()
+        await self._idle["fast"].wait()
         return await loop.run_in_executor(self.pools["slow"], views.albedo_png, curves, theta_i)
 
     def _materials(self):
@@ -576,12 +563,11 @@ class Explorer:
             brdf, shading, n = self.brdfs["a"], s.shading, int(s.tessellation)
             return lambda: views.raster_png(scene, brdf, light, shading, n)
         if name == "lobe":
-            from ..plots.lobe import lobe_mesh
-            from .lobe3d import vertex_normals
+            from .lobe3d import live_lobe_mesh, vertex_normals
             res, cos, log = int(s.lobe_res), bool(s.lobe_cos), bool(s.lobe_log)
 
             def lobe():
-                meshes = [lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
+                meshes = [live_lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
                           for b in brdfs]
                 return meshes, [vertex_normals(m.points, m.faces) for m in meshes], phi_i
             return lobe
@@ -624,7 +610,7 @@ class Explorer:
         frame = self._lobe.frame()
         _t("lobe rendered")
         jpeg = await asyncio.get_running_loop().run_in_executor(
-            self.pools["lobe"], encode_jpeg, frame, LOBE_JPEG_QUALITY)
+            self.pools["fast"], encode_jpeg, frame, LOBE_JPEG_QUALITY)
         _t("lobe encoded")
         protocol = self.server.protocol
         delivery = protocol and next((p for p in protocol.getLinkProtocols()

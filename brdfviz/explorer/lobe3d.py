@@ -15,6 +15,7 @@ on the right) until the user turns the view; from then on each update keeps the 
 user looks from and only refits the distance to the new lobe, until :meth:`reset_camera`.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -22,7 +23,37 @@ import numpy as np
 from ..plots.lobe import (ARROW_COLORS, BACKGROUND, CMAP, FONT, LOBE_COLORS, VIEW_ANGLE_DEG,
                           LobeFigure, camera_for, value_title)
 
-__all__ = ["LiveLobe", "vertex_normals", "frame_matrix"]
+__all__ = ["LiveLobe", "live_lobe_mesh", "vertex_normals", "frame_matrix"]
+
+
+@functools.lru_cache(maxsize=4)
+def _grid(resolution):
+    from ..plots.lobe import lobe_grid
+    wo, faces = lobe_grid(resolution)
+    wo.flags.writeable = faces.flags.writeable = False
+    return wo, faces
+
+
+def live_lobe_mesh(brdf, theta_i, phi_i=0.0, *, resolution=64, cos=False, log=False):
+    """:func:`brdfviz.plots.lobe.lobe_mesh` (the mean of the channels) for a slider: the grid
+    kept per resolution (8-16 ms to make at 64 rings) and f_r from the model's kernel
+    (``brdf.f``; 0.5 ms at 64 rings where the numpy reference takes 15-25 ms, with the same
+    values for data/materials/plastic). Call it where the explorer runs numba (its fast
+    lane)."""
+    from ..errors import InputError
+    from ..plots.lobe import (LobeMesh, check_lobe_resolution, incident_direction,
+                              reduce_channels)
+    wi = incident_direction(theta_i, phi_i)
+    wo, faces = _grid(check_lobe_resolution(resolution, brdf.channels))
+    f = np.asarray(brdf.f(wi, wo), dtype=np.float64)
+    if not np.all(np.isfinite(f)):
+        raise InputError(f"{brdf.name}: f_r is not finite for some directions at θi = "
+                         f"{theta_i:g}°")
+    value = reduce_channels(f) * (wo[:, 2] if cos else 1.0)
+    if log:
+        value = np.log10(1.0 + value)
+    return LobeMesh(points=value[:, None] * wo, faces=faces, wo=wo, f=f, value=value, wi=wi,
+                    cos=bool(cos), log=bool(log), channel="mean")
 
 
 def vertex_normals(points, faces):
