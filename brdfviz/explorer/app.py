@@ -56,6 +56,9 @@ ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", 
 LANES = {"fast": ("sphere_a", "lobe", "raster", "sphere_b"),
          "slow": ("polar", "read_a", "read_b", "slice_a", "slice_b", "albedo")}
 LOBE_JPEG_QUALITY = 95      #: the lobe image after a change (no chroma subsampling)
+#: seconds the next views wait after the lobe is sent, left to the browser to decode and show
+#: it (on two cores the next view's job took the core the page needed)
+PAGE_TIME_S = 0.03
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
 LOBE_SIZE = (560, 440)
@@ -477,7 +480,9 @@ class Explorer:
                     t0 = time.perf_counter()
                     future = None if name == "albedo" else self._submit(lane, name)
                 await self._draw(name, t0, future)
-                await asyncio.sleep(0)          # new messages first: they may mark views again
+                # new messages first (they may mark views again); after the lobe, the page's
+                # time to decode and show it (see PAGE_TIME_S)
+                await asyncio.sleep(PAGE_TIME_S if name == "lobe" else 0)
         finally:
             self._idle[lane].set()
             with self.state:
