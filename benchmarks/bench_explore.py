@@ -277,7 +277,7 @@ def main():
     result = {"material": os.path.basename(a.material), "repeat": a.repeat, "lights": {}}
     env, trace = None, None
     if a.trace:
-        trace = os.path.join(tables, "..", f"bench-explore-trace-{os.getpid()}.txt")
+        trace = os.path.join(tempfile.mkdtemp(), "trace.txt")
         env = dict(os.environ, BRDFVIZ_EXPLORE_TRACE=trace)
     proc, url, _ = start_server(["--tables", tables, a.material], env)
     breakdown = {}

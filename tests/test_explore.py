@@ -314,6 +314,7 @@ class TestLiveLobe:
             actors = len(live.plotter.renderer.actors)
             live.update([lobe_mesh(b, 70, resolution=16)], ["a"])
             second = live.screenshot().astype(int)
+            np.testing.assert_array_equal(live.frame(), second)     # the page's picture
             assert len(live.plotter.renderer.actors) == actors      # nothing added
             assert np.abs(first - second).mean() > 1 and first.std() > 10
             live.plotter.camera.azimuth = 40                         # the user turns the view
