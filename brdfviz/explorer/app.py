@@ -494,8 +494,7 @@ class Explorer:
             result = await (self._albedo_png() if future is None else future)
             _t(f"job done {name}")
             if name == "lobe":
-                with self.state:
-                    self._show_lobe(result)
+                self._show_lobe(result)         # its numbers go with the timings, below
                 await self._send_lobe(t0)
             with self.state:
                 if name != "lobe":
