@@ -4,11 +4,19 @@ f_r = F(wi·h) D(h) G1(wi) G1(wo) / (4 cos θi cos θo) + ρ_d/π
 (Walter, Marschner, Li & Torrance 2007, "Microfacet Models for Refraction through Rough
 Surfaces", EGSR, eq. 20, with the separable Smith G of eq. 23). The masking is written as
 G1(w)/cos θ, which stays finite at grazing angles where G1 and cos θ both go to zero.
+
+References
+----------
+Heitz, E. (2018). Sampling the GGX Distribution of Visible Normals. JCGT 7(4), 1-13.
+Jakob, W. (2014). An Improved Visible Normal Sampling Routine for the Beckmann Distribution.
+Technical note, ETH Zürich.
+Walter, B., Marschner, S. R., Li, H. & Torrance, K. E. (2007). Microfacet Models for
+Refraction through Rough Surfaces. EGSR.
 """
 
 import numpy as np
 
-from ..geometry import both_above, dot, half_vector
+from ..geometry import both_above, cos_theta, dot, half_vector
 from .registry import register
 from .base import Anisotropic, Param, kernel_call
 
@@ -40,6 +48,17 @@ def d_beckmann(h, alpha_x, alpha_y):
     e = np.exp(-((tx / alpha_x) ** 2 + (ty / alpha_y) ** 2))
     t2 = tx * tx + ty * ty
     return np.where(e > 0, e * (1 + t2) ** 2, 0) / (np.pi * alpha_x * alpha_y)
+
+
+def d_gtr1(h, alpha):
+    """Burley's GTR1 (Berry) distribution of unit half vectors, D = (α² - 1) /
+    (π ln(α²) (1 + (α² - 1) cos²θh)), 0 < α < 1 (Burley 2012, "Physically-Based Shading at
+    Disney", App. B, eq. 4): the clearcoat lobe of :mod:`brdfviz.brdf.principled`.
+
+    1 + (α² - 1) cos²θh is written sin²θh + α² cos²θh = hx² + hy² + α² hz², which does not
+    cancel near the normal (1 - cos²θh loses all digits of sin²θh ~ α² in float32)."""
+    a2 = alpha * alpha
+    return (a2 - 1) / (np.pi * np.log(a2) * (h[:, 0] ** 2 + h[:, 1] ** 2 + a2 * h[:, 2] ** 2))
 
 
 def _projected_alpha(w, alpha_x, alpha_y):
@@ -115,6 +134,12 @@ class CookTorrance(Anisotropic):
     The diffuse term is added without energy coupling, so ρ_d + the specular albedo can
     exceed 1; ``brdfviz check`` reports it.
 
+    Sampling (``sample``, ``pdf``) mixes cosine-weighted directions for ρ_d/π with the
+    specular lobe: GGX by its distribution of visible normals (Heitz 2018, anisotropic too),
+    Beckmann by D(h) cos θh in slope space (Walter et al. 2007, eqs. 28-29), not by its
+    visible normals (those need a numerical inversion, Jakob 2014); see
+    :mod:`brdfviz.brdf.lobes`.
+
     Examples
     --------
     >>> from brdfviz import make_brdf
@@ -166,6 +191,23 @@ class CookTorrance(Anisotropic):
         cos_d = np.clip(dot(wi_s, h), 0, 1)
         f = self.fresnel_term(cos_d, dtype) * spec[:, None] + self._color("reflectance", dtype) / np.pi
         return np.where(mask[:, None], f, 0).astype(dtype)
+
+    def _lobe_prior(self, wi):
+        """Cosine for ρ_d/π and the specular lobe: GGX by its visible normals (Heitz 2018),
+        Beckmann by D(h) cos θh in slope space (Walter et al. 2007, eqs. 28-29; its visible
+        normals need a numerical inversion, Jakob 2014). Prior shares ρ_d and the mean Fresnel
+        term at cos θi (which the specular albedo follows)."""
+        from .lobes import BECKMANN, COSINE, GGX
+        kind = BECKMANN if self._params["distribution"] == "beckmann" else GGX
+        c = np.clip(cos_theta(wi), 0, 1)
+        if self._params["fresnel"] == "schlick":       # linear in f0: its mean's F is F's mean
+            spec = fresnel_schlick(c, float(np.mean(self.f0)))
+        elif self._params["fresnel"] == "none":
+            spec = np.ones(len(wi))
+        else:
+            spec = self.fresnel_term(c, np.dtype(np.float64)).mean(axis=1)
+        diffuse = np.full(len(wi), float(np.mean(self.reflectance)))
+        return [(COSINE, 0.0, 0.0), (kind, *self.alphas)], np.stack([diffuse, spec], axis=-1)
 
     def _kernel(self, dtype):
         from ..kernels.brdf import COOK_TORRANCE
