@@ -291,14 +291,16 @@ class TestLiveLobe:
         table = make_brdf("tabulated", path=str(tmp_path / "t.npz"))
         for brdf, theta, phi in ((load_material(MATERIALS / "plastic.toml"), 45.0, 0.0),
                                  (table, 30.0, 40.0),
-                                 (make_brdf("ward", alpha=0.05), 89.0, 200.0)):
+                                 (make_brdf("ward", alpha=0.05), 89.0, 200.0),
+                                 (make_brdf("ward", alpha_x=0.1, alpha_y=0.4), 50.0, 30.0)):
             a = live_lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
             b = lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
             np.testing.assert_array_equal(a.faces, b.faces)
             np.testing.assert_allclose(a.f, b.f, rtol=1e-12, atol=1e-300)
             np.testing.assert_allclose(a.points, b.points, rtol=1e-12, atol=1e-300)
             np.testing.assert_allclose(a.value, b.value, rtol=1e-12, atol=1e-300)
-            assert (a.cos, a.log, a.channel) == (b.cos, b.log, b.channel)
+            assert (a.cos, a.log, a.channel, a.isotropic) == (b.cos, b.log, b.channel,
+                                                              b.isotropic)
             np.testing.assert_array_equal(a.wi, b.wi)
         with pytest.raises(ParameterError):
             live_lobe_mesh(make_brdf("lambert"), 45.0, resolution=4)

@@ -42,7 +42,7 @@ def live_lobe_mesh(brdf, theta_i, phi_i=0.0, *, resolution=64, cos=False, log=Fa
     lane)."""
     from ..errors import InputError
     from ..plots.lobe import (LobeMesh, check_lobe_resolution, incident_direction,
-                              reduce_channels)
+                              is_isotropic, reduce_channels)
     wi = incident_direction(theta_i, phi_i)
     wo, faces = _grid(check_lobe_resolution(resolution, brdf.channels))
     f = np.asarray(brdf.f(wi, wo), dtype=np.float64)
@@ -53,7 +53,8 @@ def live_lobe_mesh(brdf, theta_i, phi_i=0.0, *, resolution=64, cos=False, log=Fa
     if log:
         value = np.log10(1.0 + value)
     return LobeMesh(points=value[:, None] * wo, faces=faces, wo=wo, f=f, value=value, wi=wi,
-                    cos=bool(cos), log=bool(log), channel="mean")
+                    cos=bool(cos), log=bool(log), channel="mean",
+                    isotropic=is_isotropic(brdf))
 
 
 def vertex_normals(points, faces):
