@@ -229,6 +229,24 @@ class TestViews:
         assert stats["max"] == pytest.approx(image.reshape(-1, 3).max(axis=0).tolist())
         assert shown.std() > 10                                      # not blank
 
+    def test_srgb8_is_encode_render(self):
+        """The explorer's sRGB encoding gives encode_render's bytes: a dense sweep of [0, 1.2]
+        (every rounding boundary of the 8-bit code is crossed), the OETF's knee, ends, inf
+        and tiny values, at several exposures; a NaN is refused as encode_render refuses it."""
+        from brdfviz.images import encode_render
+        scene = views.sphere_scene(8)
+        rng = np.random.default_rng(3)
+        values = np.concatenate([np.linspace(0.0, 1.2, 300_000), [0.0031308, 0.0031309, -1.0,
+                                 np.inf, -np.inf, 1e-300, 5e-324, 1.0, 0.5], rng.random(30) ** 4])
+        image = np.resize(values, (len(values) // 3, 1, 3))
+        for ev in (0.0, 1.0, -2.5, 8.0):
+            np.testing.assert_array_equal(views.srgb8(image, scene, ev),
+                                          encode_render(image, scene, ev))
+        bad = image.copy()
+        bad[0, 0, 1] = np.nan
+        with pytest.raises(InputError, match="NaN"):
+            views.srgb8(bad, scene, 0.0)
+
     def test_raster_strategies_differ(self):
         from PIL import Image
         scene = views.sphere_scene(64)
@@ -258,6 +276,35 @@ class TestLiveLobe:
         np.testing.assert_allclose(m @ [1, 0, 0, 1], [2.2, 2.0, 4.6, 1.0], atol=1e-12)
         np.testing.assert_allclose(np.linalg.det(m[:3, :3]), 8.0)
 
+    @pytest.mark.parametrize("cos,log", [(False, False), (True, False), (False, True)])
+    def test_live_mesh_is_lobe_mesh(self, cos, log, tmp_path):
+        """The explorer's lobe (the models' kernels, the grid kept) is the library's lobe_mesh
+        (numpy references) to rounding, for a sum, a table and a model at grazing light; a
+        resolution below the minimum is refused as lobe_mesh refuses it."""
+        from brdfviz.explorer.lobe3d import live_lobe_mesh
+        from brdfviz.materials import load_material
+        from brdfviz.plots.lobe import lobe_mesh
+        from brdfviz.gonio import Instrument, measure
+        from brdfviz.tables import write_table
+        write_table(measure(make_brdf("cook-torrance", alpha=0.3, reflectance=0.3),
+                            Instrument(dims=(8, 8, 16)), seed=0), tmp_path / "t.npz")
+        table = make_brdf("tabulated", path=str(tmp_path / "t.npz"))
+        for brdf, theta, phi in ((load_material(MATERIALS / "plastic.toml"), 45.0, 0.0),
+                                 (table, 30.0, 40.0),
+                                 (make_brdf("ward", alpha=0.05), 89.0, 200.0),
+                                 (make_brdf("ward", alpha_x=0.1, alpha_y=0.4), 50.0, 30.0)):
+            a = live_lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
+            b = lobe_mesh(brdf, theta, phi, resolution=24, cos=cos, log=log)
+            np.testing.assert_array_equal(a.faces, b.faces)
+            np.testing.assert_allclose(a.f, b.f, rtol=1e-12, atol=1e-300)
+            np.testing.assert_allclose(a.points, b.points, rtol=1e-12, atol=1e-300)
+            np.testing.assert_allclose(a.value, b.value, rtol=1e-12, atol=1e-300)
+            assert (a.cos, a.log, a.channel, a.isotropic) == (b.cos, b.log, b.channel,
+                                                              b.isotropic)
+            np.testing.assert_array_equal(a.wi, b.wi)
+        with pytest.raises(ParameterError):
+            live_lobe_mesh(make_brdf("lambert"), 45.0, resolution=4)
+
     def test_update_in_place(self):
         from brdfviz.explorer.lobe3d import LiveLobe
         from brdfviz.plots.lobe import lobe_mesh
@@ -269,6 +316,7 @@ class TestLiveLobe:
             actors = len(live.plotter.renderer.actors)
             live.update([lobe_mesh(b, 70, resolution=16)], ["a"])
             second = live.screenshot().astype(int)
+            np.testing.assert_array_equal(live.frame(), second)     # the page's picture
             assert len(live.plotter.renderer.actors) == actors      # nothing added
             assert np.abs(first - second).mean() > 1 and first.std() > 10
             live.plotter.camera.azimuth = 40                         # the user turns the view
