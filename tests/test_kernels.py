@@ -5,6 +5,12 @@ horizon), pairs near each lobe's peak, and hard cases (cos θ = 0, -1e-17 and 1e
 at grazing; wi = wo = n). float32: finite, and within a per-model bound of float64.
 """
 
+from functools import partial
+
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -103,6 +109,13 @@ def model_of(case):
     return make_brdf(name, **params)
 
 
+def kernels_of(model):
+    """f and f_cos of ``model`` with the numba kernel, named (the default, "auto", picks it too
+    in this process, which has imported numba); ``backend="numpy"`` still selects the
+    reference."""
+    return (partial(model.f, backend="numba"), partial(model.f_cos, backend="numba"))
+
+
 def relative_error(x, ref):
     """Max |x - ref| / |ref| over the outputs at least 1e-30 of the largest (below, float32
     underflow, not rounding, decides the error)."""
@@ -114,7 +127,7 @@ def relative_error(x, ref):
 def test_float64_equals_numpy(case):
     model = model_of(case)
     wi, wo = direction_pairs()
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got, want = f(wi, wo), f(wi, wo, backend="numpy")
         assert got.dtype == np.float64 and got.shape == want.shape
         assert np.isfinite(got).all()
@@ -130,7 +143,7 @@ def test_float32(case):
     model, bound = model_of(case), CASES[case][2]
     wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
     ri, ro = (w.astype(np.float32) for w in direction_pairs(hard=False, seed=2))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got = f(wi, wo)
         assert got.dtype == np.float32 and np.isfinite(got).all()
         if bound is not None:
@@ -146,7 +159,7 @@ def test_float32_arithmetic_is_float32(case):
     (a float64 computation rounded at the end would differ in many places)."""
     model = model_of(case)
     wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         assert np.array_equal(f(wi, wo), f(wi, wo, backend="numpy"))
 
 
@@ -159,11 +172,11 @@ def test_parallel_path(case):
     wi, wo = direction_pairs()
     reps = -(-PARALLEL_ROWS // len(wi)) + 1
     big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         assert np.array_equal(f(big_wi, big_wo), np.tile(f(wi, wo), (reps, 1)))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
     with pytest.raises(InputError):
-        model.f(big_wi, big_wo)
+        model.f(big_wi, big_wo, backend="numba")
 
 
 FIVE = np.linspace(0.2, 0.8, 5)   # five channels (e.g. wavelengths)
@@ -188,7 +201,7 @@ def test_spectral_channels(name, params):
     model = make_brdf(name, **params)
     assert model.channels == 5
     wi, wo = direction_pairs(n=200)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         np.testing.assert_allclose(f(wi, wo), f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
 
@@ -209,7 +222,7 @@ def test_float64_equals_numpy_anywhere(pairs, case):
         return np.stack([sin * np.cos(phi), sin * np.sin(phi), cos], axis=-1)
     wi, wo = direction(c[:, 0], c[:, 1]), direction(c[:, 2], c[:, 3])
     model = model_of(case)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got = f(wi, wo)
         assert np.isfinite(got).all()
         np.testing.assert_allclose(got, f(wi, wo, backend="numpy"), rtol=1e-12,
@@ -223,7 +236,7 @@ def test_sum():
         {"model": "phong", "kd": 0.0, "ks": 0.1, "p": 30},
     ])
     wi, wo = direction_pairs()
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         np.testing.assert_allclose(f(wi, wo), f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
 
@@ -237,7 +250,7 @@ def test_broadcasting(case, shape_i, shape_o):
     wi, wo = unit(rng.normal(size=shape_i)), unit(rng.normal(size=shape_o))
     wi[..., 2], wo[..., 2] = np.abs(wi[..., 2]), np.abs(wo[..., 2])
     shape = np.broadcast_shapes(shape_i, shape_o)[:-1] + (3,)
-    for f in (model.f, model.f_cos):
+    for f in kernels_of(model):
         got, want = f(wi, wo), f(wi, wo, backend="numpy")
         assert got.shape == want.shape == shape
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=np.finfo(np.float64).tiny)
@@ -251,7 +264,7 @@ def test_non_finite_input_raises(case, dtype):
     horizon (whose result is 0 whatever it holds)."""
     model = model_of(case)
     wi, wo = (w.astype(dtype) for w in direction_pairs(n=50))
-    assert np.isfinite(model.f(wi, wo)).all()
+    assert np.isfinite(model.f(wi, wo, backend="numba")).all()
     below = np.flatnonzero(wi[:, 2] < 0)[0]
     for bad in (np.nan, np.inf, -np.inf):
         for w in ("wi", "wo"):
@@ -259,7 +272,7 @@ def test_non_finite_input_raises(case, dtype):
                 args = {"wi": wi.copy(), "wo": wo.copy()}
                 args[w][row, col] = bad
                 with pytest.raises(InputError):
-                    model.f(args["wi"], args["wo"])
+                    model.f(args["wi"], args["wo"], backend="numba")
 
 
 def test_input_error_is_a_brdfviz_error():
@@ -280,3 +293,73 @@ def test_half_vector_twin_is_geometry_half_vector():
     assert got.tobytes() == want.tobytes()
     assert np.array_equal(want[-1], [0, 0, 1])
     np.testing.assert_allclose(want[-2], [0, np.sqrt(0.5), np.sqrt(0.5)], rtol=1e-15)
+
+
+# -- backend="auto" ----------------------------------------------------------------------------
+
+_AUTO = r"""
+import json, sys
+import numpy as np
+from brdfviz import make_brdf
+from brdfviz.brdf import base
+m = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=0.9)
+wi, wo = np.array([0.0, 0.6, 0.8]), np.array([0.0, -0.6, 0.8])
+steps = []
+for rows in [1, 1, base.NUMPY_BELOW // 2, base.NUMPY_BELOW // 2, 1, 1]:
+    f = m.f(np.tile(wi, (rows, 1)), np.tile(wo, (rows, 1)))
+    steps.append([f[0].tolist(), "numba" in sys.modules])
+print(json.dumps({"steps": steps, "numpy": m.f(wi, wo, backend="numpy").tolist()}))
+"""
+
+
+def test_auto_takes_numpy_until_the_budget_then_numba():
+    """In a fresh process "auto" leaves numba unimported for small calls, moves to the kernel
+    once the rows given to numpy would reach NUMPY_BELOW, and stays there; every call's value
+    is the reference's to 1e-12."""
+    out = json.loads(subprocess.run([sys.executable, "-c", _AUTO], capture_output=True,
+                                    text=True, check=True).stdout)
+    loaded = [s[1] for s in out["steps"]]
+    assert loaded == [False, False, False, True, True, True]
+    for value, _ in out["steps"]:
+        np.testing.assert_allclose(value, out["numpy"], rtol=1e-12)
+    assert out["steps"][0][0] == out["numpy"]          # the numpy path is the reference
+
+
+def test_auto_takes_numba_once_it_is_imported():
+    """This process has imported numba (the kernels above): "auto" is the kernel bit for bit,
+    at one row as at many; an unknown backend is refused."""
+    model = model_of("ggx-schlick-diffuse")
+    wi, wo = direction_pairs(n=64)
+    for f in ("f", "f_cos"):
+        auto, numba = getattr(model, f)(wi, wo), getattr(model, f)(wi, wo, backend="numba")
+        assert np.array_equal(auto, numba)
+        assert np.array_equal(getattr(model, f)(wi[:1], wo[:1]), numba[:1])
+    with pytest.raises(brdfviz.ParameterError, match="backend"):
+        model.f(wi, wo, backend="gpu")
+
+
+_SPHERE = r"""
+import sys
+import numpy as np
+from brdfviz.scene import default_scene_path
+from brdfviz.scene_file import load_scene
+from brdfviz.sphere import render_sphere
+np.save(sys.argv[1], render_sphere(load_scene(default_scene_path())))
+print("numba" in sys.modules)
+"""
+
+
+def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
+    """The default scene (256², "auto") is rendered by the numpy references in a fresh process,
+    and the image is the kernels' bit for bit."""
+    from brdfviz.scene import default_scene_path
+    from brdfviz.scene_file import load_scene
+    from brdfviz.sphere import render_sphere
+    path = tmp_path / "image.npy"
+    out = subprocess.run([sys.executable, "-c", _SPHERE, str(path)], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == "False"
+    image = np.load(path)
+    assert image.shape == (256, 256, 3) and image.max() > 0.1
+    np.testing.assert_array_equal(image, render_sphere(load_scene(default_scene_path()),
+                                                       backend="numba"))

@@ -15,6 +15,7 @@ on the right) until the user turns the view; from then on each update keeps the 
 user looks from and only refits the distance to the new lobe, until :meth:`reset_camera`.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -22,7 +23,38 @@ import numpy as np
 from ..plots.lobe import (ARROW_COLORS, BACKGROUND, CMAP, FONT, LOBE_COLORS, VIEW_ANGLE_DEG,
                           LobeFigure, camera_for, value_title)
 
-__all__ = ["LiveLobe", "vertex_normals", "frame_matrix"]
+__all__ = ["LiveLobe", "live_lobe_mesh", "vertex_normals", "frame_matrix"]
+
+
+@functools.lru_cache(maxsize=4)
+def _grid(resolution):
+    from ..plots.lobe import lobe_grid
+    wo, faces = lobe_grid(resolution)
+    wo.flags.writeable = faces.flags.writeable = False
+    return wo, faces
+
+
+def live_lobe_mesh(brdf, theta_i, phi_i=0.0, *, resolution=64, cos=False, log=False):
+    """:func:`brdfviz.plots.lobe.lobe_mesh` (the mean of the channels) for a slider: the grid
+    kept per resolution (8-16 ms to make at 64 rings) and f_r from the model's kernel
+    (``brdf.f``; 0.5 ms at 64 rings where the numpy reference takes 15-25 ms, with the same
+    values for data/materials/plastic). Call it where the explorer runs numba (its fast
+    lane)."""
+    from ..errors import InputError
+    from ..plots.lobe import (LobeMesh, check_lobe_resolution, incident_direction,
+                              is_isotropic, reduce_channels)
+    wi = incident_direction(theta_i, phi_i)
+    wo, faces = _grid(check_lobe_resolution(resolution, brdf.channels))
+    f = np.asarray(brdf.f(wi, wo), dtype=np.float64)
+    if not np.all(np.isfinite(f)):
+        raise InputError(f"{brdf.name}: f_r is not finite for some directions at θi = "
+                         f"{theta_i:g}°")
+    value = reduce_channels(f) * (wo[:, 2] if cos else 1.0)
+    if log:
+        value = np.log10(1.0 + value)
+    return LobeMesh(points=value[:, None] * wo, faces=faces, wo=wo, f=f, value=value, wi=wi,
+                    cos=bool(cos), log=bool(log), channel="mean",
+                    isotropic=is_isotropic(brdf))
 
 
 def vertex_normals(points, faces):
@@ -31,10 +63,9 @@ def vertex_normals(points, faces):
     horizon, where f_r = 0)."""
     a, b, c = (points[faces[:, k]] for k in range(3))
     fn = np.cross(b - a, c - a)                          # twice the area times the unit normal
-    n = np.zeros_like(points)
-    for k in range(3):
-        for j in range(3):
-            n[:, j] += np.bincount(faces[:, k], weights=fn[:, j], minlength=len(points))
+    corners = faces.ravel()                              # each face's normal to its 3 corners
+    n = np.stack([np.bincount(corners, weights=np.repeat(fn[:, j], 3), minlength=len(points))
+                  for j in range(3)], axis=1)
     length = np.sqrt(np.einsum("ij,ij->i", n, n))
     flat = length <= 1e-300
     n[flat] = (0.0, 0.0, 1.0)
@@ -116,22 +147,26 @@ class LiveLobe:
         self._title.GetTextProperty().SetFontSize(12)
 
     # -- contents ---------------------------------------------------------------------------
-    def update(self, meshes, labels, phi_i=0.0, title=None):
+    def update(self, meshes, labels, phi_i=0.0, title=None, normals=None):
         """Show ``meshes`` (all for one light direction) with their ``labels``; ``phi_i`` in
-        degrees places the camera. Returns the largest radius shown."""
+        degrees places the camera; ``normals``: each mesh's :func:`vertex_normals` if already
+        computed (the explorer does it on a worker thread). Returns the largest radius shown."""
         meshes = list(meshes)
+        if normals is None:
+            normals = [vertex_normals(m.points, m.faces) for m in meshes]
         key = (len(meshes), len(meshes[0].points))
         if key != self._key:
             self._rebuild(meshes, labels)
         scale = max(float(np.max(m.value, initial=0.0)) for m in meshes)
         scale = scale if scale > 0 else 1.0
-        for slot, m in zip(self._lobes, meshes):
-            poly = slot["poly"]
-            poly.points = np.ascontiguousarray(m.points)
-            poly.point_data["value"] = m.value
-            poly.point_data.set_array(vertex_normals(m.points, m.faces), "Normals")
-            poly.point_data.active_normals_name = "Normals"
-            poly.Modified()
+        for slot, m, n in zip(self._lobes, meshes, normals):
+            # into the arrays VTK already has (the grid, and so the faces, are the same)
+            for view, data, array in ((slot["points"], m.points, slot["poly"].GetPoints()),
+                                      (slot["value"], m.value, slot["value_array"]),
+                                      (slot["normals"], n, slot["normals_array"])):
+                view[...] = data
+                array.Modified()
+            slot["poly"].Modified()
         if len(meshes) == 1:
             self._lobes[0]["actor"].mapper.scalar_range = (0.0, scale)
             q = "f_r cos θo" if meshes[0].cos else "f_r"
@@ -179,7 +214,14 @@ class LiveLobe:
                 text.GetTextProperty().SetFontSize(13)
                 self._texts.append(text)
             actor.prop.interpolation = "gouraud"
-            self._lobes.append({"poly": poly, "actor": actor})
+            poly.point_data.set_array(vertex_normals(m.points, m.faces), "Normals")
+            poly.point_data.active_normals_name = "Normals"
+            pd = poly.GetPointData()
+            self._lobes.append({"poly": poly, "actor": actor, "points": poly.points,
+                                "value": poly.point_data["value"],
+                                "value_array": pd.GetArray("value"),
+                                "normals": poly.point_data["Normals"],
+                                "normals_array": pd.GetArray("Normals")})
         if len(meshes) > 1:
             pl.enable_depth_peeling()
         else:
@@ -238,6 +280,18 @@ class LiveLobe:
     @property
     def render_window(self):
         return self.plotter.render_window
+
+    def frame(self):
+        """Render now and read the picture back, (H, W, 3) uint8, row 0 at the top (what
+        :meth:`screenshot` gives, without pyvista's second render and image filter)."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+        window = self.render_window
+        window.Render()
+        w, h = window.GetSize()
+        pixels = vtkUnsignedCharArray()
+        window.GetPixelData(0, 0, w - 1, h - 1, 0, pixels, 0)     # the back buffer
+        return np.ascontiguousarray(vtk_to_numpy(pixels).reshape(h, w, 3)[::-1])
 
     # the picture (H, W, 3) uint8 and closing, as LobeFigure's (both only use self.plotter)
     screenshot = LobeFigure.screenshot
