@@ -31,7 +31,7 @@ def make_light(name, **params):
     """Build the light registered as ``name`` (directional, point, spot, ambient)."""
     if name not in LIGHTS:
         near = difflib.get_close_matches(str(name), LIGHTS, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
+        hint = f"; did you mean {near[0]!r}?" if near else ";"
         raise ParameterError(f"unknown light type {name!r}{hint} types are: {', '.join(LIGHTS)}")
     return LIGHTS[name](**params)
 

@@ -97,3 +97,21 @@ def test_registry():
     assert set(LIGHTS) == {"directional", "point", "spot", "ambient"}
     _, e = make_light("ambient", color=0.1).illuminate(np.zeros((4, 3)))
     np.testing.assert_allclose(e, 0.1)
+
+
+@pytest.mark.parametrize("name, message", [
+    ("pont", "unknown light type 'pont'; did you mean 'point'? types are: "),
+    ("sun", "unknown light type 'sun'; types are: "),
+])
+def test_unknown_light_type_names_the_nearest_and_every_type(name, message):
+    with pytest.raises(ParameterError) as error:
+        make_light(name)
+    assert str(error.value) == message + "directional, point, spot, ambient"
+
+
+def test_ambient_keeps_the_leading_axes():
+    """Points of shape (2, 5, 3): the direction has their shape, the irradiance (2, 5, C)."""
+    wi, e = make_light("ambient", color=[0.1, 0.2, 0.3]).illuminate(np.ones((2, 5, 3)))
+    assert wi.shape == (2, 5, 3) and not wi.any()
+    assert e.shape == (2, 5, 3)
+    np.testing.assert_array_equal(e[1, 4], [0.1, 0.2, 0.3])
