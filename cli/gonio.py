@@ -164,7 +164,7 @@ def command(model, params, materials, instrument_file, grid, dims, directions, s
                                         progress=progress)
     else:
         summary = write_measurement(brdf, inst, out, seed=seed, truth=truth)
-    summary.update({"model": brdf.name, "instrument": inst.as_dict(), "estimate": est})
+    summary.update({"model": brdf.name, "instrument": inst.record(), "estimate": est})
     if as_json:
         echo_json(summary)
     else:

@@ -218,3 +218,14 @@ def test_gonio_cli_bad_input(tmp_path, monkeypatch, args, fragments):
     result = run("gonio", "lambert", *args)
     assert_one_line_error(result, *fragments)
     assert not any(tmp_path.iterdir())
+
+
+def test_json_summary_records_the_steps_in_effect(tmp_path):
+    """--json's instrument is the table's record: per-axis steps, no unused step_deg or dims."""
+    out = tmp_path / "g.npz"
+    result = ok("gonio", "lambert", "--grid", "regular", "--step-theta-deg", "15",
+                "--step-phi-deg", "10", "--out", out, "--json")
+    inst = json.loads(result.output)["instrument"]
+    assert (inst["step_theta_deg"], inst["step_phi_deg"]) == (15.0, 10.0)
+    assert "step_deg" not in inst and "dims" not in inst
+    assert inst == read_table(out).meta["instrument"]
