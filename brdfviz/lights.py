@@ -67,10 +67,32 @@ def _toward(position, points):
     stays finite and the light's effect on every other point is unchanged.
     """
     d = position - points
-    with np.errstate(over="ignore"):    # a light 1e200 away: d² = inf, E = 0, wi = 0
-        d2 = np.sum(d * d, axis=-1)
-    safe = np.where(d2 > 0, d2, 1)
-    return np.where((d2 > 0)[..., None], d / np.sqrt(safe)[..., None], 0), d2
+    # scale by the largest component before squaring: d² of a light 1e-160 away is denormal
+    # (its square root has lost digits) and of one 1e200 away inf (then E = 0)
+    m = np.max(np.abs(d), axis=-1, keepdims=True)
+    u = d / np.where(m > 0, m, 1)
+    u2 = np.sum(u * u, axis=-1, keepdims=True)          # in [1, 3] where m > 0
+    with np.errstate(over="ignore", under="ignore"):
+        d2 = (m * m * u2)[..., 0]
+    return np.where(m > 0, u / np.sqrt(np.where(m > 0, u2, 1)), 0), d2
+
+
+def inverse_square(intensity, d2):
+    """The inverse-square law E = I / d² (W/m²), 0 where d² = 0, at most :data:`MAX_POWER`.
+
+    ``d2`` broadcasts against ``intensity`` (give it a trailing axis for channels). At d = 0
+    the light sits on the point and lights nothing there (see :func:`_toward`); a light closer
+    than sqrt(I / MAX_POWER) (3·10⁻⁸ m for I = 1 W/sr) gives the irradiance of that distance,
+    because I / d² would otherwise grow past every float32 (and, below d ~ 1e-146, every
+    float64) value however finite the scene, and the largest irradiance a light may have is
+    MAX_POWER anyway.
+
+    >>> inverse_square(np.array([4.0]), np.array([[4.0], [0.0], [1e-40]])).ravel().tolist()
+    [1.0, 0.0, 1000000000000000.0]
+    """
+    with np.errstate(over="ignore", divide="ignore"):
+        e = np.minimum(intensity / np.where(d2 > 0, d2, 1), MAX_POWER)
+    return np.where(d2 > 0, e, 0)
 
 
 @register
@@ -118,8 +140,7 @@ class Point(Light):
 
     def illuminate(self, points):
         wi, d2 = _toward(self.position, _points(points))
-        e = np.where((d2 > 0)[..., None], self.intensity / np.where(d2 > 0, d2, 1)[..., None], 0)
-        return wi, e
+        return wi, inverse_square(self.intensity, d2[..., None])
 
 
 def smoothstep(a, b, x):
@@ -189,8 +210,8 @@ class Spot(Light):
     def illuminate(self, points):
         wi, d2 = _toward(self.position, _points(points))
         cos_theta = -np.sum(wi * self._axis, axis=-1)
-        scale = np.where(d2 > 0, self.profile(cos_theta) / np.where(d2 > 0, d2, 1), 0)
-        return wi, self.intensity * scale[..., None]
+        return wi, inverse_square(self.intensity * self.profile(cos_theta)[..., None],
+                                  d2[..., None])
 
 
 @register

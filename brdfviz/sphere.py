@@ -52,7 +52,7 @@ import numpy as np
 from .brdf.base import auto_backend
 from .errors import ParameterError
 from .geometry import cross, dot
-from .lights import Directional
+from .lights import Directional, inverse_square
 from .scene import check_samples, unit_light
 from .shading import ShadingPlan, light_color
 from .textures import SphereTexturePlan, textured_plans
@@ -343,7 +343,7 @@ def sweep_irradiance(scene):
         return color
     at = scene.spheres[0].center if scene.spheres else scene.camera.target
     d2 = float(np.sum((np.asarray(light.position) - at) ** 2))
-    return color / d2 if d2 > 0 else color
+    return inverse_square(color, d2) if d2 > 0 else color
 
 
 def render_light_sweep(scene, light_dirs, *, samples=None, irradiance=None, backend="numba"):

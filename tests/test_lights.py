@@ -115,3 +115,15 @@ def test_ambient_keeps_the_leading_axes():
     assert wi.shape == (2, 5, 3) and not wi.any()
     assert e.shape == (2, 5, 3)
     np.testing.assert_array_equal(e[1, 4], [0.1, 0.2, 0.3])
+
+
+@pytest.mark.parametrize("kind", ["point", "spot"])
+@pytest.mark.parametrize("height", [1e-3, 1e-9, 1e-13, 1e-160])
+def test_a_light_almost_at_the_point_stays_finite(kind, height):
+    """I / d² until it reaches MAX_POWER (1e15 W/m²), then that: finite in float32 too."""
+    light = make_light(kind, position=[0, 0, height], intensity=2.0,
+                       **({"direction": [0, 0, -1]} if kind == "spot" else {}))
+    wi, e = light.illuminate([[0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(wi, [[0, 0, 1]])
+    np.testing.assert_allclose(e, min(2.0 / height ** 2, 1e15), rtol=1e-12)
+    assert np.isfinite(e.astype(np.float32) * np.float32(1e20)).all()
