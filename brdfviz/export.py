@@ -120,11 +120,16 @@ NO_EQUIVALENT = {
     "ward": "{renderer} has no Ward lobe",
     "tabulated": "{renderer}'s measured material reads the RGL format of Dupuy & Jakob (2018), "
                  "not a half/difference table such as MERL's",
+    "principled": "{renderer} takes no Disney principled material here (pbrt-v4 has none; "
+                  "Mitsuba 3's principled exports on its own, not inside a sum)",
     "oren-nayar": "{renderer} has no Oren-Nayar model (Mitsuba 3 has no roughdiffuse, pbrt-v4's "
                   "diffuse is Lambertian); sigma = 0 (Lambert) exports",
 }
 #: models a fitted Cook-Torrance can stand in for
-FIT_INSTEAD = ("phong-normalized", "blinn-phong-normalized", "ward")
+FIT_INSTEAD = ("phong-normalized", "blinn-phong-normalized", "ward", "principled")
+
+#: brdfviz's principled parameters named otherwise in Mitsuba 3's principled (the rest agree)
+MITSUBA_PRINCIPLED = {"specular_tint": "spec_tint", "subsurface": "flatness"}
 
 
 # -- lobes ---------------------------------------------------------------------------------
@@ -362,12 +367,12 @@ def export_material(brdf, to, *, approximate=False):
     if to not in RENDERERS:
         raise ParameterError(f"to={to!r} is not a renderer brdfviz exports to; use one of "
                              f"{', '.join(RENDERERS)}")
-    rho, spec = lobes(brdf, to)
     if to == "mitsuba":
-        bsdf, exact, notes = _mitsuba(rho, spec, brdf.name)
+        bsdf, exact, notes = (_mitsuba_principled(brdf) if brdf.name == "principled"
+                              else _mitsuba(*lobes(brdf, to), brdf.name))
         result = MaterialExport("mitsuba", brdf.to_dict(), exact, tuple(notes), mitsuba=bsdf)
     else:
-        text, exact, notes = _pbrt(rho, spec, brdf.name)
+        text, exact, notes = _pbrt(*lobes(brdf, to), brdf.name)
         result = MaterialExport("pbrt", brdf.to_dict(), exact, tuple(notes), pbrt=text)
     if not exact and not approximate:
         differences = "; ".join(n for n in notes if n.startswith("approximate"))
@@ -469,6 +474,23 @@ def _mitsuba(rho, spec, name):
                      "each lobe is scaled by the inverse of its weight so that they add up")
     exact = not any(n.startswith("approximate") for n in notes)
     return _nest(parts), exact, notes
+
+
+def _mitsuba_principled(brdf):
+    """Mitsuba 3's ``principled`` with ``spec_trans = 0``: the same parameters (two renamed,
+    :data:`MITSUBA_PRINCIPLED`), a near equivalent only (brdfviz.brdf.principled says where the
+    two formulations differ, and tests/test_principled_mitsuba.py holds them to it)."""
+    p = brdf.params
+    bsdf = {"type": "principled", "spec_trans": 0.0, "base_color": _rgb(p["base_color"])}
+    bsdf.update({MITSUBA_PRINCIPLED.get(k, k): float(p[k]) for k in
+                 (q.name for q in brdf.PARAMS) if k != "base_color"})
+    notes = ["approximate: Mitsuba 3's principled is Burley's 2015 formulation: its specular "
+             "lobe has the exact dielectric Fresnel term of eta = 2/(1 - sqrt(0.08 specular)) - 1 "
+             "where brdfviz has Schlick's (brdfviz's is 0.77 to 1.065 times Mitsuba's at "
+             "specular 0.5), its tints are normalized by Rec. 709 luminance and its clearcoat "
+             "lacks the 1/(4 cos θi cos θo); the diffuse, retro-reflection, subsurface "
+             "(flatness), GGX and metallic terms agree to float32 rounding"]
+    return bsdf, False, notes
 
 
 def _nest(parts):

@@ -196,6 +196,40 @@ class TestMitsubaPairs:
             export_material(m, "mitsuba")
 
 
+class TestPrincipled:
+    """Mitsuba 3's principled: a near equivalent, exported only with approximate=True."""
+
+    def test_exact_refused_pbrt_has_none(self):
+        with pytest.raises(ParameterError, match="--approximate") as e:
+            export_material(make_brdf("principled"), "mitsuba")
+        assert "Schlick" in str(e.value) and "\n" not in str(e.value)
+        with pytest.raises(ParameterError, match="pbrt-v4 has none"):
+            export_material(make_brdf("principled"), "pbrt")
+        inside = {"model": "sum", "components": [{"model": "lambert", "reflectance": 0.1},
+                                                 {"model": "principled"}]}
+        with pytest.raises(ParameterError, match="not inside a sum"):
+            export_material(model(inside), "mitsuba", approximate=True)
+
+    def test_every_parameter_carried(self):
+        brdf = make_brdf("principled", base_color=[0.9, 0.2, 0.05], metallic=0.4,
+                         subsurface=0.7, roughness=0.3, specular_tint=0.6, anisotropic=0.8,
+                         sheen=1.0, sheen_tint=0.3, clearcoat=0.5, clearcoat_gloss=0.2)
+        d = export_material(brdf, "mitsuba", approximate=True).mitsuba
+        assert d["base_color"] == {"type": "rgb", "value": [0.9, 0.2, 0.05]}
+        assert (d["spec_trans"], d["flatness"], d["spec_tint"], d["metallic"]) == \
+            (0.0, 0.7, 0.6, 0.4)
+        assert len(d) == 2 + len(brdf.PARAMS)      # type, spec_trans and one per parameter
+
+    @pytest.mark.parametrize("roughness, anisotropic", [(0.3, 0.0), (0.6, 0.9)])
+    def test_metallic_lobe_agrees(self, mi, roughness, anisotropic):
+        """Where the formulations agree (metallic = 1: GGX with Schlick on the base colour)."""
+        brdf = make_brdf("principled", base_color=[0.9, 0.6, 0.2], metallic=1.0,
+                         roughness=roughness, anisotropic=anisotropic)
+        out = export_material(brdf, "mitsuba", approximate=True)
+        wi, wo = pairs()
+        assert_close_f32(brdf.f_cos(wi, wo), peer_eval(mi, mi.load_dict(out.mitsuba), wi, wo))
+
+
 class TestSchlickAsFresnel:
     @pytest.mark.parametrize("f0", [0.02, 0.04, 0.3, 0.9, 0.99])
     def test_value(self, f0):
