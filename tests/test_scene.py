@@ -426,3 +426,45 @@ class TestSceneWith:
         with pytest.raises(SceneError, match=r"^--material/-p: eta=\[0.2, 0.4, 1.4\] is an RGB "
                                              r"triple.*the scene .* is spectral"):
             scene_with(scene, material=gold)
+
+
+def _stated_defaults():
+    """(table, object type, key, default) from the lines ``key = ...  # ... default X`` of
+    scene_file's docstring, the scene-file reference ("(default X)" of one case is left out:
+    the mesh's resolution has one per shape)."""
+    import ast
+    import re
+
+    from brdfviz import scene_file
+    table = kind = None
+    stated = []
+    for line in scene_file.__doc__.splitlines():
+        s = line.strip()
+        if s.startswith("["):
+            table, kind = s.split("]")[0].strip("[]"), None
+        elif m := re.match(r'type = "(\w+)"', s):
+            kind = m.group(1)
+        elif m := re.match(r"(\w+) = [^#]*#.*(?<!\()default (\[[^\]]*\]|[-\d.]+)", s):
+            stated.append((table, kind, m.group(1), ast.literal_eval(m.group(2))))
+    return stated
+
+
+def test_the_defaults_scene_file_states_are_the_loader_s(tmp_path):
+    stated = _stated_defaults()
+    assert len(stated) >= 9, stated         # the parser found the reference's lines
+    loaded = {}
+    for camera in ("perspective", "orthographic"):
+        path = tmp_path / f"{camera}.toml"
+        path.write_text(f'[camera]\ntype = "{camera}"\n[[objects]]\ntype = "sphere"\n'
+                        'material = "m"\n[[objects]]\ntype = "mesh"\nshape = "uv-sphere"\n'
+                        'material = "m"\n[materials.m]\nmodel = "lambert"\n')
+        loaded[camera] = load_scene(path)
+    for table, kind, key, default in stated:
+        if table == "camera":
+            scene = loaded["orthographic" if key == "view_width" else "perspective"]
+            value = getattr(scene.camera, key)
+        elif kind == "sphere":
+            value = getattr(loaded["perspective"].spheres[0], key)
+        else:
+            value = loaded["perspective"].meshes[0][key]
+        np.testing.assert_array_equal(value, default, err_msg=f"[{table}] {kind} {key}")
