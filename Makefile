@@ -20,8 +20,12 @@ TEST_PACKAGES := xvfb xauth chromium
 demo: $(VENV)/.installed
 	$(BIN)/brdfviz demo --out $(OUT)/
 
+# The suite runs on one pytest-xdist worker per core (TEST_JOBS=1: serially); each test file
+# stays on one worker (--dist loadfile), so a file's module fixtures are built once.
+TEST_JOBS ?= auto
+
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile
 
 venv: $(VENV)/.created
 

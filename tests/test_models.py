@@ -65,7 +65,8 @@ CASES = {
 }
 ALL = [(name, p) for name, ps in CASES.items() for p in ps]
 IDS = [f"{n}-{i}" for n, ps in CASES.items() for i in range(len(ps))]
-RECIPROCAL = [c for c in ALL if c[0] not in ("phong", "blinn-phong")]
+RECIPROCAL, RECIPROCAL_IDS = zip(*[(c, i) for c, i in zip(ALL, IDS)
+                                   if c[0] not in ("phong", "blinn-phong")])
 
 
 def test_every_model_is_covered():
@@ -268,7 +269,7 @@ def test_hard_cases(name, params, dtype):
         assert np.all(f[:2] == 0) and np.all(f[4:6] == 0) and np.all(f[-2:] == 0)
 
 
-@pytest.mark.parametrize("name, params", RECIPROCAL, ids=[f"{n}-{p}" for n, p in RECIPROCAL])
+@pytest.mark.parametrize("name, params", RECIPROCAL, ids=RECIPROCAL_IDS)
 def test_reciprocity(name, params, rng):
     m = make_brdf(name, **params)
     wi, wo = directions(rng, 2000), directions(rng, 2000)

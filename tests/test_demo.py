@@ -1,0 +1,38 @@
+"""`brdfviz demo --out DIR`: the whole tour, every file written and described.
+
+In a file of its own: it is the suite's longest test (minutes), so pytest-xdist can run it on
+one worker while the other takes the rest.
+"""
+
+import json
+import os
+
+import numpy as np
+
+from conftest import ok
+
+
+def test_demo_writes_its_files(tmp_path):
+    out = tmp_path / "out"
+    result = ok("demo", "--out", out)
+    core = {"README.md", "albedo.csv", "albedo.png", "lights.png", "models.json", "models.md",
+            "rgb_vs_spectral.png", "sweep_glossy.png", "sweep_lambert.png"}
+    wrote = [line.split("wrote ", 1)[1].strip() for line in result.output.splitlines()
+             if line.startswith("wrote ")]
+    assert core <= {os.path.basename(p) for p in wrote}
+    readme = (out / "README.md").read_text()
+    for path in wrote:                  # every file the sections wrote exists and is described
+        assert os.path.getsize(path) > 0, path
+        rel = os.path.relpath(path, out)
+        assert rel == "README.md" or os.path.basename(rel) in readme, rel
+    for png in [p for p in wrote if p.endswith(".png")]:
+        assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n", png
+    assert (out / "albedo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    lines = (out / "albedo.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    assert header[0] == "theta_i_deg" and "phong_R" in header and "lambert_B" in header
+    assert len(lines) == 91
+    rows = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    np.testing.assert_allclose(rows[:, header.index("lambert_R")], 0.8, rtol=1e-9)
+    assert rows[-1, header.index("phong_R")] > 1 > rows[:, header.index("phong_normalized_R")].max()
+    assert json.loads((out / "models.json").read_text())["models"][0]["name"] == "lambert"
