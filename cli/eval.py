@@ -6,7 +6,24 @@ import click
 
 from .options import NumberList, build_material, json_option, material_options, renamed
 
-ANGLES = NumberList(count=2, what="THETA,PHI", example="30,0 (degrees)")
+
+
+class Angles(NumberList):
+    """THETA,PHI in degrees: θ in [0, 180] from the normal (beyond 90°: below the horizon,
+    where f_r is 0), φ in [-360, 360], the ranges a table's angle columns take."""
+
+    def __init__(self):
+        super().__init__(count=2, what="THETA,PHI", example="30,0 (degrees)")
+
+    def convert(self, value, param, ctx):
+        theta, phi = super().convert(value, param, ctx)
+        if not (0 <= theta <= 180 and -360 <= phi <= 360):
+            self.fail(f"{value!r} is out of range: θ in [0, 180] and φ in [-360, 360] degrees",
+                      param, ctx)
+        return theta, phi
+
+
+ANGLES = Angles()
 
 
 @click.command("eval", short_help="f_r of a model for one direction pair or an .npy of pairs.")

@@ -213,6 +213,9 @@ PAIR = ("--wi", "30,0", "--wo", "30,180")
 
 @pytest.mark.parametrize("args, fragments", [
     (("eval", "lamber", *PAIR), ("unknown model 'lamber'", "did you mean 'lambert'", "phong")),
+    (("eval", "lambert", "--wi", "1e308,0", "--wo", "30,180"), ("--wi", "out of range",
+                                                                 "θ in [0, 180]")),
+    (("eval", "lambert", "--wi", "30,0", "--wo", "30,-360.5"), ("--wo", "φ in [-360, 360]")),
     (("eval", "cook-torance", *PAIR), ("did you mean 'cook-torrance'",)),
     (("eval", "lambert", "-p", "albedo=0.3", *PAIR), ("-p: lambert: unknown parameter 'albedo'",
                                                       "parameters are reflectance")),
