@@ -87,7 +87,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .brdf.microfacet import fresnel_conductor, fresnel_schlick
+from .brdf.facets import fresnel_conductor, fresnel_schlick
 from .errors import ParameterError
 from .lights import Directional, Point, Spot
 

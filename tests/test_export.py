@@ -24,7 +24,7 @@ import pytest
 
 from brdfviz import make_brdf
 from brdfviz.brdf import brdf_from_dict
-from brdfviz.brdf.microfacet import fresnel_conductor, fresnel_schlick, g1_over_cos_ggx
+from brdfviz.brdf.facets import fresnel_conductor, fresnel_schlick, g1_over_cos_ggx
 from brdfviz.errors import ParameterError
 from brdfviz.export import (export_format, export_material, lobes, mitsuba_scene_xml,
                             pbrt_masking_excess, schlick_as_fresnel)

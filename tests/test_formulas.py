@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from brdfviz import make_brdf
-from brdfviz.brdf.microfacet import (d_beckmann, d_ggx, fresnel_conductor, fresnel_dielectric,
+from brdfviz.brdf.facets import (d_beckmann, d_ggx, fresnel_conductor, fresnel_dielectric,
                                      fresnel_schlick, g1_over_cos_beckmann, g1_over_cos_ggx)
 from brdfviz.brdf.oren_nayar import oren_nayar_ab
 from brdfviz.lights import make_light

@@ -12,7 +12,7 @@ from scipy.special import erf
 
 from brdfviz import BRDF_MODELS, BrdfvizWarning, InputError, ParameterError, make_brdf
 from brdfviz.brdf import brdf_from_dict
-from brdfviz.brdf.microfacet import (d_beckmann, d_ggx, fresnel_conductor, fresnel_dielectric,
+from brdfviz.brdf.facets import (d_beckmann, d_ggx, fresnel_conductor, fresnel_dielectric,
                                      g1_over_cos_beckmann, g1_over_cos_ggx)
 from brdfviz.geometry import reflect, spherical_to_cartesian as sph
 from conftest import directions, hard_pairs

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from brdfviz import make_brdf
-from brdfviz.brdf.microfacet import g1_over_cos_beckmann
+from brdfviz.brdf.facets import g1_over_cos_beckmann
 from conftest import directions
 
 mi = pytest.importorskip("mitsuba")

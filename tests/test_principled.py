@@ -189,7 +189,7 @@ def test_metallic_has_no_diffuse_and_schlick_to_the_base_colour(rng):
 @pytest.mark.parametrize("gloss", [0.0, 0.5, 1.0])
 def test_gtr1_is_normalized(gloss):
     """∫ D_GTR1(θh) cos θh dωh = 1 (Burley 2012, App. B eq. 4, as corrected Aug 2012)."""
-    from brdfviz.brdf.microfacet import d_gtr1
+    from brdfviz.brdf.facets import d_gtr1
     from brdfviz.brdf.principled import clearcoat_alpha
     a = clearcoat_alpha(gloss)
     x, w = np.polynomial.legendre.leggauss(400)

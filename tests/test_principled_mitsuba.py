@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 from brdfviz import make_brdf
-from brdfviz.brdf.microfacet import fresnel_dielectric
+from brdfviz.brdf.facets import fresnel_dielectric
 from test_peers import assert_close_f32, mi, pairs, peer_eval, rgb
 
 BASE = [0.6, 0.3, 0.1]

@@ -16,7 +16,7 @@ import pytest
 
 from brdfviz import BRDF_MODELS, InputError, ParameterError, make_brdf
 from brdfviz.chi2 import Cap, HEMISPHERE, fit_test, half_vector_density, sidak, to_half_vectors
-from brdfviz.brdf.microfacet import g1_over_cos_ggx
+from brdfviz.brdf.facets import g1_over_cos_ggx
 from conftest import directions
 from test_models import TABLE          # a small glossy table (the tabulated model needs a file)
 

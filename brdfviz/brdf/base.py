@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import InputError, ParameterError
 from ..geometry import cos_theta
 from ..params import Param, Parametrized  # noqa: F401  (Param is part of this module's API)
+from .lobes import tune_mixture
 
 BACKENDS = ("auto", "numba", "numpy")
 
@@ -257,7 +258,6 @@ class BRDF(Parametrized):
         float64 wi: its lobes with the probabilities tuned once per model."""
         selection = self.__dict__.get("_selection")
         if selection is None:
-            from .lobes import tune_mixture  # here: lobes imports microfacet, which imports us
             lobes, _ = self._lobe_prior(np.array([[0.0, 0.0, 1.0]]))
             selection = tune_mixture(self, lobes, lambda w: self._lobe_prior(w)[1])
             self.__dict__["_selection"] = selection

@@ -5,6 +5,7 @@ import numpy as np
 from ..geometry import both_above
 from .registry import register
 from .base import BRDF, Param, kernel_call
+from .lobes import COSINE
 
 
 @register
@@ -31,7 +32,6 @@ class Lambert(BRDF):
 
     def _lobe_prior(self, wi):
         """Cosine-weighted sampling: the weight is ρ_d exactly."""
-        from .lobes import COSINE
         return [(COSINE, 0.0, 0.0)], [float(np.mean(self.reflectance))]
 
     def _kernel(self, dtype):

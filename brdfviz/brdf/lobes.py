@@ -74,7 +74,7 @@ import numpy as np
 
 from .. import warp
 from ..geometry import cos_theta, dot, half_vector
-from .microfacet import d_beckmann, d_ggx, d_gtr1, g1_over_cos_ggx
+from .facets import d_beckmann, d_ggx, d_gtr1, g1_over_cos_ggx
 
 COSINE, PHONG, BLINN, GGX, BECKMANN, GTR1 = range(6)
 KINDS = ("cosine", "phong", "blinn", "ggx", "beckmann", "gtr1")

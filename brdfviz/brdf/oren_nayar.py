@@ -5,6 +5,7 @@ import numpy as np
 from ..geometry import both_above, cos_theta
 from .registry import register
 from .base import BRDF, Param, kernel_call
+from .lobes import COSINE
 
 
 def oren_nayar_ab(sigma_deg):
@@ -47,7 +48,6 @@ class OrenNayar(BRDF):
     def _lobe_prior(self, wi):
         """Cosine-weighted sampling: the weight is ρ (A + B max(0, cos(φi - φo)) sin α tan β),
         at most ρ (A + B)."""
-        from .lobes import COSINE
         return [(COSINE, 0.0, 0.0)], [float(np.mean(self.reflectance))]
 
     def _kernel(self, dtype):

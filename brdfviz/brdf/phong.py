@@ -13,6 +13,7 @@ import numpy as np
 from ..geometry import both_above, cos_theta, half_vector
 from .registry import register
 from .base import BRDF, Param, clamped_pow, kernel_call
+from .lobes import BLINN, COSINE, PHONG
 
 _KD = Param("kd", 0.5, "1/sr", 0, 1, "color", doc="diffuse BRDF constant k_d (f_r = k_d, no 1/π)")
 _KS = Param("ks", 0.5, "1", 0, 1, "color", doc="specular coefficient k_s")
@@ -61,7 +62,6 @@ class CosineLobe(BRDF):
         """Cosine for the diffuse term and the cos^n lobe: about the mirror direction for
         Phong (Lafortune & Willems 1994, Sec. 4), of the half vector for Blinn; prior shares
         the two terms' approximate albedos (:meth:`_lobe_albedos`)."""
-        from .lobes import BLINN, COSINE, PHONG
         kind = BLINN if self.LOBE == HALF else PHONG
         diffuse, lobe = self._lobe_albedos(np.maximum(cos_theta(wi), 1e-12))
         shares = np.stack(np.broadcast_arrays(np.asarray(diffuse, float), lobe), axis=-1)

@@ -5,7 +5,7 @@ import numpy as np
 from ..geometry import both_above, cos_theta, dot, half_vector
 from .base import BRDF, Param, kernel_call, prepare_directions
 from .lobes import COSINE, GGX, GTR1, tune_mixture
-from .microfacet import d_ggx, d_gtr1, g1_over_cos_ggx
+from .facets import d_ggx, d_gtr1, g1_over_cos_ggx
 from .registry import register
 
 #: the BRDF Explorer's default base colour (display values 0.82, 0.67, 0.16), made linear as

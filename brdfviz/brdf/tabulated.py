@@ -53,6 +53,7 @@ from ..tables import read_table
 from ..tables.grid import MERL_DIMS, bin_centres
 from .registry import register
 from .base import BRDF, Param
+from .tabulated_sampling import build, pdf_numpy, sample_numpy
 
 LOOKUPS = ("nearest", "trilinear")
 NEIGHBOURS = 8                      # samples per bin when resampling a scattered table
@@ -367,14 +368,12 @@ class Tabulated(BRDF):
     def _table_density(self):
         d = self.__dict__.get("_density")
         if d is None:
-            from .tabulated_sampling import build
             d = self.__dict__["_density"] = build(self)
         return d
 
     def _sample_raw(self, wi, u, backend):
         d = self._table_density()
         if backend == "numpy":
-            from .tabulated_sampling import sample_numpy
             return sample_numpy(d, wi, u)
         from ..kernels.sampling import table_sample
         wo, pdf = np.empty_like(wi), np.empty(len(wi))
@@ -384,7 +383,6 @@ class Tabulated(BRDF):
     def _pdf_raw(self, wi, wo, backend):
         d = self._table_density()
         if backend == "numpy":
-            from .tabulated_sampling import pdf_numpy
             return pdf_numpy(d, wi, wo)
         from ..kernels.sampling import table_pdf
         pdf = np.empty(len(wi))

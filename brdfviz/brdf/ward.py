@@ -5,6 +5,7 @@ import numpy as np
 from ..geometry import both_above, cos_theta
 from .registry import register
 from .base import Anisotropic, Param, kernel_call
+from .lobes import BECKMANN, COSINE
 
 
 @register
@@ -57,7 +58,6 @@ class Ward(Anisotropic):
         """Cosine for ρ_d/π and half vectors of density exp(-tan²θh (cos²φh/αx² +
         sin²φh/αy²)) / (π αx αy cos³θh) (Walter 2005, "Notes on the Ward BRDF", eqs. 6-9;
         the BECKMANN lobe), with prior shares ρ_d and ρ_s."""
-        from .lobes import BECKMANN, COSINE
         return ([(COSINE, 0.0, 0.0), (BECKMANN, *self.alphas)],
                 [float(np.mean(self.reflectance)), float(np.mean(self.specular))])
 

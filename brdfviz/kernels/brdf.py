@@ -243,7 +243,7 @@ def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
 
 @jit(inline="always")
 def fresnel_schlick(c, f0, T):
-    """microfacet.fresnel_schlick: f0 + (1 - f0)(1 - c)^5."""
+    """facets.fresnel_schlick: f0 + (1 - f0)(1 - c)^5."""
     m = T(1) - c
     m2 = m * m
     return f0 + (T(1) - f0) * (m2 * m2 * m)
@@ -251,7 +251,7 @@ def fresnel_schlick(c, f0, T):
 
 @jit(inline="always")
 def fresnel_dielectric(c, eta, T):
-    """microfacet.fresnel_dielectric (Walter et al. 2007 eq. 22); 1 under total internal
+    """facets.fresnel_dielectric (Walter et al. 2007 eq. 22); 1 under total internal
     reflection."""
     g2 = eta * eta - T(1) + c * c
     g = math.sqrt(max(g2, T(0)))
@@ -284,7 +284,7 @@ def csqrt(x, y, tiny, T):
 
 @jit(inline="always")
 def fresnel_conductor(c, eta, k, tiny, T):
-    """microfacet.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
+    """facets.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
     sin²θt = (1 - c²)/n², cos θt = sqrt(1 - sin²θt), F = (|r∥|² + |r⊥|²)/2."""
     nr, ni = eta * eta - k * k, eta * k + k * eta                 # n²
     sr, si = cdiv(T(1) - c * c, T(0), nr, ni, T)                  # sin²θt
@@ -375,7 +375,7 @@ def mix(a, b, t, T):
 
 @jit(inline="always")
 def gtr1_distribution(hx, hy, hz, a2, T):
-    """microfacet.d_gtr1: (α² - 1) / (π ln α² (hx² + hy² + α² hz²)) (Burley 2012, App. B,
+    """facets.d_gtr1: (α² - 1) / (π ln α² (hx² + hy² + α² hz²)) (Burley 2012, App. B,
     eq. 4)."""
     return (a2 - T(1)) / (T(np.pi) * math.log(a2) * (hx * hx + hy * hy + a2 * hz * hz))
 
