@@ -581,8 +581,8 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
     (("demo", "outdir"), ("--out DIR", "brdfviz demo --out outdir")),
     (("convert", "a.npz", "b.csv"), ("--out", "brdfviz convert a.npz --out b.csv")),
 ])
-def test_a_renamed_option_names_its_replacement(tmp_path, args, fragments):
-    os.chdir(tmp_path)                  # nothing is written, wherever the old name pointed
+def test_a_renamed_option_names_its_replacement(tmp_path, monkeypatch, args, fragments):
+    monkeypatch.chdir(tmp_path)         # nothing is written, wherever the old name pointed
     assert_one_line_error(run(*args), *fragments)
     assert list(tmp_path.iterdir()) == []
 

@@ -368,6 +368,8 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-default-apps", "--no-default-browser-check", "--mute-audio"]
 SCREENSHOT = ROOT / "out" / "explore.png"
 TIMEOUT_MS = 30000
+#: the first draw: on a fresh clone the server compiles numba's kernels first (minutes, busy)
+FIRST_DRAW_MS = 900000
 
 
 def _needs_browser():
@@ -449,15 +451,17 @@ def browser(site, tmp_path_factory):
                 if r.status >= 400 else None)
         page.set_default_timeout(TIMEOUT_MS)
         page.goto(site["url"])
+        _idle(page, FIRST_DRAW_MS)
         yield page, problems
         context.close()
 
 
-def _idle(page):
-    """Wait until the server has drawn every view it was asked for."""
+def _idle(page, timeout=None):
+    """Wait until the server has drawn every view it was asked for (``timeout`` in ms: the
+    page's default unless given)."""
     page.wait_for_timeout(250)              # the page's messages reach the server
     page.wait_for_function("() => window.trame && window.trame.state && "
-                           "window.trame.state.get('busy') === false")
+                           "window.trame.state.get('busy') === false", timeout=timeout)
 
 
 def _state(page, name):
