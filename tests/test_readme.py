@@ -220,3 +220,20 @@ if __name__ == "__main__":                      # print what the README shows ag
             print(f"--- README.md:{line} [{mark}] status {status}: $ {command}")
             if mark != "ok":
                 print("\n".join(printed))
+
+
+def test_the_constants_docstrings_state_are_the_code_s():
+    """Every ':data:`NAME` = VALUE' in a brdfviz docstring is the module's NAME."""
+    import importlib
+    import pkgutil
+    import re
+
+    import brdfviz
+    stated = 0
+    for info in pkgutil.walk_packages(brdfviz.__path__, "brdfviz."):
+        module = importlib.import_module(info.name)
+        text = open(module.__file__, encoding="utf-8").read()
+        for name, value in re.findall(r":data:`~?([\w.]+)` = ([-+\d.e]+)\b", text):
+            assert getattr(module, name.rsplit(".", 1)[-1]) == float(value), (info.name, name)
+            stated += 1
+    assert stated >= 2
