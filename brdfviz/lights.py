@@ -67,14 +67,21 @@ def _toward(position, points):
     stays finite and the light's effect on every other point is unchanged.
     """
     d = position - points
-    # scale by the largest component before squaring: d² of a light 1e-160 away is denormal
-    # (its square root has lost digits) and of one 1e200 away inf (then E = 0)
-    m = np.max(np.abs(d), axis=-1, keepdims=True)
-    u = d / np.where(m > 0, m, 1)
-    u2 = np.sum(u * u, axis=-1, keepdims=True)          # in [1, 3] where m > 0
     with np.errstate(over="ignore", under="ignore"):
-        d2 = (m * m * u2)[..., 0]
-    return np.where(m > 0, u / np.sqrt(np.where(m > 0, u2, 1)), 0), d2
+        d2 = np.sum(d * d, axis=-1)
+    safe = np.where(d2 > 0, d2, 1)
+    wi = np.where((d2 > 0)[..., None], d / np.sqrt(safe)[..., None], 0)
+    odd = ~((d2 >= np.finfo(np.float64).tiny) & (d2 < np.inf))
+    if odd.any():
+        # d² denormal (a light 1e-160 away: its square root has lost digits), 0 or inf (1e200
+        # away): scale by the largest component before squaring, for these rows only
+        m = np.max(np.abs(d[odd]), axis=-1, keepdims=True)
+        u = d[odd] / np.where(m > 0, m, 1)
+        u2 = np.sum(u * u, axis=-1, keepdims=True)          # in [1, 3] where m > 0
+        with np.errstate(over="ignore", under="ignore"):
+            d2[odd] = (m * m * u2)[..., 0]
+        wi[odd] = np.where(m > 0, u / np.sqrt(np.where(m > 0, u2, 1)), 0)
+    return wi, d2
 
 
 def inverse_square(intensity, d2):
