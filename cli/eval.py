@@ -7,7 +7,6 @@ import click
 from .options import NumberList, build_material, json_option, material_options, renamed
 
 
-
 class Angles(NumberList):
     """THETA,PHI in degrees: θ in [0, 180] from the normal (beyond 90°: below the horizon,
     where f_r is 0), φ in [-360, 360], the ranges a table's angle columns take."""
