@@ -8,17 +8,20 @@ from .options import NumberList, build_material, json_option, material_options, 
 
 
 class Angles(NumberList):
-    """THETA,PHI in degrees: θ in [0, 180] from the normal (beyond 90°: below the horizon,
-    where f_r is 0), φ in [-360, 360], the ranges a table's angle columns take."""
+    """THETA,PHI in degrees, within the ranges a table's angle columns take
+    (brdfviz.tables.table.THETA_RANGE_DEG, PHI_RANGE_DEG)."""
 
     def __init__(self):
         super().__init__(count=2, what="THETA,PHI", example="30,0 (degrees)")
 
     def convert(self, value, param, ctx):
+        # here, not at the top: --help imports no numpy
+        from brdfviz.tables.table import PHI_RANGE_DEG, THETA_RANGE_DEG
         theta, phi = super().convert(value, param, ctx)
-        if not (0 <= theta <= 180 and -360 <= phi <= 360):
-            self.fail(f"{value!r} is out of range: θ in [0, 180] and φ in [-360, 360] degrees",
-                      param, ctx)
+        (t0, t1), (p0, p1) = THETA_RANGE_DEG, PHI_RANGE_DEG
+        if not (t0 <= theta <= t1 and p0 <= phi <= p1):
+            self.fail(f"{value!r} is out of range: θ in [{t0:g}, {t1:g}] and φ in "
+                      f"[{p0:g}, {p1:g}] degrees", param, ctx)
         return theta, phi
 
 

@@ -19,6 +19,10 @@ MAX_ROWS = 1 << 25
 MAX_CHANNELS = 1024
 #: rows x channels of one array: 1 GiB of float64
 MAX_CELLS = 1 << 27
+#: the angles a table's columns (and ``brdfviz eval --wi/--wo``) take, degrees: θ from the
+#: normal (beyond 90°: below the horizon), φ once round either way
+THETA_RANGE_DEG = (0.0, 180.0)
+PHI_RANGE_DEG = (-360.0, 360.0)
 #: the largest f_r (1/sr): no measured BRDF comes near, and it keeps every product in
 #: rendering (x light x 1/d²) and the MERL numbers (f_r / scale) finite
 MAX_VALUE = 1e20
@@ -176,7 +180,7 @@ def check_size(what, rows, channels):
 def _directions_from_angles(what, cols):
     names = ("theta_i", "phi_i", "theta_o", "phi_o")
     for name, c in zip(names, cols):
-        low, high = (0.0, 180.0) if name.startswith("theta") else (-360.0, 360.0)
+        low, high = THETA_RANGE_DEG if name.startswith("theta") else PHI_RANGE_DEG
         bad = ~((c >= low) & (c <= high))
         if bad.any():
             r = int(np.flatnonzero(bad)[0])
