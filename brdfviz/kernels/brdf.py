@@ -49,7 +49,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-jit = partial(njit, cache=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
+jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.

@@ -28,7 +28,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-jit = partial(njit, cache=True, error_model="numpy")
+jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 PARALLEL_ROWS = 1 << 14   # below this many rays the serial kernel runs (waking threads costs more)
 
 

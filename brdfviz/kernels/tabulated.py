@@ -13,7 +13,7 @@ from numba import njit, prange
 HALF_PI = math.pi / 2
 BLOCK = 1024
 PARALLEL_ROWS = 1 << 14
-jit = njit(cache=True, error_model="numpy", inline="always")
+jit = njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @jit
@@ -55,7 +55,7 @@ def _axis(x, n):
 
 
 def _make_kernel(loop):
-    @njit(cache=True, error_model="numpy", parallel=loop is prange)
+    @njit(cache=True, nogil=True, error_model="numpy", parallel=loop is prange)
     def kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
         n, C = len(wi), out.shape[1]
         bad = 0

@@ -58,7 +58,7 @@ from numba import njit, prange
 
 from ..errors import ParameterError
 
-jit = partial(njit, cache=True, error_model="numpy")
+jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 BANDS_PER_THREAD = 4
 SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
 PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
