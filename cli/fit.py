@@ -109,6 +109,7 @@ def command(table_path, models, params, materials, bounds, metric, starts, sampl
                         bounds=limits[k])
         entry = fit.summary()
         entry["label"] = name
+        entry["default_choices"] = _default_choices(cls, fixed[k], entry["params"])
         if reference is not None:
             t1 = time.perf_counter()
             entry["delta_e"] = sphere_delta_e(reference, fit.brdf)
@@ -233,6 +234,14 @@ def _bounds(classes, bounds, fixed):
     return out
 
 
+def _default_choices(cls, fixed, params):
+    """{name: [the other choices]} of the model's choice parameters that neither -p nor a
+    --material set: the fit held them at their defaults, which may not suit the table
+    (cook-torrance's default fresnel=none fits a plastic badly), so the output names them."""
+    return {p.name: [c for c in p.choices if c != params.get(p.name)]
+            for p in cls.PARAMS if p.kind == "choice" and p.name not in fixed}
+
+
 def _thetas(text):
     try:
         values = [float(v) for v in text.split(",")]
@@ -290,6 +299,10 @@ def _print(summary):
                   if k not in entry["free"] and k != "model" and v is not None]
         if others:
             click.echo(f"  fixed: {' '.join(others)}")
+        held = [f"{k}={params[k]} (or {', '.join(v)})"
+                for k, v in entry.get("default_choices", {}).items() if v]
+        if held:
+            click.echo(f"  defaults, not chosen: {'; '.join(held)}; choose with -p NAME=VALUE")
         line = (f"  error: metric {e['metric']:.4g}, RMS {e['rms']:.4g} 1/sr, relative "
                 f"{100 * e['relative']:.3g} % (on {e['samples']:,} valid samples)")
         click.echo(line)

@@ -664,6 +664,25 @@ def test_fit_out_is_a_material_every_command_takes(plastic_table, tmp_path):
                           "FILE.toml")
 
 
+def test_fit_names_the_choices_it_held_at_their_defaults(plastic_table):
+    """A choice neither -p nor --material set is held at the model's default; the output
+    says so and lists the others (a Cook-Torrance with the default fresnel=none cannot fit a
+    plastic), and says nothing of the choices the user made."""
+    path, _ = plastic_table
+    common = ("--starts", "1", "--subsample", "2000", "--no-delta-e")
+    text = ok("fit", path, "cook-torrance", *common).output
+    (line,) = [x for x in text.splitlines() if x.startswith("  defaults, not chosen:")]
+    assert "distribution=ggx (or beckmann)" in line
+    assert "fresnel=none (or schlick, dielectric, conductor)" in line
+    chosen = ok("fit", path, "cook-torrance", "-p", "fresnel=schlick", *common, "--json")
+    (fit,) = json.loads(chosen.output)["fits"]
+    assert fit["default_choices"] == {"distribution": ["beckmann"]}
+    both = ok("fit", path, "cook-torrance", "-p", "fresnel=schlick", "-p", "distribution=ggx",
+              *common).output
+    assert "defaults, not chosen" not in both
+    assert "defaults, not chosen" not in ok("fit", path, "lambert", *common).output
+
+
 def _png(path):
     from PIL import Image
     return np.asarray(Image.open(path).convert("RGB"))
