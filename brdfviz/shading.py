@@ -49,12 +49,12 @@ Examples
 
 import numpy as np
 
-from .brdf.base import BACKENDS
+from .brdf.base import BACKENDS, BRDF
 from .errors import InputError, ParameterError
 from .geometry import frame, normalize, to_local
-from .lights import LIGHTS, Ambient
+from .lights import LIGHTS, Ambient, Directional, Point, Spot
 
-__all__ = ["ShadingPlan", "ambient_coefficient", "light_color"]
+__all__ = ["ShadingPlan", "ambient_coefficient", "light_color", "f_cos_into"]
 
 
 def ambient_coefficient(brdf):
@@ -195,6 +195,38 @@ class ShadingPlan:
         return tuple(light.name for light in self.lights) + \
             (("ambient",) if self.ambient_term is not None else ())
 
+    def light_table(self):
+        """The lights as the numba kernels take them (:mod:`brdfviz.kernels.lights`): a
+        (K, 13) float64 table, one row per light of :attr:`lights` (kind; wi of a directional
+        light or the position; a spot's axis, cos θ_max, cos θ_beam, exponent, falloff index,
+        cone and beam in degrees), and the (K, C) intensities or irradiances.
+
+        Examples
+        --------
+        >>> from brdfviz import make_brdf
+        >>> from brdfviz.lights import make_light
+        >>> plan = ShadingPlan(make_brdf("lambert"), [make_light("point", position=[1, 2, 3])])
+        >>> table, intensity = plan.light_table()
+        >>> table[0, :4].tolist(), intensity.tolist()
+        ([1.0, 1.0, 2.0, 3.0], [[1.0, 1.0, 1.0]])
+        """
+        from .kernels.lights import COLUMNS, DIRECTIONAL, FALLOFFS, POINT, SPOT
+        table = np.zeros((len(self.lights), len(COLUMNS)))
+        intensity = np.zeros((len(self.lights), self.channels))
+        for row, e, light in zip(table, intensity, self.lights):
+            e[:] = light_color(light)
+            if isinstance(light, Directional):
+                row[:4] = DIRECTIONAL, *light._wi
+                continue
+            if not isinstance(light, (Point, Spot)):
+                raise ParameterError(f"the numba kernels have no twin of the {light.name} light")
+            row[:4] = SPOT if isinstance(light, Spot) else POINT, *light.position
+            if isinstance(light, Spot):
+                row[4:] = (*light._axis, np.cos(np.radians(light.cone_deg)),
+                           np.cos(np.radians(light.beam)), light.exponent,
+                           FALLOFFS.index(light.falloff), light.cone_deg, light.beam)
+        return table, intensity
+
     def shade(self, points, normals, wo, tangents=None):
         """Reflected radiance at world-space points toward the viewer.
 
@@ -243,6 +275,27 @@ class ShadingPlan:
         if self.ambient_term is not None:
             out += self.ambient_term
         return out.reshape(shape + (self.channels,))
+
+
+def f_cos_into(plan, wi, wo, out=None):
+    """``plan.brdf.f_cos(wi, wo)`` (N, C) float64 of a :class:`ShadingPlan` for C-contiguous
+    float64 (N, 3) local directions, into ``out`` (reused if of that shape): the BRDF's numba
+    kernel called directly, without ``f_cos``'s input preparation and fresh output, when the
+    model has the base class's evaluation (for a plan of backend "numba", or "auto" in the
+    fused paths, which have loaded numba)."""
+    brdf, shape = plan.brdf, (len(wo), plan.channels)
+    if out is None or out.shape != shape:
+        out = np.empty(shape)
+    if (plan.backend != "numpy" and type(brdf)._evaluate is BRDF._evaluate
+            and type(brdf).f_cos is BRDF.f_cos and wi.dtype == wo.dtype == np.float64
+            and wi.flags.c_contiguous and wo.flags.c_contiguous and len(wi) == len(wo)):
+        try:
+            brdf._numba(wi, wo, True, out)
+            return out
+        except NotImplementedError:
+            pass
+    out[...] = brdf.f_cos(wi, wo, backend=plan.backend)
+    return out
 
 
 def _as_float(a, name):

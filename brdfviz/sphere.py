@@ -54,7 +54,7 @@ from .errors import ParameterError
 from .geometry import cross, dot
 from .lights import Directional, inverse_square
 from .scene import check_samples, unit_light
-from .shading import ShadingPlan, light_color
+from .shading import ShadingPlan, f_cos_into, light_color
 from .textures import SphereTexturePlan, textured_plans
 
 __all__ = ["render_sphere", "render_light_sweep", "light_direction", "sweep_irradiance",
@@ -225,19 +225,78 @@ def _render(scene, samples, plan_sets, backend):
     images = [np.zeros((cam.height, cam.width, scene.channels), np.float32) for _ in plan_sets]
     if not scene.spheres:
         return images
+    if backend == "auto":
+        backend = auto_backend(cam.width * cam.height * k * k)
+    fused = backend == "numba" and all(isinstance(p, ShadingPlan) for plans in plan_sets
+                                       for p in plans)
     step = max(1, CHUNK_RAYS // (cam.width * k * k))
     for start in range(0, cam.height, step):
         rows = range(start, min(start + step, cam.height))
-        sel, idx, points, normals, wo, tangents = _hits(scene, k, rows, backend)
-        groups = [(m, np.flatnonzero(idx == m)) for m in range(len(scene.spheres))]
-        for image, plans in zip(images, plan_sets):
-            radiance = np.zeros((len(rows) * cam.width * k * k, scene.channels))
-            for m, g in groups:
-                if g.size:
-                    radiance[sel[g]] = plans[m].shade(points[g], normals[g], wo[g], tangents[g])
+        radiances = (_fused_chunk if fused else _numpy_chunk)(scene, k, rows, plan_sets, backend)
+        for image, radiance in zip(images, radiances):
             radiance = radiance.reshape(len(rows), cam.width, k * k, scene.channels)
             image[rows.start:rows.stop] = radiance[:, :, 0] if k == 1 else radiance.mean(axis=2)
     return images
+
+
+def _numpy_chunk(scene, k, rows, plan_sets, backend):
+    """Radiance (rays, C) per plan set of the rays of ``rows``: :func:`_hits` and
+    ``plan.shade`` per sphere (the reference; textured spheres)."""
+    sel, idx, points, normals, wo, tangents = _hits(scene, k, rows, backend)
+    groups = [(m, np.flatnonzero(idx == m)) for m in range(len(scene.spheres))]
+    out = []
+    for plans in plan_sets:
+        radiance = np.zeros((len(rows) * scene.camera.width * k * k, scene.channels))
+        for m, g in groups:
+            if g.size:
+                radiance[sel[g]] = plans[m].shade(points[g], normals[g], wo[g], tangents[g])
+        out.append(radiance)
+    return out
+
+
+def _fused_chunk(scene, k, rows, plan_sets, backend):
+    """As :func:`_numpy_chunk` in numba: one pass for rays and nearest hits, one per plan
+    set for the hits' frames, wo and lights (sphere by sphere, so each sphere's hits are one
+    slice), then per sphere and light the BRDF kernel and the sum into the rays' radiance
+    (:mod:`brdfviz.kernels.sphere`)."""
+    from .kernels.lights import DIRECTIONAL
+    from .kernels.sphere import accumulate_kernel, hits_kernel, shade_setup_kernel
+
+    cam, c = scene.camera, scene.channels
+    n_rays = len(rows) * cam.width * k * k
+    centers = np.array([s.center for s in scene.spheres], dtype=np.float64)
+    radii = np.array([s.radius for s in scene.spheres], dtype=np.float64)
+    args = (np.asarray(cam.eye, dtype=np.float64), np.asarray(cam.basis, dtype=np.float64),
+            *map(float, cam.half_extent), cam.type == "perspective", cam.width, cam.height,
+            rows.start, pixel_offsets(k), centers, radii)
+    t, idx = np.empty(n_rays), np.empty(n_rays, dtype=np.int64)
+    count = np.empty((len(centers), len(rows)), dtype=np.int64)
+    hits_kernel(*args, t, idx, count)
+    first = (np.cumsum(count.ravel()) - count.ravel()).reshape(count.shape)
+    n_hits = int(count.sum())
+    out = []
+    for plans in plan_sets:
+        anisotropic = not all(p.brdf.isotropic for p in plans)
+        up = np.asarray(cam.basis[1] if anisotropic else np.zeros(3), dtype=np.float64)
+        table, intensity = plans[0].light_table()
+        ray, wo = np.empty(n_hits, dtype=np.int64), np.empty((n_hits, 3))
+        wi, e = np.empty((len(table), n_hits, 3)), np.empty((len(table), n_hits, c))
+        shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi, e)
+        radiance = np.zeros((n_rays, c))
+        fc = None
+        for m, plan in enumerate(plans):
+            hit = slice(first[m, 0], first[m, 0] + count[m].sum())
+            ambient = np.zeros(c) if plan.ambient_term is None else \
+                np.ascontiguousarray(np.broadcast_to(plan.ambient_term, (c,)), dtype=np.float64)
+            if not len(table):
+                accumulate_kernel(radiance, ray[hit], np.zeros((len(ray[hit]), c)),
+                                  np.zeros((1, c)), ambient, True)
+            for j in range(len(table)):
+                fc = f_cos_into(plan, wi[j, hit], wo[hit], fc)
+                ej = intensity[j:j + 1] if table[j, 0] == DIRECTIONAL else e[j, hit]
+                accumulate_kernel(radiance, ray[hit], fc, ej, ambient, j == len(table) - 1)
+        out.append(radiance)
+    return out
 
 
 def render_sphere(scene, *, samples=None, lights=None, every_term=False, backend="auto"):

@@ -47,7 +47,6 @@ from .kernels import (
 from .mesh import scene_meshes
 from .shade import (
     STRATEGIES,
-    constant_lights,
     frame_up,
     shade_fragments,
     shade_into,
@@ -122,7 +121,6 @@ class RasterScene:
                                              dtype=np.float64)
                         if self.meshes else np.zeros((0, 3)))
         self.triangles = int(self.face_offset[-1])
-        self.light_info = constant_lights(self.plans[0]) if self.plans else []
         self.textures = _textures(scene, texture, meshes, len(pairs))
         self.texture_plans = [None] * len(pairs)
         if any(t is not None for t in self.textures):
@@ -192,12 +190,12 @@ class RasterScene:
                 used[mesh.faces[which].ravel()] = True
                 which = np.flatnonzero(used)
                 colour = np.zeros((len(mesh.vertices), plan.channels))
-                colour[which] = shade_points(plan, self.light_info, self.camera,
-                                             mesh.vertices[which], mesh.normals[which])
+                colour[which] = shade_points(plan, self.camera, mesh.vertices[which],
+                                             mesh.normals[which])
             else:
                 colour = np.zeros((len(mesh.faces), plan.channels))
-                colour[which] = shade_points(plan, self.light_info, self.camera,
-                                             mesh.vertices, mesh.normals, mesh.faces[which])
+                colour[which] = shade_points(plan, self.camera, mesh.vertices, mesh.normals,
+                                             mesh.faces[which])
             parts.append(colour)
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
@@ -207,28 +205,25 @@ class RasterScene:
         owner = np.searchsorted(self.face_offset, face, side="right") - 1
         return [(m, np.flatnonzero(owner == m)) for m in range(len(self.meshes))]
 
-    def _phong_fragments(self, tris, ibuf, need_points):
+    def _phong_fragments(self, tris, ibuf):
         """Collect the covered pixels and run the fragment kernel on them: (pixels, triangles,
-        points, unit normals, wo in the tangent frames, the constant lights' wi in them
-        (K, F, 3), the rows' first fragments (H + 1,)); points and normals only if
-        ``need_points``. The arrays are kept from frame to frame (:meth:`_scratch`)."""
+        wo in the tangent frames, every light's wi in them (K, F, 3) and irradiance (K, F, C),
+        the rows' first fragments (H + 1,)). The arrays are kept from frame to frame
+        (:meth:`_scratch`)."""
         cam = self.camera
-        forward, up = cam.basis[2], self.frame_up
-        dirs = np.array([info[0] for info in self.light_info if info is not None],
-                        dtype=np.float64).reshape(-1, 3)
+        table, intensity = self.plans[0].light_table()
         start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
         covered_per_row(ibuf, start)
         np.cumsum(start, out=start)
-        n = int(start[-1])
-        m = n if need_points else 0
+        n, k = int(start[-1]), len(table)
         pixels, tri = self._scratch("pixels", (n,), np.int64), self._scratch("tri", (n,), np.int64)
-        p, nn = self._scratch("p", (m, 3)), self._scratch("n", (m, 3))
-        wo, wi = self._scratch("wo", (n, 3)), self._scratch("wi", (len(dirs), n, 3))
+        wo, wi = self._scratch("wo", (n, 3)), self._scratch("wi", (k, n, 3))
+        e = self._scratch("e", (k, n, intensity.shape[1]))
         fragment_kernel(ibuf, start, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"],
                         tris["bary"], tris["clipped_face"], self.faces, self.vertices,
-                        self.normals, cam.eye, -forward, up, cam.type == "perspective", dirs,
-                        pixels, tri, p, nn, wo, wi)
-        return pixels, tri, p, nn, wo, wi, start
+                        self.normals, cam.eye, -cam.basis[2], self.frame_up,
+                        cam.type == "perspective", table, intensity, pixels, tri, wo, wi, e)
+        return pixels, tri, wo, wi, e, start
 
     def render(self, shading="phong", *, timings=None):
         """The image, (H, W, C) float32 linear radiance (0 where no triangle is drawn).
@@ -282,10 +277,7 @@ class RasterScene:
             tris, ibuf = self._raster()
             t1 = time.perf_counter()
             if shading == "phong":
-                need_points = self.textured or None in self.light_info
-                pixels, tri, p, nn, wo, wi, start = self._phong_fragments(tris, ibuf,
-                                                                          need_points)
-                up = self.frame_up
+                pixels, tri, wo, wi, e, start = self._phong_fragments(tris, ibuf)
             else:
                 pixels, tri = covered_pixels(ibuf, alloc=self._scratch)
             face = bary = None
@@ -297,18 +289,18 @@ class RasterScene:
                 if not isinstance(sel, slice) and not len(sel):
                     continue
                 mesh = self.meshes[m]
+                one = isinstance(sel, slice)
+                if shading == "phong":
+                    wi_m, e_m = (wi, e) if one else (wi[:, sel], e[:, sel])
                 if shading == "phong" and not self.textured:
-                    one = isinstance(sel, slice)
-                    shade_into(out, pixels[sel], self.plans[m], self.light_info,
-                               wi if one else [w[sel] for w in wi], p[sel] if len(p) else p,
-                               nn[sel] if len(nn) else nn, wo[sel], up,
+                    shade_into(out, pixels[sel], self.plans[m], wi_m, e_m, wo[sel],
                                fc=self._scratch("fc", (len(pixels), c)) if one else None,
                                rows=(ibuf, start) if one_pass else None)
                     continue
 
                 def radiance(plan):
                     if shading == "phong":
-                        return shade_local(plan, p[sel], nn[sel], wo[sel], up)
+                        return shade_local(plan, wi_m, e_m, wo[sel])
                     return shade_fragments(shading, mesh, plan, cam,
                                            face[sel] - self.face_offset[m],
                                            None if bary is None else bary[sel])

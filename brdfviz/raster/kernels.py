@@ -57,6 +57,11 @@ import numpy as np
 from numba import njit, prange
 
 from ..errors import ParameterError
+from ..kernels.lights import frame, lights_into, local
+
+#: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
+#: watches this file only; see that module)
+LIGHTS_DIGEST = "dfaf6f58a7d3c593"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 BANDS_PER_THREAD = 4
@@ -492,50 +497,6 @@ def classify_kernel(code, sxy, faces, clip_mask, sx, sy, depth, inv_w, status):
 # -- fragments: interpolation, view direction and local frame in one pass -------------------
 
 @jit(inline="always")
-def _frame(nx, ny, nz, up):
-    """(s, t) of ShadingPlan.shade's tangent frame for the tangent up x n: that tangent
-    projected on the tangent plane and normalized, t = n x s; where it vanishes, and for
-    ``up`` = (0, 0, 0) (no preferred tangent: an isotropic material, whose f_cos does not
-    depend on the frame's rotation about n), the frame of Duff et al. (2017), Listing 3
-    (brdfviz.geometry.frame), which needs no square root."""
-    if not (up[0] == 0.0 and up[1] == 0.0 and up[2] == 0.0):
-        return _tangent_frame(nx, ny, nz, up)
-    return _duff_frame(nx, ny, nz)
-
-
-@jit(inline="always")
-def _duff_frame(nx, ny, nz):
-    """(s, t) of the unit normal n: Duff et al. (2017), "Building an Orthonormal Basis,
-    Revisited", JCGT 6(1), Listing 3."""
-    sign = 1.0 if nz >= 0.0 else -1.0
-    a = -1.0 / (sign + nz)
-    b = nx * ny * a
-    return 1.0 + sign * nx * nx * a, sign * b, -sign * nx, b, sign + ny * ny * a, -ny
-
-
-@jit(inline="always")
-def _tangent_frame(nx, ny, nz, up):
-    """(s, t) for the tangent up x n (:func:`_frame`)."""
-    gx, gy, gz = up[1] * nz - up[2] * ny, up[2] * nx - up[0] * nz, up[0] * ny - up[1] * nx
-    tl2 = gx * gx + gy * gy + gz * gz
-    d = gx * nx + gy * ny + gz * nz
-    gx, gy, gz = gx - d * nx, gy - d * ny, gz - d * nz
-    g2 = gx * gx + gy * gy + gz * gz
-    if g2 > 1e-24 * tl2:
-        inv = 1.0 / math.sqrt(g2)
-        sx, sy, sz = gx * inv, gy * inv, gz * inv
-        return sx, sy, sz, ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-    return _duff_frame(nx, ny, nz)
-
-
-@jit(inline="always")
-def _local(wx, wy, wz, sx, sy, sz, tx, ty, tz, nx, ny, nz):
-    """Direction w in the frame (s, t, n): (w·s, w·t, w·n)."""
-    return (wx * sx + wy * sy + wz * sz, wx * tx + wy * ty + wz * tz,
-            wx * nx + wy * ny + wz * nz)
-
-
-@jit(inline="always")
 def _face_normal(vertices, a, b, c):
     """(b - a) x (c - a), unnormalized, of the face with vertex indices a, b, c."""
     ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
@@ -546,30 +507,29 @@ def _face_normal(vertices, a, b, c):
 
 
 @jit(inline="always")
-def _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
-                out_wi):
+def _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, table, intensity, out_wo,
+                out_wi, out_e):
     """Point f at p with unit normal n: wo (toward ``eye``, or ``back`` for an orthographic
-    camera) in the tangent frame :func:`_frame` (``out_wo[f]``) and each of the unit
-    directions ``light_dirs`` (K, 3) in it (``out_wi[:, f]``: lights of one direction for
-    all points)."""
+    camera) in the tangent frame :func:`brdfviz.kernels.lights.frame` (``out_wo[f]``), and
+    every light of ``table`` there (:func:`brdfviz.kernels.lights.lights_into`: wi in that
+    frame, ``out_wi[:, f]``, and the irradiance of the lights that are not directional,
+    ``out_e[:, f]``)."""
     if perspective:
         vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
         inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
         vx, vy, vz = vx * inv, vy * inv, vz * inv
     else:
         vx, vy, vz = back[0], back[1], back[2]
-    sx, sy, sz, tx, ty, tz = _frame(nx, ny, nz, up)
-    out_wo[f, 0], out_wo[f, 1], out_wo[f, 2] = _local(vx, vy, vz, sx, sy, sz, tx, ty, tz,
-                                                      nx, ny, nz)
-    for k in range(light_dirs.shape[0]):
-        out_wi[k, f, 0], out_wi[k, f, 1], out_wi[k, f, 2] = _local(
-            light_dirs[k, 0], light_dirs[k, 1], light_dirs[k, 2], sx, sy, sz, tx, ty, tz,
-            nx, ny, nz)
+    sx, sy, sz, tx, ty, tz = frame(nx, ny, nz, up)
+    out_wo[f, 0], out_wo[f, 1], out_wo[f, 2] = local(vx, vy, vz, sx, sy, sz, tx, ty, tz,
+                                                     nx, ny, nz)
+    lights_into(f, px, py, pz, sx, sy, sz, tx, ty, tz, nx, ny, nz, table, intensity, out_wi,
+                out_e)
 
 
 @jit(inline="always")
 def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-              eye, back, up, perspective, light_dirs, out_p, out_n, out_wo, out_wi):
+              eye, back, up, perspective, table, intensity, out_wo, out_wi, out_e):
     """Fragment f: pixel (i, j) drawn by triangle t (see :func:`fragment_kernel`)."""
     w0, w1, w2 = _weights(i, j, t, sx, sy, inv_w)
     inv_s = 1.0 / (w0 + w1 + w2)      # one division (:func:`_resolved` divides thrice)
@@ -587,26 +547,24 @@ def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
         l2 = mx * mx + my * my + mz * mz
     inv = 1.0 / math.sqrt(l2)
     nx, ny, nz = mx * inv, my * inv, mz * inv
-    if out_p.shape[0] > 0:                       # needed by lights that depend on the point
-        out_p[f, 0], out_p[f, 1], out_p[f, 2] = px_, py_, pz_
-        out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
-    _directions(f, px_, py_, pz_, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
-                out_wi)
+    _directions(f, px_, py_, pz_, nx, ny, nz, eye, back, up, perspective, table, intensity,
+                out_wo, out_wi, out_e)
 
 
 @jit(parallel=True)
 def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices,
-                    normals, eye, back, up, perspective, light_dirs, pixels, tri, out_p, out_n,
-                    out_wo, out_wi):
+                    normals, eye, back, up, perspective, table, intensity, pixels, tri, out_wo,
+                    out_wi, out_e):
     """The covered pixels of the triangle buffer ``ibuf`` (H, W) in row-major order (flat
     indices ``pixels``, triangles ``tri``; ``row_start`` (H + 1,) from
     :func:`covered_per_row`'s prefix sum, as :func:`collect_kernel`) and their fragments: the
-    perspective-correct barycentrics (as :func:`resolve_kernel`), the interpolated point
-    ``out_p`` and renormalized normal ``out_n`` (the face normal where the interpolated one
-    vanishes), and wo (toward ``eye``, or ``back`` = -forward for an orthographic camera) in
-    the tangent frame :func:`_frame` (``out_wo``), and each of the unit directions
-    ``light_dirs`` (K, 3) in that frame (``out_wi`` (K, F, 3)). ``out_p`` and ``out_n`` of
-    shape (0, 3) are not written. Rows in parallel."""
+    perspective-correct barycentrics (as :func:`resolve_kernel`), the interpolated point and
+    renormalized normal (the face normal where the interpolated one vanishes), wo (toward
+    ``eye``, or ``back`` = -forward for an orthographic camera) in the tangent frame
+    :func:`brdfviz.kernels.lights.frame` (``out_wo`` (F, 3)), and every light of ``table``
+    (:meth:`brdfviz.shading.ShadingPlan.light_table`) there: wi in that frame (``out_wi``
+    (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Rows
+    in parallel."""
     width = ibuf.shape[1]
     for i in prange(ibuf.shape[0]):
         f = row_start[i]
@@ -615,23 +573,9 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
                 pixels[f] = i * width + j
                 tri[f] = ibuf[i, j]
                 _fragment(f, i, j, tri[f], sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                          vertices, normals, eye, back, up, perspective, light_dirs, out_p,
-                          out_n, out_wo, out_wi)
+                          vertices, normals, eye, back, up, perspective, table, intensity,
+                          out_wo, out_wi, out_e)
                 f += 1
-
-
-@jit
-def to_local_kernel(w, n, up, out):
-    """World directions w (N, 3), or one (1, 3) for all, in the frames :func:`_frame` of the
-    unit normals n (N, 3)."""
-    step = 0 if w.shape[0] == 1 else 1
-    for f in prange(n.shape[0]):
-        r = f * step
-        wx, wy, wz = w[r, 0], w[r, 1], w[r, 2]
-        nx, ny, nz = n[f, 0], n[f, 1], n[f, 2]
-        sx, sy, sz, tx, ty, tz = _frame(nx, ny, nz, up)
-        out[f, 0], out[f, 1], out[f, 2] = _local(wx, wy, wz, sx, sy, sz, tx, ty, tz,
-                                                 nx, ny, nz)
 
 
 @jit
@@ -728,15 +672,13 @@ def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image):
 
 
 @jit(parallel=True)
-def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dirs, out_p,
-                 out_n, out_wo, out_wi, ok):
+def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, intensity, out_wo,
+                 out_wi, out_e, ok):
     """Per point: the vertices with their normals (Gouraud; ``faces`` of shape (0, 3)) or
-    the faces' centroids (a + b + c) / 3 with their normals (b - a) x (c - a) (flat; the
-    points in ``out_p``): the unit normal ``out_n``, wo (toward ``eye``, or ``back`` for an
-    orthographic camera) in the tangent frame :func:`_frame` (``out_wo``) and the unit
-    directions ``light_dirs`` (K, 3) in it (``out_wi`` (K, N, 3)), as :func:`fragment_kernel`
-    does for fragments. ``ok`` is False where the normal vanishes (then n = (0, 0, 1)).
-    Returns the number of those."""
+    the faces' centroids (a + b + c) / 3 with their normals (b - a) x (c - a) (flat): wo and
+    the lights in the tangent frame of the unit normal (``out_wo``, ``out_wi``, ``out_e``) as
+    :func:`fragment_kernel` does for fragments. ``ok`` is False where the normal vanishes
+    (then n = (0, 0, 1)). Returns the number of those."""
     by_face = faces.shape[0] > 0
     n_points = faces.shape[0] if by_face else vertices.shape[0]
     bad = 0
@@ -747,7 +689,6 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dir
             py = (vertices[a, 1] + vertices[b, 1] + vertices[c, 1]) / 3.0
             pz = (vertices[a, 2] + vertices[b, 2] + vertices[c, 2]) / 3.0
             mx, my, mz = _face_normal(vertices, a, b, c)
-            out_p[f, 0], out_p[f, 1], out_p[f, 2] = px, py, pz
         else:
             px, py, pz = vertices[f, 0], vertices[f, 1], vertices[f, 2]
             mx, my, mz = normals[f, 0], normals[f, 1], normals[f, 2]
@@ -759,7 +700,6 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, light_dir
         else:
             nx, ny, nz = 0.0, 0.0, 1.0
             bad += 1
-        out_n[f, 0], out_n[f, 1], out_n[f, 2] = nx, ny, nz
-        _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, light_dirs, out_wo,
-                    out_wi)
+        _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, table, intensity,
+                    out_wo, out_wi, out_e)
     return bad

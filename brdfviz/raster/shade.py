@@ -38,20 +38,19 @@ Duff, T., Burgess, J., Christensen, P., Hery, C., Kensler, A., Liani, M. & Ville
 
 import numpy as np
 
-from ..brdf.base import BRDF
 from ..errors import ParameterError
+from ..shading import f_cos_into
 from .kernels import (
     add_scatter_kernel,
     first_light_image_kernel,
     interpolate_kernel,
     point_kernel,
     scatter_kernel,
-    to_local_kernel,
 )
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
-           "shade_local", "shade_into", "shade_points", "f_cos_into", "constant_lights",
-           "view_directions", "frame_up"]
+           "shade_local", "shade_into", "shade_points", "view_directions",
+           "frame_up"]
 
 STRATEGIES = ("flat", "gouraud", "phong")
 
@@ -139,17 +138,12 @@ def shade_fragments(strategy, mesh, plan, camera, face, bary):
     return shader(mesh, plan, camera, face, bary)
 
 
-def shade_local(plan, points, normals, wo_local, up):
-    """Σ_i f_cos(wi_i, wo) E_i + k_a c_a, as :meth:`ShadingPlan.shade` with the tangents
-    up x n, for points with unit normals and view directions already in their tangent frames
-    (:func:`brdfviz.raster.kernels.fragment_kernel`); (N, C) float64: :func:`shade_into`
-    with every light evaluated at the points.
-    """
-    out = np.empty((len(points), plan.channels))
-    shade_into(out, np.arange(len(points)), plan, [None] * len(plan.lights), [],
-               np.ascontiguousarray(points, dtype=np.float64),
-               np.ascontiguousarray(normals, dtype=np.float64),
-               np.ascontiguousarray(wo_local, dtype=np.float64), up)
+def shade_local(plan, wi, e, wo_local):
+    """Σ_i f_cos(wi_i, wo) E_i + k_a c_a (N, C) float64 of points whose wo and lights are in
+    their tangent frames (:func:`brdfviz.raster.kernels.fragment_kernel`): :func:`shade_into`
+    into a fresh array."""
+    out = np.empty((len(wo_local), plan.channels))
+    shade_into(out, np.arange(len(wo_local)), plan, wi, e, wo_local)
     return out
 
 
@@ -163,106 +157,59 @@ def frame_up(plans, camera):
     return np.asarray(camera.basis[1], dtype=np.float64)
 
 
-def constant_lights(plan):
-    """Per light of ``plan``: (wi (3,), E (C,)) when it brings the same light to every point
-    (its ``illuminate`` returns broadcast arrays: a directional light), else None. The
-    fragment kernel puts those wi in the tangent frames as it makes them."""
-    probe = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
-    out = []
-    for light in plan.lights:
-        wi, e = (np.asarray(a) for a in light.illuminate(probe))
-        same = wi.strides[0] == 0 and e.strides[0] == 0
-        out.append((np.array(wi[0], dtype=np.float64), np.array(e[0], dtype=np.float64))
-                   if same else None)
-    return out
-
-
-def f_cos_into(plan, wi, wo, out=None):
-    """``plan.brdf.f_cos(wi, wo)`` (N, C) float64 for C-contiguous float64 (N, 3) local
-    directions, into ``out`` (reused if of that shape): the BRDF's numba kernel called
-    directly, without ``f_cos``'s input preparation and fresh output, when the model has
-    the base class's evaluation."""
-    brdf, shape = plan.brdf, (len(wo), plan.channels)
-    if out is None or out.shape != shape:
-        out = np.empty(shape)
-    if (plan.backend == "numba" and type(brdf)._evaluate is BRDF._evaluate
-            and type(brdf).f_cos is BRDF.f_cos and wi.dtype == wo.dtype == np.float64
-            and wi.flags.c_contiguous and wo.flags.c_contiguous and len(wi) == len(wo)):
-        try:
-            brdf._numba(wi, wo, True, out)
-            return out
-        except NotImplementedError:
-            pass
-    out[...] = brdf.f_cos(wi, wo, backend=plan.backend)
-    return out
-
-
-def shade_points(plan, lights, camera, vertices, normals, faces=None):
+def shade_points(plan, camera, vertices, normals, faces=None):
     """Radiance (N, C) float64 as ``ShadingPlan.shade`` with the tangents camera-up x n
     (:func:`_shade`) through the fused kernels (:func:`brdfviz.raster.kernels.point_kernel`,
     :func:`shade_into`): at the vertices with their normals (Gouraud), or with ``faces`` at
-    the faces' centroids with their face normals (flat). ``lights`` is
-    :func:`constant_lights` of the plan. Points whose normal vanishes (degenerate faces,
-    never drawn) get 0."""
+    the faces' centroids with their face normals (flat). Points whose normal vanishes
+    (degenerate faces, never drawn) get 0."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     faces = np.zeros((0, 3), dtype=np.int64) if faces is None else \
         np.ascontiguousarray(faces, dtype=np.int64)
     n = len(faces) if len(faces) else len(vertices)
     right, up, forward = camera.basis
-    dirs = np.array([info[0] for info in lights if info is not None],
-                    dtype=np.float64).reshape(-1, 3)
-    points = np.empty((n, 3)) if len(faces) else vertices
-    nn, wo, wi = np.empty((n, 3)), np.empty((n, 3)), np.empty((len(dirs), n, 3))
+    table, intensity = plan.light_table()
+    wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
+    e = np.empty((len(table), n, plan.channels))
     ok = np.empty(n, dtype=np.bool_)
     bad = point_kernel(vertices, normals, faces, np.asarray(camera.eye, dtype=np.float64),
-                       -forward, up, camera.type == "perspective", dirs, points, nn, wo, wi,
-                       ok)
-    out = np.empty((n, plan.channels))
-    shade_into(out, np.arange(n), plan, lights, wi, points, nn, wo, up)
+                       -forward, up, camera.type == "perspective", table, intensity, wo, wi,
+                       e, ok)
+    out = shade_local(plan, wi, e, wo)
     if bad:
         out[~ok] = 0.0
     return out
 
 
-def shade_into(image, pixels, plan, lights, wi_const, points, normals, wo_local, up, *,
-               fc=None, rows=None):
+def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
     """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
-    into the float32 image rows ``pixels`` (the one light loop of the fused paths).
-    ``lights`` is :func:`constant_lights` of the plan, ``wi_const`` (K, F, 3)
-    the local directions of its constant lights from the fragment kernel; ``points`` and
-    ``normals`` are needed only for the other lights. ``fc``, an (F, C) float64 array, is
-    reused for the BRDF values (:func:`f_cos_into`). ``image`` may also be (F, C) float64
-    with ``pixels`` = arange(F). ``rows`` = (ibuf, row_start), when ``pixels`` are all the
+    into the float32 image rows ``pixels`` (the one light loop of the fused paths). ``wi``
+    (K, F, 3) and ``e`` (K, F, C) are the lights of :meth:`ShadingPlan.light_table` in the
+    fragments' frames, from the fragment kernel (``e[k]`` is not read for a directional
+    light: its irradiance is the table's). ``fc``, an (F, C) float64 array, is reused for
+    the BRDF values (:func:`f_cos_into`). ``image`` may also be (F, C) float64 with
+    ``pixels`` = arange(F). ``rows`` = (ibuf, row_start), when ``pixels`` are all the
     covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
     (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
     zeroed one."""
+    from ..kernels.lights import DIRECTIONAL
+
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
-    first, k = True, 0
-    wl = None
-    for light, info in zip(plan.lights, lights):
-        if info is None:
-            wi, e = (np.asarray(a) for a in light.illuminate(points))
-            wi = np.ascontiguousarray(wi[:1] if wi.strides[0] == 0 else wi, dtype=np.float64)
-            e = np.ascontiguousarray(e[:1] if e.strides[0] == 0 else e, dtype=np.float64)
-            wl = np.empty_like(wo_local) if wl is None else wl
-            to_local_kernel(wi, normals, np.asarray(up, dtype=np.float64), wl)
-            w = wl
+    table, intensity = plan.light_table()
+    for k in range(len(table)):
+        ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
+        fc = f_cos_into(plan, wi[k], wo_local, fc)
+        if k == 0 and rows is not None:
+            first_light_image_kernel(rows[0], rows[1], fc, ek, base, image)
         else:
-            w, e = wi_const[k], info[1][None, :]
-            k += 1
-        fc = f_cos_into(plan, w, wo_local, fc)
-        if first and rows is not None:
-            first_light_image_kernel(rows[0], rows[1], fc, e, base, image)
-        else:
-            add_scatter_kernel(image, pixels, fc, e, base if first else base[:0])
-        first = False
-    if first and rows is not None:
+            add_scatter_kernel(image, pixels, fc, ek, base if k == 0 else base[:0])
+    if not len(table) and rows is not None:
         first_light_image_kernel(rows[0], rows[1], np.zeros((len(pixels), plan.channels)),
                                  np.zeros((1, plan.channels)), base, image)
-    elif first:
+    elif not len(table):
         scatter_kernel(image, pixels, np.ascontiguousarray(np.broadcast_to(
             base, (len(pixels), plan.channels))))
