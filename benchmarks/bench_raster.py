@@ -1,11 +1,14 @@
 """Frame time of brdfviz's scanline rasterizer against VTK's software OpenGL (Mesa llvmpipe).
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
-        [--triangles 2000,20000,200000] [--threads 2] [--cold] [--stages] [--json out.json]
+        [--triangles 2000,20000,200000] [--lights directional,point,spot] [--threads 2]
+        [--cold] [--stages] [--json out.json]
 
 The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
 default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
-away: the sphere covers ~40 % of the image), resolution, light (one directional light) and
+away: the sphere covers ~40 % of the image), resolution, light (one directional, point or
+spot light: the point and spot 5 units away toward LIGHT_TOWARD, 1/d² falloff on both sides,
+the spot aimed at the centre with a 30° cone and exponent 1) and
 material (the lecture's Phong model: kd, ks, exponent p, which is also VTK's lighting model)
 in both. Per-pixel shading on both sides (VTK: interpolation "phong" with the mesh's normals;
 VTK's "gouraud" gives the same pixels as its "phong", so our Gouraud and flat modes are
@@ -43,14 +46,28 @@ LIGHT_TOWARD = np.array([-1.0, 1.0, 1.0]) / np.sqrt(3)   # direction toward the 
 MATERIAL = {"model": "phong", "kd": [0.5, 0.3, 0.2], "ks": 0.4, "p": 40}
 
 
-def scene(size):
+LIGHT_DISTANCE = 5.0
+SPOT_CONE_DEG = 30.0
+
+
+def light(kind):
+    """The benchmark's light of type ``kind`` as a scene-file table."""
+    if kind == "directional":
+        return {"type": "directional", "direction": (-LIGHT_TOWARD).tolist(), "irradiance": 2.5}
+    at = {"position": (LIGHT_DISTANCE * LIGHT_TOWARD).tolist(), "intensity": 2.5 * 16}
+    if kind == "point":
+        return {"type": "point", **at}
+    return {"type": "spot", **at, "direction": (-LIGHT_TOWARD).tolist(),
+            "cone_deg": SPOT_CONE_DEG, "exponent": 1}
+
+
+def scene(size, kind="directional"):
     from brdfviz.scene_file import scene_from_dict
     return scene_from_dict({
         "camera": {"fov_deg": FOV_DEG, "width": size, "height": size, "eye": list(EYE)},
         "objects": [{"type": "sphere", "material": "m"}],
         "materials": {"m": MATERIAL},
-        "lights": [{"type": "directional", "direction": (-LIGHT_TOWARD).tolist(),
-                    "irradiance": 2.5}]}, "bench")
+        "lights": [light(kind)]}, "bench")
 
 
 def interleaved_ms(fns, frames):
@@ -68,10 +85,10 @@ def interleaved_ms(fns, frames):
     return [1e3 * float(np.median(t)) for t in times]
 
 
-def ours(mesh, size):
+def ours(mesh, size, kind):
     """(RasterScene, first-call seconds, image) for the benchmark scene and mesh."""
     from brdfviz.raster import RasterScene
-    sc = scene(size)
+    sc = scene(size, kind)
     rs = RasterScene(sc, meshes=[(mesh, sc.materials["m"])], check_inside=False)
     t0 = time.perf_counter()
     image = rs.render("phong")
@@ -87,7 +104,8 @@ def stage_ms(rs, frames):
     shading and the image pass. The stages are those of
     ``RasterScene._render``, called one by one."""
     import numba
-    from brdfviz.raster import kernels as k, shade, transform
+    from brdfviz.raster import kernels as k, transform
+    from brdfviz.shading import f_cos_into
     cam, plan = rs.camera, rs.plans[0]
 
     def med(fn):
@@ -97,11 +115,12 @@ def stage_ms(rs, frames):
            "scan": med(lambda: k.rasterize_triangles(tris, cam.width, cam.height,
                                                      buffers=rs._buffers, alloc=rs._scratch))}
     ibuf = rs._buffers[1]
-    out["fragments"] = med(lambda: rs._phong_fragments(tris, ibuf, False))
-    pixels, _, _, _, wo, wi, start = rs._phong_fragments(tris, ibuf, False)
+    out["fragments"] = med(lambda: rs._phong_fragments(tris, ibuf))
+    pixels, _, wo, wi, e, start = rs._phong_fragments(tris, ibuf)
     fc = np.empty((len(wo), plan.channels))
-    out["brdf"] = med(lambda: shade.f_cos_into(plan, wi[0], wo, fc))
-    e, base = rs.light_info[0][1][None, :], np.zeros(plan.channels)
+    out["brdf"] = med(lambda: f_cos_into(plan, wi[0], wo, fc))
+    table, intensity = plan.light_table()
+    e, base = (intensity[:1] if table[0, 0] == 0 else e[0]), np.zeros(plan.channels)
 
     def write():                          # as RasterScene._render (one pass on 2+ threads)
         if numba.get_num_threads() > 1:
@@ -121,7 +140,7 @@ def stage_ms(rs, frames):
     return out
 
 
-def vtk_plotter(mesh, size, threads):
+def vtk_plotter(mesh, size, threads, kind="directional"):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     os.environ["LP_NUM_THREADS"] = str(threads)
     import pyvista as pv
@@ -133,9 +152,15 @@ def vtk_plotter(mesh, size, threads):
     pl.add_mesh(poly, color=MATERIAL["kd"], ambient=0.0, diffuse=1.0,
                 specular=MATERIAL["ks"], specular_power=MATERIAL["p"], smooth_shading=True,
                 interpolation="phong")
-    light = pv.Light(position=tuple(LIGHT_TOWARD), focal_point=(0, 0, 0),
-                     light_type="scene light", positional=False)
-    pl.add_light(light)
+    if kind == "directional":
+        lamp = pv.Light(position=tuple(LIGHT_TOWARD), focal_point=(0, 0, 0),
+                        light_type="scene light", positional=False)
+    else:                               # 1/d² (VTK's quadratic attenuation), cone 90° = point
+        lamp = pv.Light(position=tuple(LIGHT_DISTANCE * LIGHT_TOWARD), focal_point=(0, 0, 0),
+                        light_type="scene light", positional=True,
+                        cone_angle=SPOT_CONE_DEG if kind == "spot" else 90, exponent=1,
+                        attenuation_values=(0, 0, 1))
+    pl.add_light(lamp)
     pl.camera.position = EYE
     pl.camera.focal_point = (0, 0, 0)
     pl.camera.up = (0, 1, 0)
@@ -144,9 +169,9 @@ def vtk_plotter(mesh, size, threads):
     return pl
 
 
-def vtk(mesh, size, threads):
+def vtk(mesh, size, threads, kind):
     """(frame function, first-screenshot seconds, image, GL renderer string, close)."""
-    pl = vtk_plotter(mesh, size, threads)
+    pl = vtk_plotter(mesh, size, threads, kind)
     t0 = time.perf_counter()
     image = pl.screenshot(return_img=True)
     first = time.perf_counter() - t0
@@ -180,6 +205,8 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--frames", type=int, default=15)
     ap.add_argument("--triangles", default="2000,20000,200000")
+    ap.add_argument("--lights", default="directional,point,spot",
+                    help="light types, one row each")
     ap.add_argument("--threads", type=int, default=2, help="llvmpipe threads (LP_NUM_THREADS); "
                     "set NUMBA_NUM_THREADS for ours")
     ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
@@ -191,10 +218,11 @@ def main(argv=None):
     from brdfviz.raster.mesh import uv_sphere, uv_sphere_segments
     load0 = os.getloadavg()
     rows = []
-    for n in (int(x) for x in args.triangles.split(",")):
+    for n, kind in ((int(x), kind) for x in args.triangles.split(",")
+                    for kind in args.lights.split(",")):
         mesh = uv_sphere(uv_sphere_segments(n))
-        rs, first_o, img_o = ours(mesh, args.size)
-        frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads)
+        rs, first_o, img_o = ours(mesh, args.size, kind)
+        frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads, kind)
         ms_phong, ms_vtk, ms_gouraud, ms_flat = interleaved_ms(
             [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
              lambda: rs.render("flat")], args.frames)
@@ -205,7 +233,7 @@ def main(argv=None):
         cover_o = img_o.max(axis=-1) > 0
         cover_v = img_v[..., :3].max(axis=-1) > 0
         mismatch = float(np.sum(cover_o != cover_v) / max(1, cover_o.sum()))
-        rows.append({"triangles": len(mesh.faces),
+        rows.append({"triangles": len(mesh.faces), "light": kind,
                      "ours": {"phong": ms_phong, "gouraud": ms_gouraud, "flat": ms_flat,
                               "first_call_s": first_o,
                               "phong_parts_ms": {k: 1e3 * v for k, v in parts.items()}},
@@ -222,11 +250,11 @@ def main(argv=None):
     print(f"{args.size}x{args.size}, per-pixel shading, median of {args.frames} interleaved frames; numba "
           f"threads {result['numba_threads']}, llvmpipe threads {args.threads} "
           f"({rows[0]['vtk']['gl_renderer']})")
-    print(f"{'triangles':>10} {'ours ms':>8} {'VTK ms':>8} {'ours/VTK':>9} {'(raster':>8} "
+    print(f"{'triangles':>10} {'light':>11} {'ours ms':>8} {'VTK ms':>8} {'ours/VTK':>9} {'(raster':>8} "
           f"{'shade)':>7} {'gouraud':>8} {'flat':>6} {'pixels':>8} {'cover diff':>10}")
     for r in rows:
         o = r["ours"]
-        print(f"{r['triangles']:>10} {o['phong']:8.1f} {r['vtk']['phong']:8.1f} "
+        print(f"{r['triangles']:>10} {r['light']:>11} {o['phong']:8.1f} {r['vtk']['phong']:8.1f} "
               f"{r['ratio_ours_over_vtk']:9.2f} {o['phong_parts_ms']['raster']:8.1f} "
               f"{o['phong_parts_ms']['shade']:7.1f} {o['gouraud']:8.1f} {o['flat']:6.1f} "
               f"{r['pixels']:8d} {100 * r['coverage_mismatch']:9.2f}%")
@@ -234,9 +262,10 @@ def main(argv=None):
         names = list(rows[0]["stages_ms"])
         print("stages of our frame, median ms (phong: vertex + scan + fragments + brdf + "
               "writes; gouraud / flat: vertex + scan + points + image pass):")
-        print(f"{'triangles':>10} " + " ".join(f"{n:>{max(7, len(n))}}" for n in names))
+        print(f"{'triangles':>10} {'light':>11} " + " ".join(f"{n:>{max(7, len(n))}}"
+                                                              for n in names))
         for r in rows:
-            print(f"{r['triangles']:>10} " + " ".join(
+            print(f"{r['triangles']:>10} {r['light']:>11} " + " ".join(
                 f"{r['stages_ms'][n]:>{max(7, len(n))}.1f}" for n in names))
     first_o = ", ".join(f"{r['ours']['first_call_s']:.2f} s" for r in rows)
     first_v = ", ".join(f"{r['vtk']['first_call_s']:.2f} s" for r in rows)

@@ -28,7 +28,11 @@ ANISO = {"model": "ward", "reflectance": 0.3, "specular": 0.2, "alpha_x": 0.1, "
 LIGHTS = [{"type": "point", "position": [-3, 3, 4], "intensity": 60},
           {"type": "directional", "direction": [1, 0.2, -1], "irradiance": 1.5},
           {"type": "spot", "position": [2, -2, 4], "direction": [-0.4, 0.4, -1],
-           "intensity": 40, "cone_deg": 25, "exponent": 5}]
+           "intensity": 40, "cone_deg": 25, "exponent": 5},
+          {"type": "spot", "position": [-2, -2, 4], "direction": [0.4, 0.4, -1],
+           "intensity": 40, "cone_deg": 35, "falloff": "smoothstep"},
+          {"type": "spot", "position": [0, 3, 4], "direction": [0, -0.5, -1],
+           "intensity": 40, "cone_deg": 30, "falloff": "linear", "beam_deg": 10}]
 
 
 @pytest.mark.parametrize("material", [ANISO, {"model": "blinn-phong", "kd": 0.3, "ks": 0.5,

@@ -352,3 +352,57 @@ def test_light_sweep_spectral_scalar_irradiance():
     (image,) = render_light_sweep(scene, [(0, 0)], irradiance=np.pi)
     rgb = to_linear_srgb(image, scene)
     np.testing.assert_allclose(rgb[4, 4], 0.8, atol=0.01)              # white light: grey
+
+
+FUSED_LIGHTS = [{"type": "point", "position": [-3, 3, 4], "intensity": 60},
+                {"type": "directional", "direction": [1, 0.2, -1], "irradiance": 1.5},
+                {"type": "spot", "position": [2, -2, 4], "direction": [-0.4, 0.4, -1],
+                 "intensity": 40, "cone_deg": 25, "exponent": 5},
+                {"type": "spot", "position": [-2, -2, 4], "direction": [0.4, 0.4, -1],
+                 "intensity": 40, "cone_deg": 35, "falloff": "smoothstep"},
+                {"type": "spot", "position": [0, 3, 4], "direction": [0, -0.5, -1],
+                 "intensity": 40, "cone_deg": 30, "falloff": "linear", "beam_deg": 10}]
+
+
+@pytest.mark.parametrize("material", [
+    {"model": "ward", "reflectance": 0.3, "specular": 0.2, "alpha_x": 0.1, "alpha_y": 0.4},
+    {"model": "cook-torrance", "reflectance": 0.3, "alpha": 0.2}], ids=["ward", "ggx"])
+@pytest.mark.parametrize("samples", [1, 2])
+@pytest.mark.parametrize("perspective", [False, True])
+def test_fused_pass_equals_the_numpy_reference(material, samples, perspective, monkeypatch):
+    # the numba pass (rays, hits, frames, lights in kernels.sphere; the BRDF kernel per light)
+    # against the numpy backend (camera_rays, intersect_numpy, ShadingPlan.shade): two
+    # overlapping spheres, every light type and spot falloff, ambient, rows in chunks
+    import brdfviz.sphere
+    monkeypatch.setattr(brdfviz.sphere, "CHUNK_RAYS", 1000)
+    camera = ({"fov_deg": 32.5, "width": 48, "height": 40} if perspective else
+              {"type": "orthographic", "view_width": 3.2, "width": 48, "height": 40})
+    scene = scene_from_dict({
+        "camera": camera, "materials": {"m": material, "w": {"model": "lambert"}},
+        "objects": [{"type": "sphere", "material": "m"},
+                    {"type": "sphere", "center": [1.0, 0.3, 0.5], "radius": 0.4,
+                     "material": "w"}],
+        "lights": FUSED_LIGHTS, "ambient": {"color": 0.05}, "render": {"samples": samples}})
+    fused = render_sphere(scene, backend="numba")
+    ref = render_sphere(scene, backend="numpy")
+    assert (fused > 0).mean() > 0.3 and np.isfinite(fused).all()
+    np.testing.assert_allclose(fused, ref, rtol=1e-6, atol=1e-7)
+
+
+def test_fused_light_sweep_equals_the_numpy_reference():
+    scene = ortho_scene([{"type": "sphere", "material": "m"}],
+                        {"m": {"model": "blinn-phong", "kd": 0.4, "ks": 0.5, "s": 60,
+                               "ka": 0.1}}, ambient=0.2)
+    dirs = [(0, 0), (60, 45), (89, 180)]
+    fused = render_light_sweep(scene, dirs, backend="numba")
+    ref = render_light_sweep(scene, dirs, backend="numpy")
+    for a, b in zip(fused, ref):
+        assert a.max() > 0.2
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
+
+
+def test_fused_pass_lights_only_ambient():
+    scene = ortho_scene([{"type": "sphere", "material": "m"}],
+                        {"m": {"model": "lambert", "reflectance": 0.5}}, ambient=0.4)
+    image = render_sphere(scene, backend="numba")
+    assert set(np.unique(image).tolist()) == {0.0, np.float32(0.2)}
