@@ -1,12 +1,19 @@
 """Milliseconds per lit-sphere frame: numba against numpy, and the contact sheet.
 
     python benchmarks/bench_sphere.py [--size 512] [--sheet-size 256] [--repeat 5]
-                                      [--threads T] [--json out.json]
+                                      [--threads T] [--no-mitsuba] [--json out.json]
 
 1. A size x size sphere (Cook-Torrance GGX with Schlick Fresnel over a diffuse base) under
    three lights (directional, point, spot) and ambient light, with the default numba kernels
    (intersection and BRDF) and with the numpy references (``backend="numpy"``, passed through
-   :class:`brdfviz.shading.ShadingPlan`), and the intersection alone for each.
+   :class:`brdfviz.shading.ShadingPlan`), and the intersection alone for each. The peer:
+   Mitsuba 3's ``llvm_ad_rgb`` variant rendering the same scene with its ``direct``
+   integrator at 1 sample per pixel, 3 emitter samples (one per light on average) and no BSDF
+   samples, ``roughplastic`` GGX (alpha 0.2) for the material, no ambient term (Mitsuba has
+   none); its JIT warmed by one render, each timed render converted to a numpy array (so
+   the kernel has run). Dr.Jit needs libLLVM 16 or newer (Debian 12: ``apt-get install
+   libllvm19``); ``DRJIT_LIBLLVM_PATH`` is set to the newest ``libLLVM-NN.so`` found when
+   unset.
 2. The lecture's contact sheet: the default scene at sheet-size² under 16 directional lights
    (``render_light_sweep``, which intersects once), against 16 separate ``render_sphere``
    calls; rendering only (no PNG encoding). Then the whole contact sheet as ``brdfviz sphere
@@ -44,6 +51,20 @@ def median_ms(fn, repeat):
     return (1e3 * float(np.median(times)), 1e3 * float(np.min(times))), out
 
 
+def interleaved_ms(fns, repeat):
+    """(median, min) ms of each function, called in turn ``repeat`` times after one warm-up
+    round (a change of the machine's load hits all alike)."""
+    for fn in fns:
+        fn()
+    times = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [(1e3 * float(np.median(t)), 1e3 * float(np.min(t))) for t in times]
+
+
 def three_light_scene(size):
     from brdfviz.scene_file import scene_from_dict
     return scene_from_dict({
@@ -57,6 +78,44 @@ def three_light_scene(size):
                    {"type": "spot", "position": [0, 4, 2], "direction": [0, -1, -0.5],
                     "intensity": 80, "cone_deg": 25, "exponent": 4}],
         "ambient": {"color": 0.03}}, "bench")
+
+
+def mitsuba_render(size):
+    """A function rendering :func:`three_light_scene`'s peer in Mitsuba 3 llvm (see the
+    module docstring), or None when Mitsuba or its LLVM backend is missing."""
+    import glob
+    if "DRJIT_LIBLLVM_PATH" not in os.environ:
+        found = sorted(glob.glob("/usr/lib/*/libLLVM-[1-9][0-9].so"))
+        found = [f for f in found if int(f.rsplit("-", 1)[1][:2]) >= 16]
+        if found:
+            os.environ["DRJIT_LIBLLVM_PATH"] = found[-1]
+    try:
+        import mitsuba as mi
+        mi.set_variant("llvm_ad_rgb")
+    except (ImportError, AttributeError, RuntimeError) as err:
+        print(f"# no Mitsuba 3 llvm peer: {err}")
+        return None
+    look = mi.ScalarTransform4f().look_at
+    scene = mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "direct", "emitter_samples": 3, "bsdf_samples": 0},
+        "sensor": {"type": "perspective", "fov": 32.5, "fov_axis": "x",
+                   "to_world": look(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]),
+                   "film": {"type": "hdrfilm", "width": size, "height": size,
+                            "rfilter": {"type": "box"}},
+                   "sampler": {"type": "independent", "sample_count": 1}},
+        "sphere": {"type": "sphere", "radius": 1.0,
+                   "bsdf": {"type": "roughplastic", "distribution": "ggx", "alpha": 0.2,
+                            "diffuse_reflectance": {"type": "rgb", "value": [0.2, 0.1, 0.05]}}},
+        "sun": {"type": "directional", "direction": [-1, -1, -1],
+                "irradiance": {"type": "rgb", "value": 2.0}},
+        "point": {"type": "point", "position": [-3, 3, 4],
+                  "intensity": {"type": "rgb", "value": 60.0}},
+        "spot": {"type": "spot", "to_world": look(origin=[0, 4, 2], target=[0, 3, 1.5],
+                                                  up=[0, 0, 1]),
+                 "cutoff_angle": 25.0, "intensity": {"type": "rgb", "value": 80.0}}})
+    seed = iter(range(1 << 30))
+    return lambda: np.array(mi.render(scene, spp=1, seed=next(seed)))
 
 
 def sheet_directions():
@@ -80,6 +139,7 @@ def main(argv=None):
     ap.add_argument("--sheet-size", type=int, default=256, help="image side of the sheet")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--threads", type=int, help="numba threads (default: one per core)")
+    ap.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba 3 llvm peer")
     ap.add_argument("--json", help="also write the rows to this JSON file")
     args = ap.parse_args(argv)
 
@@ -102,10 +162,18 @@ def main(argv=None):
     # 1. numba against numpy
     scene = three_light_scene(args.size)
     n = f"{args.size}²"
-    t_numba, img_numba = median_ms(lambda: render_sphere(scene), args.repeat)
+    peer = None if args.no_mitsuba else mitsuba_render(args.size)
+    if peer is not None:                     # ours and Mitsuba's in turn: the same load
+        t_numba, t_mi = interleaved_ms([lambda: render_sphere(scene), peer], args.repeat)
+        img_numba = render_sphere(scene)
+    else:
+        t_numba, img_numba = median_ms(lambda: render_sphere(scene), args.repeat)
     t_numpy, img_numpy = median_ms(lambda: render_sphere(scene, backend="numpy"), args.repeat)
     err = float(np.max(np.abs(img_numba - img_numpy)) / np.max(img_numpy))
     row("frame", f"{n}, Cook-Torrance, 3 lights + ambient: numba", t_numba)
+    if peer is not None:
+        row("frame", f"{n}, Mitsuba 3 llvm direct, 1 spp, 3 emitter samples", t_mi,
+            f"ours / Mitsuba = {t_numba[0] / t_mi[0]:.2f}")
     row("frame", f"{n}, Cook-Torrance, 3 lights + ambient: numpy", t_numpy,
         f"{t_numpy[0] / t_numba[0]:.1f}x numba's time; max |diff| / max = {err:.1e}")
     for backend in ("numba", "numpy"):

@@ -7,6 +7,13 @@ Haines et al. 2019); the nearest hit gives the point x, the normal n = (x - c)/r
 wo = -d, which :class:`brdfviz.shading.ShadingPlan` shades. Rays that hit nothing are 0 (the
 background). A scene's meshes are not drawn here (they are for the rasterizer).
 
+With the numba backend the rays, hits, frames and every light's wi and irradiance are one
+numba pass (:func:`brdfviz.kernels.sphere.shade_setup_kernel`, the lights' twins of
+:mod:`brdfviz.kernels.lights`), then the BRDF kernel runs per sphere and light and adds
+into the rays' radiance: the same arithmetic as ``ShadingPlan.shade`` on the numpy glue of
+``backend="numpy"`` (the reference; textured spheres take it too), which the tests hold it
+to within 1e-6.
+
 Image conventions: (H, W, C) float32 linear radiance (C = 3 in RGB mode, the number of
 bands in spectral mode), row 0 at the top, x to the right. Pixel (i, j) (row i, column j)
 covers [j, j + 1] x [i, i + 1] in pixel units; its centre maps to

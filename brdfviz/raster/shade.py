@@ -14,8 +14,9 @@ A fragment is (face, barycentric coordinates b in that face), from
 :func:`brdfviz.raster.kernels.resolve`. :func:`shade_phong` goes through
 ``ShadingPlan.shade`` and is the reference, as are :func:`shade_gouraud` and
 :func:`shade_flat`; the renderer uses fused paths that the tests hold equal to them: per
-pixel, interpolation, view direction and local frame in one numba pass over the triangle
-buffer (:func:`brdfviz.raster.kernels.fragment_kernel`), then the plan's lights and BRDF
+pixel, interpolation, view direction, local frame and every light's direction and
+irradiance (directional, point, spot: :mod:`brdfviz.kernels.lights`) in one numba pass over
+the triangle buffer (:func:`brdfviz.raster.kernels.fragment_kernel`), then the BRDF per light
 written into the image (:func:`shade_into`); per vertex and per face, the same for the
 vertices or face centroids the scan conversion may draw (:func:`shade_points`), then one
 pass over the triangle buffer that interpolates or copies the colours
