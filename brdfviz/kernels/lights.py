@@ -70,33 +70,34 @@ def _clip01(x):
 
 
 @jit(inline="always")
-def spot_profile(row, cos_theta):
-    """The angular factor of :meth:`brdfviz.lights.Spot.profile` at cos θ to the axis."""
-    cos_max = row[7]
-    if row[10] == 0.0:                                 # power: (cos θ)^f inside the cone
+def spot_profile(table, k, cos_theta):
+    """The angular factor of :meth:`brdfviz.lights.Spot.profile` at cos θ to the axis of the
+    spot in row k of ``table`` (indexed element by element: a row view would cost a
+    reference count per call)."""
+    cos_max = table[k, 7]
+    if table[k, 10] == 0.0:                            # power: (cos θ)^f inside the cone
         if cos_theta > cos_max and cos_theta > 0.0:
-            return cos_theta ** row[9]
+            return cos_theta ** table[k, 9]
         return 0.0
-    if row[10] == 1.0:                                 # smoothstep(cos θ_max, cos θ_beam)
-        t = _clip01((cos_theta - cos_max) / (row[8] - cos_max))
+    if table[k, 10] == 1.0:                            # smoothstep(cos θ_max, cos θ_beam)
+        t = _clip01((cos_theta - cos_max) / (table[k, 8] - cos_max))
         return t * t * (3.0 - 2.0 * t)
     if not cos_theta > cos_max:                        # linear in θ from beam to cone
         return 0.0
     theta = math.acos(min(max(cos_theta, -1.0), 1.0)) * RAD_TO_DEG
-    return _clip01((row[11] - theta) / (row[11] - row[12]))
+    return _clip01((table[k, 11] - theta) / (table[k, 11] - table[k, 12]))
 
 
 @jit(inline="always")
 def light_at(table, k, px, py, pz):
     """(wx, wy, wz, s, d²) of light k of ``table`` at p: wi toward it, its angular factor s
     (1 but for a spot) and d² (0 for a directional light, whose E is its irradiance)."""
-    row = table[k]
-    if row[0] == DIRECTIONAL:
-        return row[1], row[2], row[3], 1.0, 0.0
-    wx, wy, wz, d2 = toward(row[1], row[2], row[3], px, py, pz)
+    if table[k, 0] == DIRECTIONAL:
+        return table[k, 1], table[k, 2], table[k, 3], 1.0, 0.0
+    wx, wy, wz, d2 = toward(table[k, 1], table[k, 2], table[k, 3], px, py, pz)
     s = 1.0
-    if row[0] == SPOT:
-        s = spot_profile(row, -(wx * row[4] + wy * row[5] + wz * row[6]))
+    if table[k, 0] == SPOT:
+        s = spot_profile(table, k, -(wx * table[k, 4] + wy * table[k, 5] + wz * table[k, 6]))
     return wx, wy, wz, s, d2
 
 

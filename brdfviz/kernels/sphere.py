@@ -32,7 +32,7 @@ from .lights import frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
-LIGHTS_DIGEST = "dfaf6f58a7d3c593"
+LIGHTS_DIGEST = "8bf55965be863d4a"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 PARALLEL_ROWS = 1 << 14   # below this many rays the serial kernel runs (waking threads costs more)
@@ -169,10 +169,12 @@ def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, off
                             intensity, out_wi, out_e)
 
 
-@jit(parallel=True)
+@jit
 def accumulate_kernel(radiance, ray, fc, e, ambient, last):
     """radiance[ray[f]] += fc[f] e[f] (``e`` (F, C) or one row (1, C) for all), and then, when
-    ``last``, + ``ambient`` (C,): the sum of ``ShadingPlan.shade`` in its order."""
+    ``last``, + ``ambient`` (C,): the sum of ``ShadingPlan.shade`` in its order. On the
+    calling thread: a light pass, where waking the threads would cost more on a busy machine
+    than it saves."""
     step = 0 if e.shape[0] == 1 else 1
     for f in prange(ray.shape[0]):
         n = ray[f]

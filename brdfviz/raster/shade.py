@@ -152,7 +152,8 @@ def frame_up(plans, camera):
     """The ``up`` the fragment kernels build tangent frames from: the camera's up (tangent
     up x n, as :mod:`brdfviz.sphere`) when a material of ``plans`` may be anisotropic
     (``BRDF.isotropic`` False: tabulated tables too, whose bins could flip with a rounding),
-    else (0, 0, 0): the cheaper frame of Duff et al. (2017) (:func:`brdfviz.raster.kernels._frame`)."""
+    else (0, 0, 0): the cheaper frame of Duff et al. (2017)
+    (:func:`brdfviz.kernels.lights.frame`)."""
     if all(p.brdf.isotropic for p in plans if p is not None):
         return np.zeros(3)
     return np.asarray(camera.basis[1], dtype=np.float64)
