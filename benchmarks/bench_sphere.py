@@ -51,20 +51,6 @@ def median_ms(fn, repeat):
     return (1e3 * float(np.median(times)), 1e3 * float(np.min(times))), out
 
 
-def interleaved_ms(fns, repeat):
-    """(median, min) ms of each function, called in turn ``repeat`` times after one warm-up
-    round (a change of the machine's load hits all alike)."""
-    for fn in fns:
-        fn()
-    times = [[] for _ in fns]
-    for _ in range(repeat):
-        for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-    return [(1e3 * float(np.median(t)), 1e3 * float(np.min(t))) for t in times]
-
-
 def three_light_scene(size):
     from brdfviz.scene_file import scene_from_dict
     return scene_from_dict({
@@ -164,7 +150,9 @@ def main(argv=None):
     n = f"{args.size}²"
     peer = None if args.no_mitsuba else mitsuba_render(args.size)
     if peer is not None:                     # ours and Mitsuba's in turn: the same load
-        t_numba, t_mi = interleaved_ms([lambda: render_sphere(scene), peer], args.repeat)
+        from bench_raster import interleaved_ms     # medians only: no min
+        t_numba, t_mi = ((t, float("nan")) for t in interleaved_ms(
+            [lambda: render_sphere(scene), peer], args.repeat))
         img_numba = render_sphere(scene)
     else:
         t_numba, img_numba = median_ms(lambda: render_sphere(scene), args.repeat)
@@ -215,7 +203,8 @@ def main(argv=None):
     width = max(len(r["case"]) for r in rows)
     print(f"{'case'.ljust(width)}  {'median ms':>9}  {'min ms':>7}  note")
     for r in rows:
-        print(f"{r['case'].ljust(width)}  {r['ms']:9.1f}  {r['min_ms']:7.1f}  {r['note']}")
+        low = "-" if np.isnan(r["min_ms"]) else f"{r['min_ms']:.1f}"
+        print(f"{r['case'].ljust(width)}  {r['ms']:9.1f}  {low:>7}  {r['note']}")
     print(f"# load average {os.getloadavg()[0]:.2f}")
     if args.json:
         with open(args.json, "w") as fh:

@@ -11,6 +11,16 @@ from brdfviz import make_brdf
 from brdfviz.lights import make_light
 from brdfviz.shading import ShadingPlan
 
+#: a scene's lights of every type and spot falloff (the fused raster and sphere tests)
+EVERY_LIGHT = [{"type": "point", "position": [-3, 3, 4], "intensity": 60},
+               {"type": "directional", "direction": [1, 0.2, -1], "irradiance": 1.5},
+               {"type": "spot", "position": [2, -2, 4], "direction": [-0.4, 0.4, -1],
+                "intensity": 40, "cone_deg": 25, "exponent": 5},
+               {"type": "spot", "position": [-2, -2, 4], "direction": [0.4, 0.4, -1],
+                "intensity": 40, "cone_deg": 35, "falloff": "smoothstep"},
+               {"type": "spot", "position": [0, 3, 4], "direction": [0, -0.5, -1],
+                "intensity": 40, "cone_deg": 30, "falloff": "linear", "beam_deg": 10}]
+
 
 def twin(lights, points):
     """(wi (K, N, 3), E (K, N, C)) of the kernels for ``lights`` at ``points``."""

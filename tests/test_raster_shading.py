@@ -13,6 +13,7 @@ from brdfviz.raster.shade import shade_flat, shade_gouraud, shade_phong
 from brdfviz.scene import default_scene_path
 from brdfviz.scene_file import load_scene, scene_from_dict
 from brdfviz.sphere import render_sphere
+from test_lights_kernels import EVERY_LIGHT
 
 
 def _scene(material, lights, *, camera=None, ambient=None, objects=None):
@@ -25,14 +26,7 @@ def _scene(material, lights, *, camera=None, ambient=None, objects=None):
 
 
 ANISO = {"model": "ward", "reflectance": 0.3, "specular": 0.2, "alpha_x": 0.1, "alpha_y": 0.4}
-LIGHTS = [{"type": "point", "position": [-3, 3, 4], "intensity": 60},
-          {"type": "directional", "direction": [1, 0.2, -1], "irradiance": 1.5},
-          {"type": "spot", "position": [2, -2, 4], "direction": [-0.4, 0.4, -1],
-           "intensity": 40, "cone_deg": 25, "exponent": 5},
-          {"type": "spot", "position": [-2, -2, 4], "direction": [0.4, 0.4, -1],
-           "intensity": 40, "cone_deg": 35, "falloff": "smoothstep"},
-          {"type": "spot", "position": [0, 3, 4], "direction": [0, -0.5, -1],
-           "intensity": 40, "cone_deg": 30, "falloff": "linear", "beam_deg": 10}]
+LIGHTS = EVERY_LIGHT
 
 
 @pytest.mark.parametrize("material", [ANISO, {"model": "blinn-phong", "kd": 0.3, "ks": 0.5,

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from brdfviz import ParameterError
+from test_lights_kernels import EVERY_LIGHT
 from brdfviz.scene import default_scene_path
 from brdfviz.scene_file import load_scene, scene_from_dict
 from brdfviz.images import to_linear_srgb
@@ -354,16 +355,6 @@ def test_light_sweep_spectral_scalar_irradiance():
     np.testing.assert_allclose(rgb[4, 4], 0.8, atol=0.01)              # white light: grey
 
 
-FUSED_LIGHTS = [{"type": "point", "position": [-3, 3, 4], "intensity": 60},
-                {"type": "directional", "direction": [1, 0.2, -1], "irradiance": 1.5},
-                {"type": "spot", "position": [2, -2, 4], "direction": [-0.4, 0.4, -1],
-                 "intensity": 40, "cone_deg": 25, "exponent": 5},
-                {"type": "spot", "position": [-2, -2, 4], "direction": [0.4, 0.4, -1],
-                 "intensity": 40, "cone_deg": 35, "falloff": "smoothstep"},
-                {"type": "spot", "position": [0, 3, 4], "direction": [0, -0.5, -1],
-                 "intensity": 40, "cone_deg": 30, "falloff": "linear", "beam_deg": 10}]
-
-
 @pytest.mark.parametrize("material", [
     {"model": "ward", "reflectance": 0.3, "specular": 0.2, "alpha_x": 0.1, "alpha_y": 0.4},
     {"model": "cook-torrance", "reflectance": 0.3, "alpha": 0.2}], ids=["ward", "ggx"])
@@ -382,7 +373,7 @@ def test_fused_pass_equals_the_numpy_reference(material, samples, perspective, m
         "objects": [{"type": "sphere", "material": "m"},
                     {"type": "sphere", "center": [1.0, 0.3, 0.5], "radius": 0.4,
                      "material": "w"}],
-        "lights": FUSED_LIGHTS, "ambient": {"color": 0.05}, "render": {"samples": samples}})
+        "lights": EVERY_LIGHT, "ambient": {"color": 0.05}, "render": {"samples": samples}})
     fused = render_sphere(scene, backend="numba")
     ref = render_sphere(scene, backend="numpy")
     assert (fused > 0).mean() > 0.3 and np.isfinite(fused).all()
