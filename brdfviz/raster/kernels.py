@@ -110,6 +110,45 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
 
 
+@jit
+def _crossing(xa, ya, xb, yb, yc0):
+    """(x, dx/dy): where the line of edge a -> b crosses the row centre yc0, and its step per
+    row (0 for a horizontal edge)."""
+    dx, dy = xb - xa, yb - ya
+    s = dx / dy if dy != 0.0 else 0.0
+    return xa + (yc0 - ya) * s, s
+
+
+@jit
+def _clip_span(xa, ya, xb, yb, cr, yc, c0, c1, lo, hi):
+    """The span [lo, hi] of row centre yc narrowed by edge a -> b, whose line crosses the row
+    at ``cr``: a left edge (dy < 0) bounds it from the left, a right edge from the right, the
+    rounded crossing corrected with the exact edge function; a horizontal edge keeps the row
+    or empties it (hi = lo - 1) by the top-left rule. Written once for the three edges, and
+    called rather than inlined (``inline="always"`` copies a body into every call site at
+    numba's IR level, whose passes then dominate the compile): scalar arguments make the
+    call cheap, and the scan kernel compiles in a third of the time it took with the edges'
+    tuples indexed in a loop (~12 s against ~31 s on this machine), as fast or faster."""
+    dx, dy = xb - xa, yb - ya
+    if dy == 0.0:
+        if not _covers(dx * (yc - ya), dx, dy):
+            hi = lo - 1
+        return lo, hi
+    if dy < 0.0:
+        j = int(math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)))
+        while j > lo and _covers(_edge(xa, ya, xb, yb, j - 0.5, yc), dx, dy):
+            j -= 1
+        while j <= hi and not _covers(_edge(xa, ya, xb, yb, j + 0.5, yc), dx, dy):
+            j += 1
+        return max(lo, j), hi
+    j = int(math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)) - 1)
+    while j < hi and _covers(_edge(xa, ya, xb, yb, j + 1.5, yc), dx, dy):
+        j += 1
+    while j >= lo and not _covers(_edge(xa, ya, xb, yb, j + 0.5, yc), dx, dy):
+        j -= 1
+    return lo, min(hi, j)
+
+
 @jit(inline="always")
 def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count):
     c0, c1 = bounds[t, 2], bounds[t, 3]
@@ -136,56 +175,16 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
                         zbuf[i, j] = z
                         ibuf[i, j] = t
         return
-    # the three edges a -> b and the x of their lines at the first row's centre
-    xa = (xv0, xv1, xv2)
-    ya = (yv0, yv1, yv2)
-    xb = (xv1, xv2, xv0)
-    yb = (yv1, yv2, yv0)
+    # the three edges a -> b: the x of their lines at the first row's centre and its step
     yc0 = r0 + 0.5
-    cross0 = 0.0
-    cross1 = 0.0
-    cross2 = 0.0
-    step0 = 0.0
-    step1 = 0.0
-    step2 = 0.0
-    for k in range(3):
-        dx, dy = xb[k] - xa[k], yb[k] - ya[k]
-        s = dx / dy if dy != 0.0 else 0.0
-        c = xa[k] + (yc0 - ya[k]) * s
-        if k == 0:
-            cross0, step0 = c, s
-        elif k == 1:
-            cross1, step1 = c, s
-        else:
-            cross2, step2 = c, s
+    cross0, step0 = _crossing(xv0, yv0, xv1, yv1, yc0)
+    cross1, step1 = _crossing(xv1, yv1, xv2, yv2, yc0)
+    cross2, step2 = _crossing(xv2, yv2, xv0, yv0, yc0)
     for i in range(r0, r1 + 1):
         yc = i + 0.5
-        lo, hi = c0, c1
-        for k in range(3):
-            dx, dy = xb[k] - xa[k], yb[k] - ya[k]
-            cr = cross0 if k == 0 else (cross1 if k == 1 else cross2)
-            if dy == 0.0:
-                if not _covers(dx * (yc - ya[k]), dx, dy):
-                    hi = lo - 1
-                continue
-            if dy < 0.0:                     # a left edge bounds the span from the left
-                j = math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0))
-                j = int(j)
-                while j > lo and _covers(_edge(xa[k], ya[k], xb[k], yb[k], j - 0.5, yc), dx, dy):
-                    j -= 1
-                while j <= hi and not _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 0.5, yc),
-                                              dx, dy):
-                    j += 1
-                lo = max(lo, j)
-            else:                            # a right edge from the right
-                j = math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)) - 1
-                j = int(j)
-                while j < hi and _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 1.5, yc), dx, dy):
-                    j += 1
-                while j >= lo and not _covers(_edge(xa[k], ya[k], xb[k], yb[k], j + 0.5, yc),
-                                              dx, dy):
-                    j -= 1
-                hi = min(hi, j)
+        lo, hi = _clip_span(xv0, yv0, xv1, yv1, cross0, yc, c0, c1, c0, c1)
+        lo, hi = _clip_span(xv1, yv1, xv2, yv2, cross1, yc, c0, c1, lo, hi)
+        lo, hi = _clip_span(xv2, yv2, xv0, yv0, cross2, yc, c0, c1, lo, hi)
         cross0 += step0
         cross1 += step1
         cross2 += step2
