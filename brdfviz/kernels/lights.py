@@ -10,7 +10,11 @@ irradiance E_c = min(I_c s / d², MAX_POWER) (0 where d = 0) of :func:`brdfviz.l
 to the last bit: the rescaled directions of :func:`brdfviz.lights._toward` where d² is 0,
 denormal or infinite, pbrt-v4's smoothstep, Mitsuba 3's linear falloff.
 
-numba's cache checks only the file of a cached function, and these functions are inlined
+:func:`toward` and :func:`spot_profile`, which hold the rare branches, are called (with
+scalars: a cheap call) rather than inlined, since numba's ``inline="always"`` copies a body
+into every caller at its IR level, whose passes then dominate the compile time.
+
+numba's cache checks only the file of a cached function, and these functions are compiled
 into their callers: the callers' modules carry the digest :data:`DIGEST_NOTE` of this file
 (``LIGHTS_DIGEST``), which ``tests/test_lights_kernels.py`` holds equal to this file's, so an
 edit here fails the tests until the callers' files change too (and their cached machine code
@@ -45,7 +49,7 @@ TINY = float(np.finfo(np.float64).tiny)
 RAD_TO_DEG = 180.0 / math.pi      # numpy's degrees: x * (180 / pi)
 
 
-@jit(inline="always")
+@jit
 def toward(lx, ly, lz, px, py, pz):
     """(wx, wy, wz, d²): unit direction from p to the light at l and the squared distance,
     as :func:`brdfviz.lights._toward` (wi = 0, d² = 0 for a light at p; where d² is denormal
@@ -69,23 +73,21 @@ def _clip01(x):
     return min(max(x, 0.0), 1.0)
 
 
-@jit(inline="always")
-def spot_profile(table, k, cos_theta):
-    """The angular factor of :meth:`brdfviz.lights.Spot.profile` at cos θ to the axis of the
-    spot in row k of ``table`` (indexed element by element: a row view would cost a
-    reference count per call)."""
-    cos_max = table[k, 7]
-    if table[k, 10] == 0.0:                            # power: (cos θ)^f inside the cone
+@jit
+def spot_profile(cos_theta, cos_max, cos_beam, exponent, falloff, cone_deg, beam_deg):
+    """The angular factor of :meth:`brdfviz.lights.Spot.profile` at cos θ to the axis
+    (``falloff`` the index of :data:`FALLOFFS`)."""
+    if falloff == 0.0:                                 # power: (cos θ)^f inside the cone
         if cos_theta > cos_max and cos_theta > 0.0:
-            return cos_theta ** table[k, 9]
+            return cos_theta ** exponent
         return 0.0
-    if table[k, 10] == 1.0:                            # smoothstep(cos θ_max, cos θ_beam)
-        t = _clip01((cos_theta - cos_max) / (table[k, 8] - cos_max))
+    if falloff == 1.0:                                 # smoothstep(cos θ_max, cos θ_beam)
+        t = _clip01((cos_theta - cos_max) / (cos_beam - cos_max))
         return t * t * (3.0 - 2.0 * t)
     if not cos_theta > cos_max:                        # linear in θ from beam to cone
         return 0.0
     theta = math.acos(min(max(cos_theta, -1.0), 1.0)) * RAD_TO_DEG
-    return _clip01((table[k, 11] - theta) / (table[k, 11] - table[k, 12]))
+    return _clip01((cone_deg - theta) / (cone_deg - beam_deg))
 
 
 @jit(inline="always")
@@ -97,7 +99,9 @@ def light_at(table, k, px, py, pz):
     wx, wy, wz, d2 = toward(table[k, 1], table[k, 2], table[k, 3], px, py, pz)
     s = 1.0
     if table[k, 0] == SPOT:
-        s = spot_profile(table, k, -(wx * table[k, 4] + wy * table[k, 5] + wz * table[k, 6]))
+        s = spot_profile(-(wx * table[k, 4] + wy * table[k, 5] + wz * table[k, 6]),
+                         table[k, 7], table[k, 8], table[k, 9], table[k, 10], table[k, 11],
+                         table[k, 12])
     return wx, wy, wz, s, d2
 
 

@@ -61,7 +61,7 @@ from ..kernels.lights import frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
-LIGHTS_DIGEST = "8bf55965be863d4a"
+LIGHTS_DIGEST = "c7c65a374fffb621"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 BANDS_PER_THREAD = 4
