@@ -14,13 +14,14 @@
    one of a burst). In the page it times, from the keydown, the moment the new sphere image
    (256², a PNG) has loaded and the moment the new lobe image (the remote view's JPEG of the
    off-screen VTK window) has loaded. The server's own time for each view (from its job's
-   start to its image sent) is read from the page's state. The lobe is drawn after the
-   sphere, so its time includes the sphere's.
+   start to its image sent) is read from the page's state. The lobe's mesh comes first, then
+   the sphere is computed while the lobe renders; "both" is the later of the two images, the
+   time a step takes to redraw the pair.
 3. The peer, in this process: :func:`brdfviz.explorer.views.sphere_png` (``render_sphere``,
    sRGB encoding, PNG) and :func:`~brdfviz.explorer.lobe3d.live_lobe_mesh` +
    :class:`~brdfviz.explorer.lobe3d.LiveLobe` update, render and read-back + JPEG, for the
-   same material, light and sizes: what the page adds is the ratio (for the lobe, also
-   against the sphere's and the lobe's work together, "to both").
+   same material, light and sizes: what the page adds is the ratio (for "both", against the
+   sphere's and the lobe's work one after the other).
    ``--trace``: the server writes its trace (``BRDFVIZ_EXPLORE_TRACE``) and each step of the
    two redraws is timed, from the keydown through the server's receipt of the message, the
    job's queue and computation, the send, to the image in the page and decoded.
@@ -140,7 +141,8 @@ SPHERE_STEPS = (("to the server", "receive trame.trigger"), ("job queued", "subm
                 ("to the img", "@sphere_src"), ("decoded", "@sphere"))
 LOBE_STEPS = (("to the server", "receive trame.trigger"), ("job queued", "submit lobe"),
               ("job started", "start lobe"), ("geometry", "end lobe"),
-              ("result taken", "job done lobe"), ("VTK scene", "lobe updated"),
+              ("result taken", "job done lobe"), ("normals", "lobe normals"),
+              ("VTK scene", "lobe updated"),
               ("rendered", "lobe rendered"), ("JPEG", "lobe encoded"),
               ("to the img", "@lobe_src"), ("decoded", "@lobe"))
 
@@ -297,6 +299,8 @@ def main():
                     "browser_sphere_p90_ms": float(np.percentile(steps[:, 0], 90)),
                     "browser_lobe_ms": float(np.median(steps[:, 1])),
                     "browser_lobe_p90_ms": float(np.percentile(steps[:, 1], 90)),
+                    "browser_both_ms": float(np.median(steps[:, :2].max(axis=1))),
+                    "browser_both_p90_ms": float(np.percentile(steps[:, :2].max(axis=1), 90)),
                     "server_sphere_ms": float(np.median(steps[:, 2])),
                     "server_lobe_ms": float(np.median(steps[:, 3]))}
             context.close()
@@ -308,7 +312,7 @@ def main():
     load.append(os.getloadavg())
     head = (f"{'light':<12} {'sphere (browser)':>17} {'p90':>6} {'server':>7} {'library':>8} "
             f"{'ratio':>6} | {'lobe (browser)':>15} {'p90':>6} {'server':>7} {'library':>8} "
-            f"{'ratio':>6} {'to both':>8}")
+            f"{'ratio':>6} | {'both':>6} {'p90':>6} {'ratio':>6}")
     print(head)
     for kind, r in result["lights"].items():
         print(f"{kind:<12} {r['browser_sphere_ms']:>14.1f} ms {r['browser_sphere_p90_ms']:>6.1f} "
@@ -316,13 +320,14 @@ def main():
               f"{r['browser_sphere_ms'] / r['peer_sphere_ms']:>6.2f} | "
               f"{r['browser_lobe_ms']:>12.1f} ms {r['browser_lobe_p90_ms']:>6.1f} "
               f"{r['server_lobe_ms']:>7.1f} {r['peer_lobe_ms']:>8.1f} "
-              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f} "
-              f"{r['browser_lobe_ms'] / (r['peer_lobe_ms'] + r['peer_sphere_ms']):>8.2f}")
-    print("browser: keydown to the new image loaded in the page (both redrawn for one step, "
-          "the lobe after the sphere); server: the view's own time on the server, from its "
-          "job's start to the image sent; library: the same work called directly (median ms); "
-          "ratio: browser / library; to both: the lobe's browser time / the library's sphere "
-          "and lobe")
+              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f} | "
+              f"{r['browser_both_ms']:>6.1f} {r['browser_both_p90_ms']:>6.1f} "
+              f"{r['browser_both_ms'] / (r['peer_lobe_ms'] + r['peer_sphere_ms']):>6.2f}")
+    print("browser: keydown to the new image loaded in the page (both redrawn for one step); "
+          "server: the view's own time on the server, from its job's start to the image sent; "
+          "library: the same work called directly (median ms); ratio: browser / library; "
+          "both: keydown to the later of the two images, its ratio to the library's sphere "
+          "and lobe one after the other")
     if breakdown:
         result["steps"] = print_breakdown(breakdown)
     if a.cold:

@@ -12,20 +12,21 @@ does not allow it); the slow lane (the polar plot, the slices and the albedo cur
 matplotlib, and the numbers, all with the models' numpy references) waits while the fast lane
 has work, so that a slow plot does not hold back the next sphere (a matplotlib figure with
 its constrained layout takes 0.1-0.5 s here; the albedo curve is computed three angles at a
-time). The sphere and the lobe are computed one after the other, not side by side: both
-hold the GIL most of the time (a numba kernel without ``nogil``, numpy on arrays of 16k
-points), so on two threads the sphere took 1.5 times as long and the pair no less
-(measured in one process, the machine busy).
+time).
 
 Redraws: a change marks the views that depend on it; each lane draws its marked views in the
-order of :data:`ORDER` (the lit sphere and the lobe first, the albedo curve last), each from
+order of :data:`ORDER` (the lobe and the lit sphere first, the albedo curve last), each from
 the values of the moment it starts, reading the page's messages between views, so a slider
 dragged faster than the views can follow costs one redraw per view, with the latest values,
 not one per message. The first view of the idle fast lane starts on its worker at once,
-while the page's message is still being answered; each image is sent before the lane's next
-job starts (a job holding the GIL would hold the message back by a switch interval at every
-step of the send). The lobe is rendered on the loop's thread, encoded as JPEG on the worker
-and handed straight to the remote view (:meth:`Explorer._send_lobe`).
+while the page's message is still being answered. The lobe and the sphere overlap: the
+lobe's mesh (a few ms) is computed first; then the sphere's job starts on the worker and the
+lobe is rendered on the loop's thread meanwhile (VTK releases the GIL while it renders and
+the numba kernels release it while they run, so on two cores the two run side by side),
+encoded as JPEG and handed straight to the remote view (:meth:`Explorer._send_lobe`); the
+sphere's image follows as soon as the loop is free. Each image is sent before the lane's
+next job starts (a job holding the GIL would hold the message back by a switch interval at
+every step of the send).
 
 Files: the page can read nothing but the tables of the start-up directory
 (:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
@@ -34,6 +35,7 @@ are saved through the browser (a download), not on the server.
 
 import asyncio
 import base64
+import contextlib
 from concurrent.futures import ThreadPoolExecutor
 import math
 import sys
@@ -49,16 +51,20 @@ from .views import ALBEDO_THETA_DEG, LIGHT_TYPES, SHADINGS, SphereLight
 __all__ = ["Explorer", "ORDER", "LOBE_RESOLUTION", "SPHERE_SIZE"]
 
 #: the views, in the order they are redrawn
-ORDER = ("sphere_a", "lobe", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
+ORDER = ("lobe", "sphere_a", "raster", "sphere_b", "polar", "read_a", "read_b", "slice_a",
          "slice_b", "albedo")
 #: the views of each lane (a worker thread each): the views a change is judged by and every
 #: numba kernel in "fast", the plots and numbers (matplotlib, numpy) in "slow"
-LANES = {"fast": ("sphere_a", "lobe", "raster", "sphere_b"),
+LANES = {"fast": ("lobe", "sphere_a", "raster", "sphere_b"),
          "slow": ("polar", "read_a", "read_b", "slice_a", "slice_b", "albedo")}
 LOBE_JPEG_QUALITY = 95      #: the lobe image after a change (no chroma subsampling)
-#: seconds the next views wait after the lobe is sent, left to the browser to decode and show
-#: it (on two cores the next view's job took the core the page needed)
+#: seconds the next views wait after the lobe and the sphere are sent, left to the browser to
+#: decode and show them (on two cores the next view's job took the core the page needed)
 PAGE_TIME_S = 0.03
+#: the least time between two lobe images: a newer one reaching the page while it still
+#: loads the one before cancels that load (a failed request in the page's log); a slider
+#: dragged fast shows the lobe at 10 frames a second, as fast as it is drawn here when busy
+LOBE_GAP_S = 0.1
 LOBE_RESOLUTION = 64        #: rings of the 3D lobe (as the lobe window's sliders use)
 SPHERE_SIZE = 256           #: pixels per side of the lit spheres
 LOBE_SIZE = (560, 440)
@@ -193,6 +199,9 @@ class Explorer:
                                                initializer=kernel_threads if lane == "fast"
                                                else None)
                       for lane in LANES}
+        # the lobe's normals (numpy only), beside the fast lane's next job
+        self.pools["lobe"] = ThreadPoolExecutor(max_workers=1,
+                                                thread_name_prefix="brdfviz-explore-lobe")
         self._dirty = {lane: set() for lane in LANES}
         self._tasks = {}
         self._idle = {lane: asyncio.Event() for lane in LANES}
@@ -202,6 +211,7 @@ class Explorer:
         self._albedo = {}               # material key -> Albedo curve (cached per material)
         self._scene = None
         self._lobe = None
+        self._lobe_sent = -math.inf        # time.perf_counter() of the last lobe image sent
         self.timings = {}
         self.address = None             # (host, port) the server listens on, once started
         self._init_state(compare=len(specs) > 1)
@@ -468,9 +478,10 @@ class Explorer:
         """Draw the marked views of ``lane`` on the lane's own worker thread (see the module
         docstring); the slow lane waits while the fast one has work."""
         try:
-            while first is not None or self._dirty[lane]:
-                if first is not None:
-                    (name, t0, future), first = first, None
+            ahead = first               # (name, t0, future): a job already on the worker
+            while ahead is not None or self._dirty[lane]:
+                if ahead is not None:
+                    (name, t0, future), ahead = ahead, None
                 else:
                     name = self._next(lane)
                     if name is None:
@@ -479,10 +490,14 @@ class Explorer:
                         await self._idle["fast"].wait()
                     t0 = time.perf_counter()
                     future = None if name == "albedo" else self._submit(lane, name)
-                await self._draw(name, t0, future)
-                # new messages first (they may mark views again); after the lobe, the page's
-                # time to decode and show it (see PAGE_TIME_S)
-                await asyncio.sleep(PAGE_TIME_S if name == "lobe" else 0)
+                if name == "lobe":
+                    ahead = await self._draw_lobe(t0, future)
+                else:
+                    await self._draw(name, t0, future)
+                # new messages first (they may mark views again); after the views a change
+                # is judged by, the page's time to decode and show them (see PAGE_TIME_S)
+                await asyncio.sleep(PAGE_TIME_S if name in ("lobe", "sphere_a") and
+                                    ahead is None else 0)
         finally:
             self._idle[lane].set()
             with self.state:
@@ -490,20 +505,50 @@ class Explorer:
 
     async def _draw(self, name, t0, future):
         """Finish view ``name`` (its job ``future`` running on a worker) and send it."""
-        try:
+        with self._failures(name, t0):
             result = await (self._albedo_png() if future is None else future)
             _t(f"job done {name}")
-            if name == "lobe":
-                self._show_lobe(result)         # its numbers go with the timings, below
-                await self._send_lobe(t0)
             with self.state:
-                if name != "lobe":
-                    self._show(name, result)
+                self._show(name, result)
                 self._timed(name, t0)
             _t(f"shown {name}")
             if name in LANES["fast"]:
                 await self.server.network_completion      # on its way before the next job
             _t(f"sent {name}")
+
+    async def _draw_lobe(self, t0, future):
+        """Finish the lobe (its mesh ``future`` on the fast worker), render it and send it;
+        the fast lane's next job starts on the worker first, so that it runs while the
+        lobe's normals are computed (numpy, on a thread of their own) and VTK renders on this
+        thread (VTK releases the GIL while it renders, and the numba kernels do while they
+        run). Returns that job, ``(name, t0, future)``, or None."""
+        from .lobe3d import vertex_normals
+        ahead = None
+        with self._failures("lobe", t0):
+            meshes, phi_i = await future
+            _t("job done lobe")
+            name = self._next("fast")
+            if name is not None:
+                ahead = (name, time.perf_counter(), self._submit("fast", name))
+            normals = await asyncio.get_running_loop().run_in_executor(
+                self.pools["lobe"], lambda: [vertex_normals(m.points, m.faces) for m in meshes])
+            _t("lobe normals")
+            await asyncio.sleep(self._lobe_sent + LOBE_GAP_S - time.perf_counter())
+            self._show_lobe(meshes, normals, phi_i)     # its numbers go with the timings below
+            self._send_lobe(t0)
+            self._lobe_sent = time.perf_counter()
+            with self.state:
+                self._timed("lobe", t0)
+            _t("shown lobe")
+            await self.server.network_completion
+            _t("sent lobe")
+        return ahead
+
+    @contextlib.contextmanager
+    def _failures(self, name, t0):
+        """Say on the page why view ``name`` could not be drawn, and keep serving."""
+        try:
+            yield
         except BrdfvizError as e:
             with self.state:
                 self.state.notice = f"{name}: {e}"
@@ -567,13 +612,12 @@ class Explorer:
             brdf, shading, n = self.brdfs["a"], s.shading, int(s.tessellation)
             return lambda: views.raster_png(scene, brdf, light, shading, n)
         if name == "lobe":
-            from .lobe3d import live_lobe_mesh, vertex_normals
+            from .lobe3d import live_lobe_mesh
             res, cos, log = int(s.lobe_res), bool(s.lobe_cos), bool(s.lobe_log)
 
             def lobe():
-                meshes = [live_lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
-                          for b in brdfs]
-                return meshes, [vertex_normals(m.points, m.faces) for m in meshes], phi_i
+                return [live_lobe_mesh(b, theta_i, phi_i, resolution=res, cos=cos, log=log)
+                        for b in brdfs], phi_i
             return lobe
         if name == "polar":
             cos, log = bool(s.lobe_cos), bool(s.lobe_log)
@@ -587,12 +631,11 @@ class Explorer:
             return lambda: views.readout(brdf, theta_i, phi_i)
         raise ParameterError(f"no view {name!r}")
 
-    def _show_lobe(self, result):
+    def _show_lobe(self, meshes, normals, phi_i):
         """Put the new lobe into the VTK scene (on the event loop's thread, which owns the
         window) and its readout into the state."""
         import numpy as np
         s = self.state
-        meshes, normals, phi_i = result
         labels = self._materials()[1]
         s.lobe_scale = self._lobe.update(meshes, labels, phi_i, normals=normals)
         _t("lobe updated")
@@ -605,16 +648,15 @@ class Explorer:
             info.append(f"{lab}: peak {m.value[k]:.6g} at θo = {theta:.4g}°, φo = {phi:.4g}°")
         s.lobe_info = info
 
-    async def _send_lobe(self, t0):
-        """Render the lobe, encode it (JPEG, on the lobe's worker) and hand it to the page's
-        remote view as trame-vtk's image delivery does. trame-vtk's own path (render, a JPEG
-        encoded on a VTK thread, handed over once the next request finds it done) took 60-90
-        ms more per change here, and it renders the window twice."""
+    def _send_lobe(self, t0):
+        """Render the lobe, encode it (JPEG) and hand it to the page's remote view as
+        trame-vtk's image delivery does. trame-vtk's own path (render, a JPEG encoded on a
+        VTK thread, handed over once the next request finds it done) took 60-90 ms more per
+        change here, and it renders the window twice."""
         from .views import encode_jpeg
         frame = self._lobe.frame()
         _t("lobe rendered")
-        jpeg = await asyncio.get_running_loop().run_in_executor(
-            self.pools["fast"], encode_jpeg, frame, LOBE_JPEG_QUALITY)
+        jpeg = encode_jpeg(frame, LOBE_JPEG_QUALITY)
         _t("lobe encoded")
         protocol = self.server.protocol
         delivery = protocol and next((p for p in protocol.getLinkProtocols()

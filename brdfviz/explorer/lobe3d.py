@@ -165,8 +165,7 @@ class LiveLobe:
                                       (slot["value"], m.value, slot["value_array"]),
                                       (slot["normals"], n, slot["normals_array"])):
                 view[...] = data
-                array.Modified()
-            slot["poly"].Modified()
+                array.Modified()                # (and so the mesh's time of change)
         if len(meshes) == 1:
             self._lobes[0]["actor"].mapper.scalar_range = (0.0, scale)
             q = "f_r cos θo" if meshes[0].cos else "f_r"
@@ -266,10 +265,14 @@ class LiveLobe:
             d /= np.linalg.norm(d)
             dist = float(np.linalg.norm(np.array(pos) - np.array(focal)))
             pos, up = tuple(np.array(focal) + dist * d), tuple(cam.up)
-        cam.view_angle = VIEW_ANGLE_DEG
-        self.plotter.camera_position = [pos, focal, up]
-        self.plotter.reset_camera_clipping_range()
-        self._camera_set = (np.array(self.plotter.camera.position),)
+        # VTK's own setters: pyvista's refit the clipping range after each of them
+        cam.SetViewAngle(VIEW_ANGLE_DEG)
+        cam.SetPosition(*pos)
+        cam.SetFocalPoint(*focal)
+        cam.SetViewUp(*up)
+        self.plotter.renderer.camera_set = True
+        self.plotter.renderer.ResetCameraClippingRange()
+        self._camera_set = (np.array(cam.GetPosition()),)
 
     def reset_camera(self):
         """Go back to the deterministic camera at the next :meth:`update`."""
