@@ -2,7 +2,7 @@
 ``brdfviz explore``, against the same work done by the library directly.
 
     python benchmarks/bench_explore.py [--repeat 15] [--material FILE.toml] [--cold]
-                                       [--trace] [--json out.json]
+                                       [--trace] [--overlap auto|1|0|both] [--json out.json]
     NUMBA_NUM_THREADS=2 python benchmarks/bench_explore.py ...   # the kernels on two threads
 
 1. Starts the real command (``brdfviz explore --no-browser``, listening on 127.0.0.1, a free
@@ -25,6 +25,9 @@
    ``--trace``: the server writes its trace (``BRDFVIZ_EXPLORE_TRACE``) and each step of the
    two redraws is timed, from the keydown through the server's receipt of the message, the
    job's queue and computation, the send, to the image in the page and decoded.
+``BRDFVIZ_EXPLORE_OVERLAP=1`` (or 0) makes the server draw the sphere beside the lobe's
+render always (or never), whatever the load (:func:`brdfviz.explorer.app.core_free`);
+``--overlap both`` measures the two, one after the other in the same run.
 The server runs numba's kernels on one thread unless ``NUMBA_NUM_THREADS`` is set
 (:func:`brdfviz.explorer.app.kernel_threads`); the variable reaches the server and the peer
 alike, so running the script with and without it compares the two.
@@ -50,6 +53,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from playwright.sync_api import sync_playwright
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/bin/chromium"
@@ -240,7 +244,6 @@ def print_breakdown(breakdown):
 
 def cold_start(tables, material):
     out = {}
-    from playwright.sync_api import sync_playwright
     for label, cache in (("empty NUMBA_CACHE_DIR", tempfile.mkdtemp()), ("warm cache", None)):
         env = dict(os.environ)
         if cache:
@@ -258,31 +261,14 @@ def cold_start(tables, material):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeat", type=int, default=15)
-    ap.add_argument("--material", default=str(ROOT / "data" / "materials" / "plastic.toml"))
-    ap.add_argument("--cold", action="store_true")
-    ap.add_argument("--json")
-    ap.add_argument("--trace", action="store_true",
-                    help="also time each step of a redraw, from the server's trace "
-                         "(BRDFVIZ_EXPLORE_TRACE) and the page")
-    a = ap.parse_args()
-    from playwright.sync_api import sync_playwright
-    from brdfviz.materials import read_material
-    spec = read_material(a.material)
-    ident = f"a-{alpha_path(spec)}"
-    load = [os.getloadavg()]
-    tables = tempfile.mkdtemp()
-    print(f"brdfviz explore {os.path.relpath(a.material, ROOT)}: {a.repeat} slider steps "
-          f"({ident}) per light; load average {load[0][0]:.2f} {load[0][1]:.2f}")
-    result = {"material": os.path.basename(a.material), "repeat": a.repeat, "lights": {}}
-    env, trace = None, None
+def browser_run(a, ident, tables, env):
+    """({light: medians}, {light: trace steps} or {}) of one server started with ``env``."""
+    trace = None
     if a.trace:
         trace = os.path.join(tempfile.mkdtemp(), "trace.txt")
-        env = dict(os.environ, BRDFVIZ_EXPLORE_TRACE=trace)
+        env = dict(env, BRDFVIZ_EXPLORE_TRACE=trace)
     proc, url, _ = start_server(["--tables", tables, a.material], env)
-    breakdown = {}
+    lights, breakdown = {}, {}
     try:
         with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
             context, page = open_page(p, url, profile)
@@ -292,44 +278,83 @@ def main():
                 wait_idle(page)
                 raw = browser_steps(page, ident, a.repeat, "ArrowRight", trace)
                 steps = np.array([x[:4] for x in raw])
+                both = steps[:, :2].max(axis=1)
                 if trace:
                     breakdown[kind] = [x[4:] for x in raw]
-                result["lights"][kind] = {
+                lights[kind] = {
                     "browser_sphere_ms": float(np.median(steps[:, 0])),
                     "browser_sphere_p90_ms": float(np.percentile(steps[:, 0], 90)),
                     "browser_lobe_ms": float(np.median(steps[:, 1])),
                     "browser_lobe_p90_ms": float(np.percentile(steps[:, 1], 90)),
-                    "browser_both_ms": float(np.median(steps[:, :2].max(axis=1))),
-                    "browser_both_p90_ms": float(np.percentile(steps[:, :2].max(axis=1), 90)),
+                    "browser_both_ms": float(np.median(both)),
+                    "browser_both_p90_ms": float(np.percentile(both, 90)),
                     "server_sphere_ms": float(np.median(steps[:, 2])),
                     "server_lobe_ms": float(np.median(steps[:, 3]))}
             context.close()
     finally:
         proc.terminate()
         proc.wait(timeout=30)
-    for kind, r in result["lights"].items():
-        r["peer_sphere_ms"], r["peer_lobe_ms"] = (float(v) for v in peer_times(spec, kind, a.repeat))
-    load.append(os.getloadavg())
-    head = (f"{'light':<12} {'sphere (browser)':>17} {'p90':>6} {'server':>7} {'library':>8} "
-            f"{'ratio':>6} | {'lobe (browser)':>15} {'p90':>6} {'server':>7} {'library':>8} "
-            f"{'ratio':>6} | {'both':>6} {'p90':>6} {'ratio':>6}")
-    print(head)
-    for kind, r in result["lights"].items():
+    return lights, breakdown
+
+
+def print_table(lights, peers):
+    print(f"{'light':<12} {'sphere (browser)':>17} {'p90':>6} {'server':>7} {'library':>8} "
+          f"{'ratio':>6} | {'lobe (browser)':>15} {'p90':>6} {'server':>7} {'library':>8} "
+          f"{'ratio':>6} | {'both':>6} {'p90':>6} {'ratio':>6}")
+    for kind, r in lights.items():
+        sphere, lobe = peers[kind]
         print(f"{kind:<12} {r['browser_sphere_ms']:>14.1f} ms {r['browser_sphere_p90_ms']:>6.1f} "
-              f"{r['server_sphere_ms']:>7.1f} {r['peer_sphere_ms']:>8.1f} "
-              f"{r['browser_sphere_ms'] / r['peer_sphere_ms']:>6.2f} | "
+              f"{r['server_sphere_ms']:>7.1f} {sphere:>8.1f} "
+              f"{r['browser_sphere_ms'] / sphere:>6.2f} | "
               f"{r['browser_lobe_ms']:>12.1f} ms {r['browser_lobe_p90_ms']:>6.1f} "
-              f"{r['server_lobe_ms']:>7.1f} {r['peer_lobe_ms']:>8.1f} "
-              f"{r['browser_lobe_ms'] / r['peer_lobe_ms']:>6.2f} | "
+              f"{r['server_lobe_ms']:>7.1f} {lobe:>8.1f} {r['browser_lobe_ms'] / lobe:>6.2f} | "
               f"{r['browser_both_ms']:>6.1f} {r['browser_both_p90_ms']:>6.1f} "
-              f"{r['browser_both_ms'] / (r['peer_lobe_ms'] + r['peer_sphere_ms']):>6.2f}")
+              f"{r['browser_both_ms'] / (sphere + lobe):>6.2f}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--material", default=str(ROOT / "data" / "materials" / "plastic.toml"))
+    ap.add_argument("--cold", action="store_true")
+    ap.add_argument("--json")
+    ap.add_argument("--trace", action="store_true",
+                    help="also time each step of a redraw, from the server's trace "
+                         "(BRDFVIZ_EXPLORE_TRACE) and the page")
+    ap.add_argument("--overlap", choices=("auto", "1", "0", "both"), default="auto",
+                    help="BRDFVIZ_EXPLORE_OVERLAP of the server (auto: as the load says; "
+                         "both: a server with 1, then one with 0)")
+    a = ap.parse_args()
+    from brdfviz.materials import read_material
+    spec = read_material(a.material)
+    ident = f"a-{alpha_path(spec)}"
+    load = [os.getloadavg()]
+    tables = tempfile.mkdtemp()
+    print(f"brdfviz explore {os.path.relpath(a.material, ROOT)}: {a.repeat} slider steps "
+          f"({ident}) per light; load average {load[0][0]:.2f} {load[0][1]:.2f}")
+    result = {"material": os.path.basename(a.material), "repeat": a.repeat, "modes": {}}
+    modes = ("1", "0") if a.overlap == "both" else (a.overlap,)
+    for mode in modes:
+        env = dict(os.environ)
+        if mode != "auto":
+            env["BRDFVIZ_EXPLORE_OVERLAP"] = mode
+        result["modes"][mode] = browser_run(a, ident, tables, env)
+    peers = {kind: [float(v) for v in peer_times(spec, kind, a.repeat)]
+             for kind in ("directional", "point", "spot")}
+    load.append(os.getloadavg())
+    for mode, (lights, breakdown) in result["modes"].items():
+        print({"auto": "overlap as the load says (core_free)", "1": "sphere beside the lobe",
+               "0": "sphere after the lobe"}[mode] + ":")
+        print_table(lights, peers)
+        if breakdown:
+            print_breakdown(breakdown)
     print("browser: keydown to the new image loaded in the page (both redrawn for one step); "
           "server: the view's own time on the server, from its job's start to the image sent; "
           "library: the same work called directly (median ms); ratio: browser / library; "
           "both: keydown to the later of the two images, its ratio to the library's sphere "
           "and lobe one after the other")
-    if breakdown:
-        result["steps"] = print_breakdown(breakdown)
+    result["modes"] = {m: {"lights": v[0], "steps": v[1]} for m, v in result["modes"].items()}
+    result["library"] = peers
     if a.cold:
         result["start"] = cold_start(tables, a.material)
         for label, r in result["start"].items():

@@ -263,6 +263,23 @@ class TestViews:
         assert r["albedo"] == pytest.approx([0.3] * 3, rel=1e-10)
 
 
+class TestCoreFree:
+    def test_value(self, monkeypatch):
+        """Side by side below the number of cores less a half, unless the variable says."""
+        from brdfviz.explorer.app import core_free
+        monkeypatch.delenv("BRDFVIZ_EXPLORE_OVERLAP", raising=False)
+        monkeypatch.setattr(os, "cpu_count", lambda: 2)
+        for load, free in ((0.3, True), (1.49, True), (1.5, False), (7.0, False)):
+            monkeypatch.setattr(os, "getloadavg", lambda: (load, 0.0, 0.0))
+            assert core_free() is free, load
+            for forced in ("0", "1"):
+                monkeypatch.setenv("BRDFVIZ_EXPLORE_OVERLAP", forced)
+                assert core_free() is (forced == "1")
+            monkeypatch.setenv("BRDFVIZ_EXPLORE_OVERLAP", "yes")     # not 0 or 1: the load
+            assert core_free() is free
+            monkeypatch.delenv("BRDFVIZ_EXPLORE_OVERLAP")
+
+
 class TestLiveLobe:
     def test_normals_and_frames(self):
         from brdfviz.explorer.lobe3d import frame_matrix, vertex_normals
@@ -406,9 +423,12 @@ def site(tmp_path_factory):
                 tables / "lambert.binary")
     (root / "secret.csv").write_text(Path(tables / "rough.csv").read_text())
     os.symlink(root / "secret.csv", tables / "link.csv")
+    # the sphere drawn beside the lobe's render whatever the load (the notebook's server
+    # below draws it after the lobe)
     proc = subprocess.Popen(_brdfviz() + ["explore", "--no-browser", "--tables", str(tables),
                                           str(MATERIALS / "plastic.toml")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, BRDFVIZ_EXPLORE_OVERLAP="1"))
     out = queue.Queue()
     threading.Thread(target=_lines, args=(proc.stdout, out), daemon=True).start()
     url, deadline = None, time.monotonic() + 120
@@ -727,9 +747,11 @@ class TestBrowser:
         assert not problems, problems
 
 
-def test_notebook_explore(browser):
-    """``brdfviz.explore(...)``: the server in a thread, the handle an iframe of its page."""
+def test_notebook_explore(browser, monkeypatch):
+    """``brdfviz.explore(...)``: the server in a thread, the handle an iframe of its page (the
+    sphere drawn after the lobe, as on a busy machine)."""
     import brdfviz
+    monkeypatch.setenv("BRDFVIZ_EXPLORE_OVERLAP", "0")
     handle = brdfviz.explore("lambert", str(MATERIALS / "gold.toml"), port=0)
     try:
         html = handle._repr_html_()

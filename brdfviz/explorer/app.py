@@ -19,14 +19,15 @@ order of :data:`ORDER` (the lobe and the lit sphere first, the albedo curve last
 the values of the moment it starts, reading the page's messages between views, so a slider
 dragged faster than the views can follow costs one redraw per view, with the latest values,
 not one per message. The first view of the idle fast lane starts on its worker at once,
-while the page's message is still being answered. The lobe and the sphere overlap: the
-lobe's mesh (a few ms) is computed first; then the sphere's job starts on the worker and the
-lobe is rendered on the loop's thread meanwhile (VTK releases the GIL while it renders and
-the numba kernels release it while they run, so on two cores the two run side by side),
-encoded as JPEG and handed straight to the remote view (:meth:`Explorer._send_lobe`); the
-sphere's image follows as soon as the loop is free. Each image is sent before the lane's
-next job starts (a job holding the GIL would hold the message back by a switch interval at
-every step of the send).
+while the page's message is still being answered. The lobe's mesh (a few ms) is computed
+first; the lobe is then rendered on the loop's thread, encoded as JPEG and handed straight
+to the remote view (:meth:`Explorer._send_lobe`). While a core is free (:func:`core_free`)
+the sphere's job starts on the worker as soon as the mesh is done and runs beside the lobe's
+normals and render (VTK releases the GIL while it renders and the numba kernels release it
+while they run); its image follows as soon as the loop is free. On a busy machine the
+sphere starts once the lobe is sent. Each image is sent before the lane's next job starts (a
+job holding the GIL would hold the message back by a switch interval at every step of the
+send).
 
 Files: the page can read nothing but the tables of the start-up directory
 (:class:`~brdfviz.explorer.tables.TableDirectory`), chosen by name; a material and the views
@@ -142,6 +143,21 @@ def kernel_threads():
     if "NUMBA_NUM_THREADS" not in os.environ:
         import numba
         numba.set_num_threads(1)
+
+
+def core_free():
+    """Whether a core is free for the sphere beside the lobe's render: the load average of
+    the last minute below the number of cores less a half, unless ``BRDFVIZ_EXPLORE_OVERLAP``
+    says 1 (always side by side) or 0 (never). Side by side on a free core the
+    pair is drawn in the time of the longer one; on a busy machine they only share the
+    cores the others leave, the render's threads (Mesa's llvmpipe) wait for one another, and
+    the pair took 15 % longer than one after the other (benchmarks/bench_explore.py, load
+    4.4-5.9: the later image after 229-310 ms against 171-280 ms)."""
+    import os
+    forced = os.environ.get("BRDFVIZ_EXPLORE_OVERLAP")
+    if forced in ("0", "1"):
+        return forced == "1"
+    return os.getloadavg()[0] < (os.cpu_count() or 1) - 0.5
 
 
 def data_url(png):
@@ -517,19 +533,20 @@ class Explorer:
             _t(f"sent {name}")
 
     async def _draw_lobe(self, t0, future):
-        """Finish the lobe (its mesh ``future`` on the fast worker), render it and send it;
-        the fast lane's next job starts on the worker first, so that it runs while the
-        lobe's normals are computed (numpy, on a thread of their own) and VTK renders on this
-        thread (VTK releases the GIL while it renders, and the numba kernels do while they
-        run). Returns that job, ``(name, t0, future)``, or None."""
+        """Finish the lobe (its mesh ``future`` on the fast worker), render it and send it.
+        While a core is free (:func:`core_free`) the fast lane's next job starts on the
+        worker first, so that it runs while the lobe's normals are computed (numpy, on a
+        thread of their own) and VTK renders on this thread (VTK releases the GIL while it
+        renders, and the numba kernels do while they run); otherwise it starts once the lobe
+        is sent. Returns that job, ``(name, t0, future)``, or None."""
         from .lobe3d import vertex_normals
         ahead = None
         with self._failures("lobe", t0):
             meshes, phi_i = await future
             _t("job done lobe")
-            name = self._next("fast")
-            if name is not None:
-                ahead = (name, time.perf_counter(), self._submit("fast", name))
+            overlap = core_free()
+            if overlap:
+                ahead = self._ahead()
             normals = await asyncio.get_running_loop().run_in_executor(
                 self.pools["lobe"], lambda: [vertex_normals(m.points, m.faces) for m in meshes])
             _t("lobe normals")
@@ -537,12 +554,20 @@ class Explorer:
             self._show_lobe(meshes, normals, phi_i)     # its numbers go with the timings below
             self._send_lobe(t0)
             self._lobe_sent = time.perf_counter()
+            if not overlap:
+                ahead = self._ahead()
             with self.state:
                 self._timed("lobe", t0)
             _t("shown lobe")
             await self.server.network_completion
             _t("sent lobe")
         return ahead
+
+    def _ahead(self):
+        """Start the fast lane's next marked view on its worker: ``(name, t0, future)``, or
+        None if none is marked."""
+        name = self._next("fast")
+        return None if name is None else (name, time.perf_counter(), self._submit("fast", name))
 
     @contextlib.contextmanager
     def _failures(self, name, t0):
