@@ -151,8 +151,8 @@ def core_free():
     says 1 (always side by side) or 0 (never). Side by side on a free core the
     pair is drawn in the time of the longer one; on a busy machine they only share the
     cores the others leave, the render's threads (Mesa's llvmpipe) wait for one another, and
-    the pair took 15 % longer than one after the other (benchmarks/bench_explore.py, load
-    4.4-5.9: the later image after 229-310 ms against 171-280 ms)."""
+    the pair took a quarter longer than one after the other (``benchmarks/bench_explore.py
+    --overlap both``, load 5.5-6.2: the later image after 196-218 ms against 159-176 ms)."""
     import os
     forced = os.environ.get("BRDFVIZ_EXPLORE_OVERLAP")
     if forced in ("0", "1"):
