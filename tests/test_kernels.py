@@ -363,3 +363,22 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
     assert image.shape == (256, 256, 3) and image.max() > 0.1
     np.testing.assert_array_equal(image, render_sphere(load_scene(default_scene_path()),
                                                        backend="numba"))
+
+
+def test_one_compiled_kernel_serves_every_option():
+    """The compile budget: distribution, Fresnel term and channel count are runtime arguments,
+    so every Cook-Torrance variant, in RGB and with five channels, runs on one compiled block
+    function and one serial driver per dtype, and each gives the reference's values."""
+    from brdfviz.kernels import brdf as kb
+    wi, wo = direction_pairs(n=50)
+    variants = [dict(distribution=d, alpha=0.3, **f) for d in ("ggx", "beckmann")
+                for f in (SCHLICK, GLASS, GOLD, dict(fresnel="none"))]
+    variants.append(dict(alpha=0.2, fresnel="schlick", f0=FIVE, reflectance=FIVE / 4))
+    for params in variants:
+        model = make_brdf("cook-torrance", **params)
+        np.testing.assert_allclose(model.f(wi, wo, backend="numba"),
+                                   model.f(wi, wo, backend="numpy"), rtol=1e-12,
+                                   atol=np.finfo(np.float64).tiny)
+    for dispatcher in (kb.BLOCKS[kb.COOK_TORRANCE], kb.KERNELS[kb.COOK_TORRANCE, False]):
+        f64 = [s for s in dispatcher.signatures if "float64" in str(s[0])]
+        assert len(f64) == 1, dispatcher.signatures

@@ -26,15 +26,23 @@ PRINCIPLED     (1 - m) C/π, C_spec0,        αx, αy, s,    -                  
 0.25 clearcoat and the clearcoat's α²; m is metallic.)
 
 Rows are cut into blocks of ``BLOCK``. In a block, one loop over rows repeats the numpy
-reference's arithmetic in its order (so both agree to rounding) without branches, which LLVM
-vectorizes; a second loop counts non-finite inputs while they are in cache. Constants are made
-with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
+reference's arithmetic in its order (so both agree to rounding); a second loop counts
+non-finite inputs while they are in cache. Constants are made with the dtype's type ``T`` (a
+bare 2.0 would turn float32 work into float64).
 
-The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (parallel) or, below ``PARALLEL_ROWS`` rows, where waking threads costs more than
-the work, with ``range``; for C = 3 channels, a constant that lets LLVM unroll the channel
-loop and vectorize the stores, or for any C; and per model, choice and form. They are closure
-constants, so numba's branch pruning removes the code of every other model and choice.
+The compile budget: each model has one block function (a closure over the model, compiled
+once per dtype the first time it is used; numba's branch pruning drops every other model's
+code) and two drivers over its blocks, serial and over the blocks with ``prange``
+(:func:`kernel_of`), which call the block function and are small to compile. The choice,
+the form and the channel count C are runtime arguments: a branch on a uniform option is
+predicted perfectly, and the row loop is not vectorized across rows either way (the
+``--asm`` report of ``benchmarks/bench_eval.py``), so it costs no measurable throughput
+(issue #13's figures are in the note of that branch). The terms that cost more than a call
+(Beckmann's erf and exp, the dielectric and conductor Fresnel terms) are out of line
+(``@jit`` without ``inline``): numba's own inlining retypes the inlined body at every call
+site, which made compiling Cook-Torrance with all its options inline take 2.5x as long.
+Below ``PARALLEL_ROWS`` rows, where waking threads costs more than the work, the serial
+driver runs.
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -42,16 +50,18 @@ machine code behind; here a change to any helper recompiles every kernel. The on
 helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
-import functools
 import math
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, parallel_chunksize, prange
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
+#: blocks per chunk of the parallel drivers: threads take chunks as they finish, so a thread
+#: that shares its core with another process takes fewer (``brdfviz bench --only threads``)
+CHUNK = 4
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
 LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
@@ -115,53 +125,86 @@ def sq(x):
     return x * x
 
 
-# ---- the kernel: one driver for every model --------------------------------------------
+# ---- the kernels: a block of rows per model, and two drivers over the blocks ------------
 
-def _compile(loop, three, model, choice, form):
-    @jit(parallel=loop is prange)
-    def kernel(wi, wo, cosine, out, colours, scalars):
-        T = out.dtype.type
-        tiny = T(np.finfo(out.dtype).tiny)
+def _compile_block(model):
+    @jit
+    def block(a, b, o, lo, hi, C, cosine, choice, form, colours, scalars):
+        """Rows lo..hi of the flat views a, b (directions) and o (output, C per row); the
+        number of non-finite input components among them."""
+        T = o.dtype.type
+        tiny = T(np.finfo(o.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
+        for i in range(lo, hi):
+            ix, iy, iz = load3(a, i)
+            ox, oy, oz = load3(b, i)
+            if model == LAMBERT:
+                lambert_row(o, i, C, iz, oz, cosine, colours, T)
+            elif model == PHONG:
+                phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
+                          s0, s1, tiny, T)
+            elif model == COOK_TORRANCE:
+                cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
+                                  colours, s0, s1, tiny, T)
+            elif model == OREN_NAYAR:
+                oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
+                               tiny, T)
+            elif model == WARD:
+                ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1, tiny, T)
+            else:
+                principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
+                               tiny, T)
+        return count_non_finite(a, b, lo, hi)
+    return block
+
+
+def _compile_driver(block, parallel):
+    loop = prange if parallel else range
+
+    @jit(parallel=parallel)
+    def kernel(wi, wo, cosine, out, choice, form, colours, scalars):
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
-        C = 3 if three else out.shape[1]
+        C = out.shape[1]
         bad = 0
         for blk in loop((n + BLOCK - 1) // BLOCK):
-            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
-            for i in range(lo, hi):
-                ix, iy, iz = load3(a, i)
-                ox, oy, oz = load3(b, i)
-                if model == LAMBERT:
-                    lambert_row(o, i, C, iz, oz, cosine, colours, T)
-                elif model == PHONG:
-                    phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
-                              s0, s1, tiny, T)
-                elif model == COOK_TORRANCE:
-                    cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
-                                      colours, s0, s1, tiny, T)
-                elif model == OREN_NAYAR:
-                    oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
-                                   tiny, T)
-                elif model == WARD:
-                    ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1, tiny, T)
-                else:
-                    principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
-                                   tiny, T)
-            bad += count_non_finite(a, b, lo, hi)
+            bad += block(a, b, o, blk * BLOCK, min(blk * BLOCK + BLOCK, n), C, cosine, choice,
+                         form, colours, scalars)
         return bad
     return kernel
 
 
-@functools.cache
-def _variant(parallel, three, model, choice, form):
-    return _compile(prange if parallel else range, three, model, choice, form)
+#: model -> its block function; (model, parallel) -> its driver (both made on first use)
+BLOCKS, KERNELS = {}, {}
+
+
+def kernel_of(model, parallel):
+    """The driver of ``model`` over blocks, serial or with ``prange`` (compiled, or loaded
+    from numba's cache, on first use)."""
+    key = (model, bool(parallel))
+    if key not in KERNELS:
+        if model not in BLOCKS:
+            BLOCKS[model] = _compile_block(model)
+        KERNELS[key] = _compile_driver(BLOCKS[model], parallel)
+    return KERNELS[key]
+
+
+def launch_choice(rows):
+    """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
+    int}``, the serial driver below :data:`PARALLEL_ROWS`, else the parallel one on numba's
+    threads in dynamic chunks of :data:`CHUNK` blocks (``brdfviz bench --only threads``)."""
+    from numba import get_num_threads
+    parallel = rows >= PARALLEL_ROWS
+    return {"parallel": parallel, "threads": get_num_threads() if parallel else 1,
+            "chunk": CHUNK if parallel else 0}
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
-    kernel = _variant(len(wi) >= PARALLEL_ROWS, out.shape[1] == 3, model, choice, form)
-    return kernel(wi, wo, cosine, out, colours, scalars)
+    if len(wi) < PARALLEL_ROWS:
+        return kernel_of(model, False)(wi, wo, cosine, out, choice, form, colours, scalars)
+    with parallel_chunksize(CHUNK):
+        return kernel_of(model, True)(wi, wo, cosine, out, choice, form, colours, scalars)
 
 
 # ---- Lambert: f_r = ρ_d/π (Lambert._f_numpy) -------------------------------------------
@@ -223,9 +266,16 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
     """G1(w)/cos θ: g1_over_cos_ggx, or g1_over_cos_beckmann with the exact Λ."""
     s = projected_alpha(x, y, ax, ay)
     if distribution == BECKMANN:
-        a = c / max(s, tiny)
-        return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
+        return g1_over_cos_beckmann(c, s, tiny, T)
     return T(2) / (c + math.sqrt(c * c + s * s))
+
+
+@jit
+def g1_over_cos_beckmann(c, s, tiny, T):
+    """Out of line (as the Fresnel terms but Schlick's): erf and exp cost more than the call,
+    and each inlined copy costs compile time."""
+    a = c / max(s, tiny)
+    return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
 
 
 @jit(inline="always")
@@ -233,12 +283,17 @@ def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
     """D(h), the density of microfacet normals: d_ggx (Cartesian form) or d_beckmann (slope
     form); pa = π αx αy."""
     if distribution == BECKMANN:
-        tx, ty = hx / hz, hy / hz
-        e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
-        t2 = tx * tx + ty * ty
-        return (e * sq(T(1) + t2) if e > T(0) else T(0)) / pa
+        return d_beckmann(hx, hy, hz, ax, ay, pa, T)
     q = sq(hx / ax) + sq(hy / ay) + hz * hz
     return T(1) / (pa * q * q)
+
+
+@jit
+def d_beckmann(hx, hy, hz, ax, ay, pa, T):
+    tx, ty = hx / hz, hy / hz
+    e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
+    t2 = tx * tx + ty * ty
+    return (e * sq(T(1) + t2) if e > T(0) else T(0)) / pa
 
 
 @jit(inline="always")
@@ -249,7 +304,7 @@ def fresnel_schlick(c, f0, T):
     return f0 + (T(1) - f0) * (m2 * m2 * m)
 
 
-@jit(inline="always")
+@jit
 def fresnel_dielectric(c, eta, T):
     """facets.fresnel_dielectric (Walter et al. 2007 eq. 22); 1 under total internal
     reflection."""
@@ -260,7 +315,7 @@ def fresnel_dielectric(c, eta, T):
     return T(0.5) * a * a * (T(1) + b * b) if g2 > T(0) else T(1)
 
 
-@jit(inline="always")
+@jit
 def cdiv(ar, ai, br, bi, T):
     """Complex (ar + i ai)/(br + i bi) by Smith's method, in numpy's order (it multiplies by the
     reciprocal of the scaled denominator); the two cases are one formula with swapped parts."""
@@ -273,7 +328,7 @@ def cdiv(ar, ai, br, bi, T):
     return (u + v * rat) * scl, (im if big else -im)
 
 
-@jit(inline="always")
+@jit
 def csqrt(x, y, tiny, T):
     """Principal complex square root in glibc's csqrt order (numpy's np.sqrt for complex):
     sqrt((|z| + |x|)/2) and the other part from 2 Re Im = y, without cancellation."""
@@ -282,7 +337,7 @@ def csqrt(x, y, tiny, T):
     return (t if x > T(0) else abs(u)), (u if x > T(0) else math.copysign(t, y))
 
 
-@jit(inline="always")
+@jit
 def fresnel_conductor(c, eta, k, tiny, T):
     """facets.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
     sin²θt = (1 - c²)/n², cos θt = sqrt(1 - sin²θt), F = (|r∥|² + |r⊥|²)/2."""
