@@ -365,20 +365,22 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
                                                        backend="numba"))
 
 
-def test_one_compiled_kernel_serves_every_option():
-    """The compile budget: distribution, Fresnel term and channel count are runtime arguments,
-    so every Cook-Torrance variant, in RGB and with five channels, runs on one compiled block
-    function and one serial driver per dtype, and each gives the reference's values."""
+def test_one_compiled_kernel_serves_the_phong_family():
+    """The compile budget: the Phong family's lobe and form are runtime arguments, so the
+    lecture's Phong and Blinn and their normalized versions run on one compiled variant per
+    dtype (serial, three channels), each with the reference's values; Cook-Torrance keeps a
+    variant per distribution and Fresnel term (the module docstring says why)."""
     from brdfviz.kernels import brdf as kb
     wi, wo = direction_pairs(n=50)
-    variants = [dict(distribution=d, alpha=0.3, **f) for d in ("ggx", "beckmann")
-                for f in (SCHLICK, GLASS, GOLD, dict(fresnel="none"))]
-    variants.append(dict(alpha=0.2, fresnel="schlick", f0=FIVE, reflectance=FIVE / 4))
-    for params in variants:
-        model = make_brdf("cook-torrance", **params)
+    for case in ("phong", "blinn-phong", "phong-normalized", "blinn-approximate",
+                 "blinn-exact"):
+        model = model_of(case)
         np.testing.assert_allclose(model.f(wi, wo, backend="numba"),
                                    model.f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
-    for dispatcher in (kb.BLOCKS[kb.COOK_TORRANCE], kb.KERNELS[kb.COOK_TORRANCE, False]):
-        f64 = [s for s in dispatcher.signatures if "float64" in str(s[0])]
-        assert len(f64) == 1, dispatcher.signatures
+    phong = [k for k in kb.KERNELS if k[:3] == (False, True, kb.PHONG)]
+    assert phong == [(False, True, kb.PHONG, 0, 0)]
+    f64 = [s for s in kb.KERNELS[phong[0]].signatures if "float64" in str(s[0])]
+    assert len(f64) == 1
+    assert kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.GGX, kb.SCHLICK) is not \
+        kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.BECKMANN, kb.SCHLICK)

@@ -26,23 +26,24 @@ PRINCIPLED     (1 - m) C/π, C_spec0,        αx, αy, s,    -                  
 0.25 clearcoat and the clearcoat's α²; m is metallic.)
 
 Rows are cut into blocks of ``BLOCK``. In a block, one loop over rows repeats the numpy
-reference's arithmetic in its order (so both agree to rounding); a second loop counts
-non-finite inputs while they are in cache. Constants are made with the dtype's type ``T`` (a
-bare 2.0 would turn float32 work into float64).
+reference's arithmetic in its order (so both agree to rounding) without branches, which LLVM
+vectorizes; a second loop counts non-finite inputs while they are in cache. Constants are made
+with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
-The compile budget: each model has one block function (a closure over the model, compiled
-once per dtype the first time it is used; numba's branch pruning drops every other model's
-code) and two drivers over its blocks, serial and over the blocks with ``prange``
-(:func:`kernel_of`), which call the block function and are small to compile. The choice,
-the form and the channel count C are runtime arguments: a branch on a uniform option is
-predicted perfectly, and the row loop is not vectorized across rows either way (the
-``--asm`` report of ``benchmarks/bench_eval.py``), so it costs no measurable throughput
-(issue #13's figures are in the note of that branch). The terms that cost more than a call
-(Beckmann's erf and exp, the dielectric and conductor Fresnel terms) are out of line
-(``@jit`` without ``inline``): numba's own inlining retypes the inlined body at every call
-site, which made compiling Cook-Torrance with all its options inline take 2.5x as long.
-Below ``PARALLEL_ROWS`` rows, where waking threads costs more than the work, the serial
-driver runs.
+The kernel is a closure compiled per variant, the first time it is used: over the blocks with
+``prange`` (parallel, in dynamic chunks of ``CHUNK`` blocks) or, below ``PARALLEL_ROWS`` rows,
+where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
+that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
+distribution and Fresnel term. They are closure constants, so numba's branch pruning removes
+the code of every other model and option. The Phong family's lobe (mirror or half vector) and
+form (lecture or normalized) are runtime arguments (``choice``, ``form``): one variant serves
+all four models, whose cost is the power x^n. Cook-Torrance keeps its options constant: as
+runtime arguments (and C at run time) its GGX-Schlick float32 rate on one thread fell from
+1.1e8 to 1.1-1.8e7 pairs/s (issue #13), and a runtime C alone turned Ward's channel loop into a
+vector loop over three lanes. The terms that cost more than a call (Beckmann's erf and exp,
+the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
+numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
+every option inlined took 2.5x the compile time of the same with these out of line.
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -51,16 +52,23 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
 import math
+import os
 from functools import partial
 
 import numpy as np
 from numba import njit, parallel_chunksize, prange
 
+# GNU OpenMP's threads spin for a while after a parallel loop; on a machine whose other core is
+# busy that spinning takes the time the other process (or the rest of this loop) needs, and two
+# threads ran at a fraction of one thread's rate (brdfviz bench --only threads). Threads that
+# sleep at once cost a wake-up per launch instead. libgomp reads this when numba first loads
+# it, at the first parallel launch; a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
-#: blocks per chunk of the parallel drivers: threads take chunks as they finish, so a thread
-#: that shares its core with another process takes fewer (``brdfviz bench --only threads``)
+#: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
+#: shares its core with another process takes fewer (``brdfviz bench --only threads``)
 CHUNK = 4
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
@@ -71,6 +79,8 @@ GGX, BECKMANN = 0, 1                               # COOK_TORRANCE choice: micro
 NONE, SCHLICK, DIELECTRIC, CONDUCTOR = 0, 1, 2, 3  # COOK_TORRANCE form: microfacet.FRESNELS
 TWO_SQRT_PI = 2 * math.sqrt(math.pi)
 CLEARCOAT_ROUGHNESS = 0.25   # PRINCIPLED: α of the clearcoat's Smith G (principled.CLEARCOAT_ROUGHNESS)
+#: the models whose choice and form stay compile-time constants (the module docstring says why)
+CONSTANT_OPTIONS = (COOK_TORRANCE,)
 
 
 # ---- rows, directions and the horizon --------------------------------------------------
@@ -125,72 +135,57 @@ def sq(x):
     return x * x
 
 
-# ---- the kernels: a block of rows per model, and two drivers over the blocks ------------
+# ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile_block(model):
-    @jit
-    def block(a, b, o, lo, hi, C, cosine, choice, form, colours, scalars):
-        """Rows lo..hi of the flat views a, b (directions) and o (output, C per row); the
-        number of non-finite input components among them."""
-        T = o.dtype.type
-        tiny = T(np.finfo(o.dtype).tiny)
+def _compile(loop, three, model, choice, form):
+    @jit(parallel=loop is prange)
+    def kernel(wi, wo, cosine, out, colours, scalars, lobe, shape):
+        T = out.dtype.type
+        tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
-        for i in range(lo, hi):
-            ix, iy, iz = load3(a, i)
-            ox, oy, oz = load3(b, i)
-            if model == LAMBERT:
-                lambert_row(o, i, C, iz, oz, cosine, colours, T)
-            elif model == PHONG:
-                phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
-                          s0, s1, tiny, T)
-            elif model == COOK_TORRANCE:
-                cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
-                                  colours, s0, s1, tiny, T)
-            elif model == OREN_NAYAR:
-                oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
-                               tiny, T)
-            elif model == WARD:
-                ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1, tiny, T)
-            else:
-                principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
-                               tiny, T)
-        return count_non_finite(a, b, lo, hi)
-    return block
-
-
-def _compile_driver(block, parallel):
-    loop = prange if parallel else range
-
-    @jit(parallel=parallel)
-    def kernel(wi, wo, cosine, out, choice, form, colours, scalars):
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
-        C = out.shape[1]
+        C = 3 if three else out.shape[1]
         bad = 0
         for blk in loop((n + BLOCK - 1) // BLOCK):
-            bad += block(a, b, o, blk * BLOCK, min(blk * BLOCK + BLOCK, n), C, cosine, choice,
-                         form, colours, scalars)
+            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
+            for i in range(lo, hi):
+                ix, iy, iz = load3(a, i)
+                ox, oy, oz = load3(b, i)
+                if model == LAMBERT:
+                    lambert_row(o, i, C, iz, oz, cosine, colours, T)
+                elif model == PHONG:
+                    phong_row(o, i, C, lobe, shape, ix, iy, iz, ox, oy, oz, cosine, colours,
+                              s0, s1, tiny, T)
+                elif model == COOK_TORRANCE:
+                    cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
+                                      colours, s0, s1, tiny, T)
+                elif model == OREN_NAYAR:
+                    oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
+                                   tiny, T)
+                elif model == WARD:
+                    ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1, tiny, T)
+                else:
+                    principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
+                                   tiny, T)
+            bad += count_non_finite(a, b, lo, hi)
         return bad
     return kernel
 
 
-#: model -> its block function; (model, parallel) -> its driver (both made on first use)
-BLOCKS, KERNELS = {}, {}
+#: (parallel, three, model, choice, form) -> its compiled variant, made on first use
+KERNELS = {}
 
 
-def kernel_of(model, parallel):
-    """The driver of ``model`` over blocks, serial or with ``prange`` (compiled, or loaded
-    from numba's cache, on first use)."""
-    key = (model, bool(parallel))
+def _variant(*key):
     if key not in KERNELS:
-        if model not in BLOCKS:
-            BLOCKS[model] = _compile_block(model)
-        KERNELS[key] = _compile_driver(BLOCKS[model], parallel)
+        parallel, three, model, choice, form = key
+        KERNELS[key] = _compile(prange if parallel else range, three, model, choice, form)
     return KERNELS[key]
 
 
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``, the serial driver below :data:`PARALLEL_ROWS`, else the parallel one on numba's
+    int}``: on the calling thread below :data:`PARALLEL_ROWS`, else over the blocks on numba's
     threads in dynamic chunks of :data:`CHUNK` blocks (``brdfviz bench --only threads``)."""
     from numba import get_num_threads
     parallel = rows >= PARALLEL_ROWS
@@ -198,13 +193,23 @@ def launch_choice(rows):
             "chunk": CHUNK if parallel else 0}
 
 
+def kernel_of(model, parallel, three=True, choice=0, form=0):
+    """The compiled variant of ``model`` (see the module docstring for which options are
+    compile-time constants): ``kernel(wi, wo, cosine, out, colours, scalars, choice, form)``."""
+    constant = model in CONSTANT_OPTIONS
+    return _variant(bool(parallel), bool(three), model, choice if constant else 0,
+                    form if constant else 0)
+
+
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
-    if len(wi) < PARALLEL_ROWS:
-        return kernel_of(model, False)(wi, wo, cosine, out, choice, form, colours, scalars)
-    with parallel_chunksize(CHUNK):
-        return kernel_of(model, True)(wi, wo, cosine, out, choice, form, colours, scalars)
+    launch = launch_choice(len(wi))
+    kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
+    if not launch["parallel"]:
+        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+    with parallel_chunksize(launch["chunk"]):
+        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
 
 
 # ---- Lambert: f_r = ρ_d/π (Lambert._f_numpy) -------------------------------------------
@@ -272,8 +277,10 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
 
 @jit
 def g1_over_cos_beckmann(c, s, tiny, T):
-    """Out of line (as the Fresnel terms but Schlick's): erf and exp cost more than the call,
-    and each inlined copy costs compile time."""
+    """Beckmann's G1/cos θ of s = α(φ) sin θ. Out of line, as d_beckmann and the dielectric
+    and conductor Fresnel terms: erf and exp cost more than the call, and numba's
+    inline="always" retypes an inlined body at every call site, so each inlined copy costs
+    compile time."""
     a = c / max(s, tiny)
     return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
 
@@ -290,6 +297,7 @@ def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
 
 @jit
 def d_beckmann(hx, hy, hz, ax, ay, pa, T):
+    """facets.d_beckmann in slope form (out of line, see g1_over_cos_beckmann)."""
     tx, ty = hx / hz, hy / hz
     e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
     t2 = tx * tx + ty * ty

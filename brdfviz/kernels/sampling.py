@@ -10,8 +10,10 @@ a :class:`~brdfviz.brdf.tabulated_sampling.TableDensity`. Sampling computes in f
 
 They follow :mod:`brdfviz.kernels.brdf`: rows in blocks of ``BLOCK``, over the blocks with
 ``prange`` from ``PARALLEL_ROWS`` rows on (a serial and a parallel closure of each driver,
-compiled the first time it is used; whether to sample or only evaluate the density is a runtime
-argument, a branch per row that costs nothing beside the warps), and the microfacet helpers (``half_vector``, ``normal_distribution``, ``g1_over_cos``,
+compiled the first time it is used; sampling or only the density is a runtime argument, a
+branch per row beside the warps' transcendental functions; ``lobe_sample`` and ``lobe_pdf``
+are out of line, compiled once instead of at each call site), and the microfacet helpers
+(``half_vector``, ``normal_distribution``, ``g1_over_cos``,
 ``gtr1_distribution``) are that module's. numba's ``cache=True`` only watches the file of the
 cached function, so each kernel here holds the SHA-256 of ``kernels/brdf.py`` as a closure
 constant: numba hashes a closure's constants into the key of its cache, so a change to those
@@ -136,9 +138,7 @@ def reflect_about(ix, iy, iz, hx, hy, hz):
 
 @jit
 def lobe_sample(kind, p0, p1, ix, iy, iz, u1, u2):
-    """lobes.lobe_sample for one direction above the horizon (out of line: one call per row
-    beside its warp's transcendental functions, and it is compiled once instead of at every
-    call site)."""
+    """lobes.lobe_sample for one direction above the horizon."""
     if kind == COSINE:
         return cosine_hemisphere(u1, u2)
     if kind == PHONG:
@@ -273,96 +273,79 @@ def table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, n
     return reflect_about(ix, iy, iz, ca * hx - sa * hy, sa * hx + ca * hy, c)
 
 
-# ---- the kernels: rows of the mixture and of the table, and a serial and a parallel driver ------
+# ---- the kernels: a driver for the mixture and one for the table, compiled per variant ----------
 
-def _mixture_rows():
+def _mixture_kernel(loop):
     digest = HELPERS_DIGEST         # a closure constant: in the cache key (module docstring)
 
-    @jit
-    def rows(a, s, args, sampling, lo, hi):
-        """Sampling: s = u, fill wo and pdf; else s = wo, fill pdf (rows lo..hi); args =
-        (kinds, params, probs, wo, pdf)."""
+    @jit(parallel=loop is prange)
+    def kernel(wi, second, kinds, params, probs, wo, pdf, sampling):
+        """Sampling: second = u, fill wo and pdf; else second = wo, fill pdf."""
         if digest == "":            # never true; it keeps the digest in the closure
             return
-        kinds, params, probs, wo, pdf = args
-        for r in range(lo, hi):
-            ix, iy, iz = load3(a, r)
-            if sampling:
-                u0, u1, u2 = load3(s, r)
-                if iz > 0:
-                    k = choose(probs, r, u0)
-                    ox, oy, oz = lobe_sample(kinds[k], params[k, 0], params[k, 1],
-                                             ix, iy, iz, u1, u2)
-                else:
-                    ox, oy, oz = cosine_hemisphere(u1, u2)
-                wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
-            else:
-                ox, oy, oz = load3(s, r)
-            pdf[r] = mixture_density(kinds, params, probs, r, ix, iy, iz, ox, oy, oz)
-    return rows
-
-
-def _table_rows():
-    digest = HELPERS_DIGEST
-
-    @jit
-    def rows(a, s, args, sampling, lo, hi):
-        """As the mixture's rows, for the TableDensity's arrays and defensive share ε: args =
-        (cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf)."""
-        if digest == "":
-            return
-        cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf = args
-        nodes, cells = density.shape[0], density.shape[2]
-        for r in range(lo, hi):
-            ix, iy, iz = load3(a, r)
-            if sampling:
-                u0, u1, u2 = load3(s, r)
-                if u0 < eps or not iz > 0:
-                    ox, oy, oz = cosine_hemisphere(u1, u2)
-                else:
-                    ox, oy, oz = table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t,
-                                                 cdf_t, pmf_p, cdf_p, nodes, cells)
-                wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
-            else:
-                ox, oy, oz = load3(s, r)
-            pdf[r] = table_density(density, eps, ix, iy, iz, ox, oy, oz)
-    return rows
-
-
-def _driver(rows, parallel):
-    """``kernel(wi, second, *arrays, sampling)`` over blocks of ``rows``, serial or with
-    ``prange``; the rows are compiled once for both."""
-    loop = prange if parallel else range
-
-    @jit(parallel=parallel)
-    def kernel(wi, second, args, sampling):
         a, s, n = wi.reshape(-1), second.reshape(-1), len(wi)
         for blk in loop((n + BLOCK - 1) // BLOCK):
-            rows(a, s, args, sampling, blk * BLOCK, min(blk * BLOCK + BLOCK, n))
+            for r in range(blk * BLOCK, min(blk * BLOCK + BLOCK, n)):
+                ix, iy, iz = load3(a, r)
+                if sampling:
+                    u0, u1, u2 = load3(s, r)
+                    if iz > 0:
+                        k = choose(probs, r, u0)
+                        ox, oy, oz = lobe_sample(kinds[k], params[k, 0], params[k, 1],
+                                                 ix, iy, iz, u1, u2)
+                    else:
+                        ox, oy, oz = cosine_hemisphere(u1, u2)
+                    wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+                else:
+                    ox, oy, oz = load3(s, r)
+                pdf[r] = mixture_density(kinds, params, probs, r, ix, iy, iz, ox, oy, oz)
+    return kernel
+
+
+def _table_kernel(loop):
+    digest = HELPERS_DIGEST
+
+    @jit(parallel=loop is prange)
+    def kernel(wi, second, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf,
+               sampling):
+        """As the mixture's driver, for the TableDensity's arrays and defensive share ε."""
+        if digest == "":
+            return
+        a, s, n = wi.reshape(-1), second.reshape(-1), len(wi)
+        nodes, cells = density.shape[0], density.shape[2]
+        for blk in loop((n + BLOCK - 1) // BLOCK):
+            for r in range(blk * BLOCK, min(blk * BLOCK + BLOCK, n)):
+                ix, iy, iz = load3(a, r)
+                if sampling:
+                    u0, u1, u2 = load3(s, r)
+                    if u0 < eps or not iz > 0:
+                        ox, oy, oz = cosine_hemisphere(u1, u2)
+                    else:
+                        ox, oy, oz = table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t,
+                                                     cdf_t, pmf_p, cdf_p, nodes, cells)
+                    wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+                else:
+                    ox, oy, oz = load3(s, r)
+                pdf[r] = table_density(density, eps, ix, iy, iz, ox, oy, oz)
     return kernel
 
 
 @functools.cache
-def _rows(make):
-    return make()
-
-
-@functools.cache
 def _variant(make, parallel):
-    return _driver(_rows(make), parallel)
+    return make(prange if parallel else range)
 
 
 def mixture_sample(wi, u, kinds, params, probs, wo, pdf):
     """lobes.sample_mixture: fill wo (N, 3) and pdf (N,) (all arrays float64 and C-contiguous,
     kinds int64 (K,), params (K, 2), probs (N, K))."""
-    _variant(_mixture_rows, len(wi) >= PARALLEL_ROWS)(wi, u, (kinds, params, probs, wo, pdf),
-                                                       True)
+    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, kinds, params, probs, wo, pdf,
+                                                         True)
 
 
 def mixture_pdf(wi, wo, kinds, params, probs, pdf):
     """lobes.pdf_mixture: fill pdf (N,)."""
-    _variant(_mixture_rows, len(wi) >= PARALLEL_ROWS)(wi, wo, (kinds, params, probs, wo, pdf),
-                                                       False)
+    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, kinds, params, probs, wo, pdf,
+                                                         False)
 
 
 def _table_args(d):
@@ -372,9 +355,9 @@ def _table_args(d):
 
 def table_sample(wi, u, d, wo, pdf):
     """tabulated_sampling.sample_numpy with the TableDensity ``d``: fill wo and pdf."""
-    _variant(_table_rows, len(wi) >= PARALLEL_ROWS)(wi, u, _table_args(d) + (wo, pdf), True)
+    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, *_table_args(d), wo, pdf, True)
 
 
 def table_pdf(wi, wo, d, pdf):
     """tabulated_sampling.pdf_numpy: fill pdf."""
-    _variant(_table_rows, len(wi) >= PARALLEL_ROWS)(wi, wo, _table_args(d) + (wo, pdf), False)
+    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, *_table_args(d), wo, pdf, False)
