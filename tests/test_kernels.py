@@ -366,10 +366,10 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
 
 
 def test_one_compiled_kernel_serves_the_phong_family():
-    """The compile budget: the Phong family's lobe and form are runtime arguments, so the
-    lecture's Phong and Blinn and their normalized versions run on one compiled variant per
-    dtype (serial, three channels), each with the reference's values; Cook-Torrance keeps a
-    variant per distribution and Fresnel term (the module docstring says why)."""
+    """The compile budget: the Phong family's form is a runtime argument, so the lecture's
+    Phong and the normalized Phong share one compiled variant per dtype (serial, three
+    channels), the two Blinn models another, each with the reference's values; Cook-Torrance
+    keeps a variant per distribution and Fresnel term (the module docstring says why)."""
     from brdfviz.kernels import brdf as kb
     wi, wo = direction_pairs(n=50)
     for case in ("phong", "blinn-phong", "phong-normalized", "blinn-approximate",
@@ -378,9 +378,9 @@ def test_one_compiled_kernel_serves_the_phong_family():
         np.testing.assert_allclose(model.f(wi, wo, backend="numba"),
                                    model.f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
-    phong = [k for k in kb.KERNELS if k[:3] == (False, True, kb.PHONG)]
-    assert phong == [(False, True, kb.PHONG, 0, 0)]
-    f64 = [s for s in kb.KERNELS[phong[0]].signatures if "float64" in str(s[0])]
-    assert len(f64) == 1
+    phong = sorted(k for k in kb.KERNELS if k[:3] == (False, True, kb.PHONG))
+    assert phong == [(False, True, kb.PHONG, kb.MIRROR, 0), (False, True, kb.PHONG, kb.HALF, 0)]
+    for key in phong:
+        assert len([s for s in kb.KERNELS[key].signatures if "float64" in str(s[0])]) == 1
     assert kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.GGX, kb.SCHLICK) is not \
         kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.BECKMANN, kb.SCHLICK)

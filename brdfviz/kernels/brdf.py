@@ -34,13 +34,14 @@ The kernel is a closure compiled per variant, the first time it is used: over th
 ``prange`` (parallel, in dynamic chunks of ``CHUNK`` blocks) or, below ``PARALLEL_ROWS`` rows,
 where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
 that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
-distribution and Fresnel term. They are closure constants, so numba's branch pruning removes
-the code of every other model and option. The Phong family's lobe (mirror or half vector) and
-form (lecture or normalized) are runtime arguments (``choice``, ``form``): one variant serves
-all four models, whose cost is the power x^n. Cook-Torrance keeps its options constant: as
-runtime arguments (and C at run time) its GGX-Schlick float32 rate on one thread fell from
-1.1e8 to 1.1-1.8e7 pairs/s (issue #13), and a runtime C alone turned Ward's channel loop into a
-vector loop over three lanes. The terms that cost more than a call (Beckmann's erf and exp,
+distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
+and option. The Phong family's form (lecture or normalized) is a runtime argument (``form``):
+one variant serves the lecture's Phong and the normalized Phong, one the two Blinn models; its
+lobe (mirror or half vector, ``choice``) stays constant. Cook-Torrance keeps both options
+constant: with distribution, Fresnel term and C at run time its GGX-Schlick float32 rate on one
+thread fell from 1.1e8 to 1.1-1.8e7 pairs/s, and a runtime C alone turned Ward's channel loop
+into a vector loop over three lanes (issue #13; ``--asm`` of ``benchmarks/bench_eval.py``).
+The terms that cost more than a call (Beckmann's erf and exp,
 the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
 every option inlined took 2.5x the compile time of the same with these out of line.
@@ -79,8 +80,9 @@ GGX, BECKMANN = 0, 1                               # COOK_TORRANCE choice: micro
 NONE, SCHLICK, DIELECTRIC, CONDUCTOR = 0, 1, 2, 3  # COOK_TORRANCE form: microfacet.FRESNELS
 TWO_SQRT_PI = 2 * math.sqrt(math.pi)
 CLEARCOAT_ROUGHNESS = 0.25   # PRINCIPLED: α of the clearcoat's Smith G (principled.CLEARCOAT_ROUGHNESS)
-#: the models whose choice and form stay compile-time constants (the module docstring says why)
-CONSTANT_OPTIONS = (COOK_TORRANCE,)
+#: model -> (choice constant, form constant): which options stay compile-time constants (the
+#: module docstring says why); the others are runtime arguments
+CONSTANT_OPTIONS = {PHONG: (True, False), COOK_TORRANCE: (True, True)}
 
 
 # ---- rows, directions and the horizon --------------------------------------------------
@@ -139,7 +141,7 @@ def sq(x):
 
 def _compile(loop, three, model, choice, form):
     @jit(parallel=loop is prange)
-    def kernel(wi, wo, cosine, out, colours, scalars, lobe, shape):
+    def kernel(wi, wo, cosine, out, colours, scalars, run_choice, run_form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
@@ -154,8 +156,8 @@ def _compile(loop, three, model, choice, form):
                 if model == LAMBERT:
                     lambert_row(o, i, C, iz, oz, cosine, colours, T)
                 elif model == PHONG:
-                    phong_row(o, i, C, lobe, shape, ix, iy, iz, ox, oy, oz, cosine, colours,
-                              s0, s1, tiny, T)
+                    phong_row(o, i, C, choice, run_form, ix, iy, iz, ox, oy, oz, cosine,
+                              colours, s0, s1, tiny, T)
                 elif model == COOK_TORRANCE:
                     cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
                                       colours, s0, s1, tiny, T)
@@ -196,9 +198,9 @@ def launch_choice(rows):
 def kernel_of(model, parallel, three=True, choice=0, form=0):
     """The compiled variant of ``model`` (see the module docstring for which options are
     compile-time constants): ``kernel(wi, wo, cosine, out, colours, scalars, choice, form)``."""
-    constant = model in CONSTANT_OPTIONS
-    return _variant(bool(parallel), bool(three), model, choice if constant else 0,
-                    form if constant else 0)
+    fixed_choice, fixed_form = CONSTANT_OPTIONS.get(model, (False, False))
+    return _variant(bool(parallel), bool(three), model, choice if fixed_choice else 0,
+                    form if fixed_form else 0)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
