@@ -8,7 +8,9 @@ float32, with ``backend="numpy"`` and with the default numba backend: the median
 timed calls after one warm-up call (so compilation is not timed), and the float32 relative
 error against float64. The models, directions, timing and error measure are those of
 ``brdfviz bench --only precision`` (:mod:`brdfviz.bench.precision`); this script adds the
-numpy-against-numba ratio, the issue's throughput target and, with ``--asm``, the SIMD
+numpy-against-numba ratio, the issue's throughput target, the GGX peer (Mitsuba 3's
+roughconductor in its ``llvm_ad_rgb`` variant on the same float32 pairs, timed in turns with
+brdfviz's Cook-Torrance GGX, see :data:`PEER`) and, with ``--asm``, the SIMD
 registers of the compiled kernels (every kernel is compiled afresh in a temporary numba cache
 for that, which takes a few minutes).
 Timings on a shared machine depend on its load; the load average is printed before and after.
@@ -25,6 +27,14 @@ from collections import Counter
 import numpy as np
 
 TARGET = ("cook-torrance ggx schlick", "float32", 2.5e8, 10.0)  # evaluations/s, times numpy
+#: the GGX peer: Mitsuba 3's roughconductor (GGX, α = 0.3, a conductor's Fresnel term) in its
+#: llvm_ad_rgb variant, against brdfviz's Cook-Torrance GGX with the same α and Fresnel term
+#: and with Schlick's (the TARGET row); the goal is at least Mitsuba's rate (issue #13 item 5)
+GOLD = dict(eta=(0.2, 0.4, 1.4), k=(3.6, 2.4, 1.8))
+PEER = (("cook-torrance ggx schlick", dict(distribution="ggx", alpha=0.3, fresnel="schlick",
+                                           f0=(0.9, 0.6, 0.3))),
+        ("cook-torrance ggx conductor", dict(distribution="ggx", alpha=0.3, fresnel="conductor",
+                                             **GOLD)))
 
 
 def models():
@@ -44,6 +54,62 @@ def float32_errors(model, wi, wo):
     same = model.f(wi32.astype(np.float64), wo32.astype(np.float64))
     return (relative_error(f32, same, np.float32),
             relative_error(f32, model.f(wi, wo), np.float32))
+
+
+def mitsuba_eval(wi, wo):
+    """A callable that evaluates Mitsuba 3's roughconductor GGX on the float32 pairs (JIT
+    compiled by its first call): ``bsdf.eval`` (f_r cos θ toward the light, Mitsuba's wo) in the
+    ``llvm_ad_rgb`` variant, its inputs already on Dr.Jit's side, each call traced, launched and
+    waited for, as a renderer calls it. None when Mitsuba or its LLVM back end is missing."""
+    try:
+        import drjit as dr
+        import mitsuba as mi
+        mi.set_variant("llvm_ad_rgb")
+    except (ImportError, AttributeError, ValueError):
+        return None
+    bsdf = mi.load_dict({"type": "roughconductor", "distribution": "ggx", "alpha": 0.3,
+                         "eta": {"type": "rgb", "value": list(GOLD["eta"])},
+                         "k": {"type": "rgb", "value": list(GOLD["k"])}})
+    vec = lambda w: mi.Vector3f(*(mi.Float(np.ascontiguousarray(w[:, j], np.float32))
+                                  for j in range(3)))
+    si = dr.zeros(mi.SurfaceInteraction3f, len(wi))
+    si.sh_frame = mi.Frame3f(mi.Normal3f(0, 0, 1))
+    si.wi = vec(wo)              # Mitsuba's wi points to the viewer: brdfviz's wo
+    light = vec(wi)
+    dr.eval(si, light)
+    ctx = mi.BSDFContext()
+
+    def call():
+        value = bsdf.eval(ctx, si, light)
+        dr.eval(value)
+        dr.sync_thread()
+        return value
+    return call
+
+
+def peer_rates(wi64, wo64, repeat):
+    """Evaluations per second of the GGX rows of :data:`PEER` (float32, numba) and of Mitsuba's
+    roughconductor on the same pairs, timed in turns (:func:`brdfviz.bench.timing.
+    interleaved_times`); and the largest relative difference of brdfviz's conductor row from
+    Mitsuba's value divided by cos θi."""
+    from brdfviz import make_brdf
+    from brdfviz.bench.timing import interleaved_times
+    wi, wo = wi64.astype(np.float32), wo64.astype(np.float32)
+    fns = {label: (lambda m=make_brdf("cook-torrance", **p): m.f(wi, wo, backend="numba"))
+           for label, p in PEER}
+    peer = mitsuba_eval(wi, wo)
+    if peer is not None:
+        fns["mitsuba 3 llvm roughconductor ggx"] = peer
+    times, outs = interleaved_times(fns, repeat=repeat)
+    rates = {k: len(wi) / t for k, t in times.items()}
+    diff = None
+    if peer is not None:
+        mine = outs["cook-torrance ggx conductor"].astype(np.float64)
+        theirs = np.array(outs["mitsuba 3 llvm roughconductor ggx"], dtype=np.float64).T
+        theirs = theirs / wi64[:, 2:3]
+        big = np.abs(mine) > 1e-6 * np.abs(mine).max()
+        diff = float(np.max(np.abs(theirs - mine)[big] / np.abs(mine[big])))
+    return rates, diff
 
 
 def simd_summary():
@@ -114,6 +180,17 @@ def main(argv=None):
             print(f"{label:31} {np.dtype(dtype).name:7} {r_np:10.3e} {r_nb:10.3e} "
                   f"{r_nb / r_np:11.1f}{e}", flush=True)
     load_after = os.getloadavg()
+    rates, diff = peer_rates(wi64, wo64, args.repeat)
+    load_peer = os.getloadavg()
+    mitsuba = rates.get("mitsuba 3 llvm roughconductor ggx")
+    print(f"\nGGX float32 against Mitsuba 3 (llvm_ad_rgb), the same {args.n} pairs, in turns; "
+          f"load average {load_peer[0]:.2f}:")
+    for key, r in rates.items():
+        versus = f" {r / mitsuba:6.2f}x Mitsuba" if mitsuba else ""
+        print(f"  {key:36} {r:10.3e} ev/s{versus}")
+    if diff is not None:
+        print(f"  largest relative difference of the conductor row from Mitsuba / cos θi: "
+              f"{diff:.1e}")
     label, dtype, target_rate, target_ratio = TARGET
     row = next(r for r in results if r["model"] == label and r["dtype"] == dtype)
     met = row["numba"] >= target_rate and row["ratio"] >= target_ratio
@@ -123,7 +200,8 @@ def main(argv=None):
           f"{load_before[0]:.2f} before, {load_after[0]:.2f} after (each busy cpu adds 1)")
     out = dict(n=args.n, repeat=args.repeat, threads=numba.get_num_threads(), cpu=cpu_name,
                numba=numba.__version__, numpy=np.__version__, load=[load_before, load_after],
-               results=results, target_met=met)
+               results=results, target_met=met, peer=rates, peer_difference=diff,
+               peer_load=load_peer)
     if args.asm:
         print("\nfloating-point instructions of the compiled kernels (packed ps/pd by register):")
         rows = simd_summary()

@@ -8,8 +8,8 @@ import click
 from .options import json_option
 
 #: the study names for --help (which must not import the library); the library checks --only
-STUDY_NAMES = ("shading", "tabulated", "albedo", "sampling", "spectral", "precision", "plan",
-               "stability")
+STUDY_NAMES = ("shading", "tabulated", "albedo", "sampling", "spectral", "precision", "threads",
+               "plan", "stability")
 
 
 class _Progress:

@@ -27,6 +27,8 @@ TINY = {
                              "phong-normalized n = 1e6")},
     "sampling": {"theta_deg": (0, 80), "samples": (256, 4096), "seeds": 2,
                  "reference_order": 16, "check_order": 8, "lobes": ("broad", "sharp")},
+    "threads": {"n": 1 << 15, "repeat": 1, "chunks": (0,), "busy": False,
+                "crossover_models": ("lambert",), "crossover_top": 4},
     "plan": {"size": 32, "repeat": 1},
     "stability": {},
 }
@@ -214,6 +216,24 @@ def test_sampling_study(report):
     need = sharp["samples_for_1_percent"]
     assert need["model"] * 100 < need["mixture"], need
     assert any("samples for a 1% standard error" in n for n in s["notes"])
+
+
+def test_threads_study(report):
+    """The thread study: a rate per setting and layer (one thread, all threads, the library's
+    choice), each setting measured beside the one-thread row; the crossover table per N."""
+    s = study(report, "threads")
+    rows = [r for r in s["threads"] if r["rate"] is not None]
+    assert {r["layer"] for r in rows} >= {"workqueue"}
+    for layer in {r["layer"] for r in rows}:
+        mine = {r["setting"]: r for r in rows if r["layer"] == layer}
+        assert "library" in mine and mine["1 thread"]["vs_one_thread"] == 1.0
+        assert all(r["rate"] > 0 for r in mine.values())
+        assert mine["library"]["library"]["parallel"] is True
+    (cross,) = s["crossover"]
+    assert cross["model"] == "lambert" and cross["n"] == [1, 4, 16]
+    assert all(t > 0 for t in cross["numpy_s"] + cross["numba_s"])
+    md = (report["_out"] / "report.md").read_text()
+    assert "× one thread" in md and "crossover" in md and s["verdict"] in md
 
 
 def test_stability_table(report):

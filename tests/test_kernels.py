@@ -8,6 +8,7 @@ at grazing; wi = wo = n). float32: finite, and within a per-model bound of float
 from functools import partial
 
 import json
+import os
 import subprocess
 import sys
 
@@ -174,7 +175,15 @@ def test_parallel_path(case):
     big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
     for f in kernels_of(model):
         assert np.array_equal(f(big_wi, big_wo), np.tile(f(wi, wo), (reps, 1)))
+    # the parallel variant itself (evaluate takes the serial one when the cores are busy)
+    from brdfviz.kernels import brdf as kb
+    _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
+    out = np.empty((len(big_wi), model.channels))
+    kernel = kb.kernel_of(m, True, True, choice, form)
+    assert kernel(big_wi, big_wo, False, out, colours, scalars, choice, form) == 0
+    assert np.array_equal(out, model.f(big_wi, big_wo, backend="numba"))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
+    assert kernel(big_wi, big_wo, False, out, colours, scalars, choice, form) == 1
     with pytest.raises(InputError):
         model.f(big_wi, big_wo, backend="numba")
 
@@ -384,3 +393,16 @@ def test_one_compiled_kernel_serves_the_phong_family():
         assert len([s for s in kb.KERNELS[key].signatures if "float64" in str(s[0])]) == 1
     assert kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.GGX, kb.SCHLICK) is not \
         kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.BECKMANN, kb.SCHLICK)
+
+
+def test_launch_choice():
+    """Serial below PARALLEL_ROWS; above, no more threads than numba has or than cores are free
+    (at least one), and dynamic chunks only when parallel."""
+    import numba
+    from brdfviz.kernels import brdf as kb
+    assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
+    big = kb.launch_choice(PARALLEL_ROWS)
+    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
+    assert big["parallel"] == (big["threads"] > 1)
+    assert big["chunk"] == (kb.CHUNK if big["parallel"] else 0)
+    assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)

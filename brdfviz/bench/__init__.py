@@ -17,7 +17,7 @@ with its ``reference``, error ``floor`` and ``defaults``; or, for the stability 
 Examples
 --------
 >>> list(STUDIES)
-['shading', 'tabulated', 'albedo', 'sampling', 'spectral', 'precision', 'plan', 'stability']
+['shading', 'tabulated', 'albedo', 'sampling', 'spectral', 'precision', 'threads', 'plan', 'stability']
 >>> select_studies("albedo,plan")
 ['albedo', 'plan']
 >>> select_studies("speed")  # doctest: +ELLIPSIS
@@ -51,6 +51,8 @@ STUDIES = {
     "spectral": (".spectral", "RGB and 4 ... 401 wavelength bands against 1 nm, ColorChecker "
                               "under A, D65, F11"),
     "precision": (".precision", "float32 against float64 BRDF kernels, hard cases included"),
+    "threads": (".threads", "numba's threading layers, thread counts and chunk sizes on a quiet "
+                            "and a busy machine; numpy against numba per call"),
     "plan": (".plan", "the scene's shading plan against evaluating every term"),
     "stability": (".stability", "every model against the hard cases, both backends"),
 }

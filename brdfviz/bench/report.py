@@ -300,8 +300,45 @@ def _stability_md(study):
     return lines + [""]
 
 
+def _threads_md(study):
+    """The thread study's two tables: rates per layer, condition and setting; the crossover."""
+    lines = [f"## {study['title']} (`{study['name']}`)", ""]
+    if study["status"] != "ok":
+        return lines + [_status_text(study), ""]
+    lines += [_md(study["description"]), "", f"**{study['verdict']}**", "",
+              "| layer | machine | setting | evaluations/s | × one thread | load |",
+              "|---|---|---|---|---|---|"]
+    for r in study["threads"]:
+        if r["rate"] is None:
+            lines.append(f"| {r['layer']} | {r['condition']} | - | {r['note']} | | |")
+            continue
+        name = r["setting"]
+        if r.get("library"):
+            lib = r["library"]
+            name += f" ({lib['threads']} threads, chunk {lib['chunk']})"
+        lines.append(f"| {r['layer']} | {r['condition']} | {name} | {r['rate']:.3g} | "
+                     f"{r['vs_one_thread']:.2f} | {r['load']:.2f} |")
+    cross = study["crossover"]
+    if cross:
+        ns = cross[0]["n"]
+        lines += ["", "Seconds per call, numpy / numba (float64, warm), and the first N from "
+                  "which numba is no slower:", "",
+                  "| model | " + " | ".join(f"N = {n:,}" for n in ns) + " | crossover |",
+                  "|---|" + "---|" * (len(ns) + 1)]
+        for r in cross:
+            cells = [f"{a:.2g} / {b:.2g}"
+                     for a, b in zip(r["numpy_s"], r["numba_s"])]
+            x = r["warm_crossover"]
+            lines.append(f"| {r['model']} | " + " | ".join(cells)
+                         + f" | {'never' if x is None else f'{x:,}'} |")
+    return lines + [""]
+
+
 def default_summary(study):
-    """One line on a study's defaults: each one on, near or OFF the front (and where)."""
+    """One line on a study's defaults: each one on, near or OFF the front (and where); the
+    thread study's verdict."""
+    if study.get("kind") == "threads":
+        return study["verdict"]
     verdicts = ([("every error at once", v) for v in study["joint_verdicts"]]
                 if study.get("joint_verdicts") else
                 [(p["name"], v) for p in study["panels"] for v in p["verdicts"]])
@@ -346,6 +383,8 @@ def markdown(report, plots):
         elif s.get("kind") == "table":
             status = "no FAIL" if s["counts"]["fail"] == 0 else f"{s['counts']['fail']} FAIL"
             defaults = "-"
+        elif s.get("kind") == "threads":
+            status, defaults = "ok", s["verdict"]
         else:
             status, defaults = "ok", default_summary(s)
         lines.append(f"| [{name}](#{_anchor(s['title'], name)}) | {s['summary']} | {status} | "
@@ -353,6 +392,7 @@ def markdown(report, plots):
     lines.append("")
     for name, s in report["studies"].items():
         lines += (_stability_md(s) if s.get("kind") == "table" or name == "stability"
+                  else _threads_md(s) if s.get("kind") == "threads"
                   else _study_md(s, plots.get(name)))
     return "\n".join(lines) + "\n"
 

@@ -57,14 +57,8 @@ import os
 from functools import partial
 
 import numpy as np
-from numba import njit, parallel_chunksize, prange
+from numba import get_num_threads, njit, parallel_chunksize, prange, set_num_threads
 
-# GNU OpenMP's threads spin for a while after a parallel loop; on a machine whose other core is
-# busy that spinning takes the time the other process (or the rest of this loop) needs, and two
-# threads ran at a fraction of one thread's rate (brdfviz bench --only threads). Threads that
-# sleep at once cost a wake-up per launch instead. libgomp reads this when numba first loads
-# it, at the first parallel launch; a value the user set is kept.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
@@ -185,14 +179,28 @@ def _variant(*key):
     return KERNELS[key]
 
 
+def free_cores():
+    """Cores that no other runnable thread holds at this moment: the CPU count less the
+    running threads of ``/proc/loadavg`` other than this one (at least 1); the CPU count where
+    that file is missing."""
+    cpus = os.cpu_count() or 1
+    try:
+        with open("/proc/loadavg") as fh:
+            running = int(fh.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return cpus
+    return max(1, cpus - (running - 1))
+
+
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``: on the calling thread below :data:`PARALLEL_ROWS`, else over the blocks on numba's
-    threads in dynamic chunks of :data:`CHUNK` blocks (``brdfviz bench --only threads``)."""
-    from numba import get_num_threads
-    parallel = rows >= PARALLEL_ROWS
-    return {"parallel": parallel, "threads": get_num_threads() if parallel else 1,
-            "chunk": CHUNK if parallel else 0}
+    int}``. On the calling thread below :data:`PARALLEL_ROWS`, and also when other processes
+    hold every core but this one: waking a thread whose core is taken costs a time slice of
+    the scheduler, and two threads then ran at 0.01-0.7x the rate of one on 32k rows
+    (``brdfviz bench --only threads``). Otherwise on as many of numba's threads as there are
+    free cores, in dynamic chunks of :data:`CHUNK` blocks."""
+    threads = min(get_num_threads(), free_cores()) if rows >= PARALLEL_ROWS else 1
+    return {"parallel": threads > 1, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
 def kernel_of(model, parallel, three=True, choice=0, form=0):
@@ -210,8 +218,13 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
     if not launch["parallel"]:
         return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
-    with parallel_chunksize(launch["chunk"]):
-        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+    before = get_num_threads()
+    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    try:
+        with parallel_chunksize(launch["chunk"]):
+            return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+    finally:
+        set_num_threads(before)
 
 
 # ---- Lambert: f_r = ρ_d/π (Lambert._f_numpy) -------------------------------------------
