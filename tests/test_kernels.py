@@ -396,13 +396,13 @@ def test_one_compiled_kernel_serves_the_phong_family():
 
 
 def test_launch_choice():
-    """Serial below PARALLEL_ROWS; above, no more threads than numba has or than cores are free
-    (at least one), and dynamic chunks only when parallel."""
+    """Serial below PARALLEL_ROWS; above, the parallel variant on no more threads than numba
+    has or than cores are free (at least one), in dynamic chunks when on more than one."""
     import numba
     from brdfviz.kernels import brdf as kb
     assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
     big = kb.launch_choice(PARALLEL_ROWS)
+    assert big["parallel"] is True
     assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
-    assert big["parallel"] == (big["threads"] > 1)
-    assert big["chunk"] == (kb.CHUNK if big["parallel"] else 0)
+    assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
     assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)

@@ -194,13 +194,16 @@ def free_cores():
 
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``. On the calling thread below :data:`PARALLEL_ROWS`, and also when other processes
-    hold every core but this one: waking a thread whose core is taken costs a time slice of
-    the scheduler, and two threads then ran at 0.01-0.7x the rate of one on 32k rows
-    (``brdfviz bench --only threads``). Otherwise on as many of numba's threads as there are
-    free cores, in dynamic chunks of :data:`CHUNK` blocks."""
-    threads = min(get_num_threads(), free_cores()) if rows >= PARALLEL_ROWS else 1
-    return {"parallel": threads > 1, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
+    int}``. The serial variant below :data:`PARALLEL_ROWS`; from there the parallel variant
+    on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
+    blocks, and on one thread when other processes hold every core but this one: waking a
+    thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
+    0.01-0.7x the rate of one (``brdfviz bench --only threads``). One thread runs the parallel
+    variant, not the serial one, which ran 4-18x slower per row in the same study."""
+    if rows < PARALLEL_ROWS:
+        return {"parallel": False, "threads": 1, "chunk": 0}
+    threads = min(get_num_threads(), free_cores())
+    return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
 def kernel_of(model, parallel, three=True, choice=0, form=0):
