@@ -228,8 +228,8 @@ def test_threads_study(report):
         mine = {r["setting"]: r for r in rows if r["layer"] == layer}
         assert "library" in mine and mine["1 thread"]["vs_one_thread"] == 1.0
         assert all(r["rate"] > 0 for r in mine.values())
-        choice = mine["library"]["library"]     # serial when other processes hold the cores
-        assert choice["threads"] >= 1 and choice["parallel"] == (choice["threads"] > 1)
+        choice = mine["library"]["library"]     # one thread when other processes hold the cores
+        assert choice["parallel"] is True and choice["threads"] >= 1
     (cross,) = s["crossover"]
     assert cross["model"] == "lambert" and cross["n"] == [1, 4, 16]
     assert all(t > 0 for t in cross["numpy_s"] + cross["numba_s"])
