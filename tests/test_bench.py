@@ -88,7 +88,7 @@ def test_plots_are_not_blank(report):
     from PIL import Image
     for name, s in report["studies"].items():
         path = report["_out"] / f"{name}.png"
-        if s["status"] != "ok" or s.get("kind") == "table":
+        if s["status"] != "ok" or s.get("kind") in ("table", "threads"):   # tables, no plot
             assert not path.exists()
             continue
         img = np.asarray(Image.open(path).convert("L"), dtype=float)

@@ -180,10 +180,10 @@ def test_parallel_path(case):
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
     out = np.empty((len(big_wi), model.channels))
     kernel = kb.kernel_of(m, True, True, choice, form)
-    assert kernel(big_wi, big_wo, False, out, colours, scalars, choice, form) == 0
+    assert kernel(big_wi, big_wo, False, out, colours, scalars) == 0
     assert np.array_equal(out, model.f(big_wi, big_wo, backend="numba"))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
-    assert kernel(big_wi, big_wo, False, out, colours, scalars, choice, form) == 1
+    assert kernel(big_wi, big_wo, False, out, colours, scalars) == 1
     with pytest.raises(InputError):
         model.f(big_wi, big_wo, backend="numba")
 
@@ -372,27 +372,6 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
     assert image.shape == (256, 256, 3) and image.max() > 0.1
     np.testing.assert_array_equal(image, render_sphere(load_scene(default_scene_path()),
                                                        backend="numba"))
-
-
-def test_one_compiled_kernel_serves_the_phong_family():
-    """The compile budget: the Phong family's form is a runtime argument, so the lecture's
-    Phong and the normalized Phong share one compiled variant per dtype (serial, three
-    channels), the two Blinn models another, each with the reference's values; Cook-Torrance
-    keeps a variant per distribution and Fresnel term (the module docstring says why)."""
-    from brdfviz.kernels import brdf as kb
-    wi, wo = direction_pairs(n=50)
-    for case in ("phong", "blinn-phong", "phong-normalized", "blinn-approximate",
-                 "blinn-exact"):
-        model = model_of(case)
-        np.testing.assert_allclose(model.f(wi, wo, backend="numba"),
-                                   model.f(wi, wo, backend="numpy"), rtol=1e-12,
-                                   atol=np.finfo(np.float64).tiny)
-    phong = sorted(k for k in kb.KERNELS if k[:3] == (False, True, kb.PHONG))
-    assert phong == [(False, True, kb.PHONG, kb.MIRROR, 0), (False, True, kb.PHONG, kb.HALF, 0)]
-    for key in phong:
-        assert len([s for s in kb.KERNELS[key].signatures if "float64" in str(s[0])]) == 1
-    assert kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.GGX, kb.SCHLICK) is not \
-        kb.kernel_of(kb.COOK_TORRANCE, False, True, kb.BECKMANN, kb.SCHLICK)
 
 
 def test_launch_choice():

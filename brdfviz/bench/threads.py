@@ -65,7 +65,7 @@ def run(threads, chunk):
     def call():
         numba.set_num_threads(threads)
         with numba.parallel_chunksize(chunk):
-            kernel(wi, wo, False, out, colours, scalars, choice, form)
+            kernel(wi, wo, False, out, colours, scalars)
     return call
 fns = {}
 fns["1 thread"] = run(1, 0)

@@ -35,12 +35,11 @@ The kernel is a closure compiled per variant, the first time it is used: over th
 where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
 that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
 distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
-and option. The Phong family's form (lecture or normalized) is a runtime argument (``form``):
-one variant serves the lecture's Phong and the normalized Phong, one the two Blinn models; its
-lobe (mirror or half vector, ``choice``) stays constant. Cook-Torrance keeps both options
-constant: with distribution, Fresnel term and C at run time its GGX-Schlick float32 rate on one
-thread fell from 1.1e8 to 1.1-1.8e7 pairs/s, and a runtime C alone turned Ward's channel loop
-into a vector loop over three lanes (issue #13; ``--asm`` of ``benchmarks/bench_eval.py``).
+and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
+with distribution, Fresnel term and C at run time fell from 1.1e8 to 1.1-1.8e7 GGX-Schlick
+float32 pairs/s on one thread; the Phong family's form (lecture or normalized) at run time ran
+the Phong and Blinn models at 0.7-0.76x in float32; a runtime C alone turned Ward's channel
+loop into a vector loop over three lanes (``--asm`` of ``benchmarks/bench_eval.py``).
 The terms that cost more than a call (Beckmann's erf and exp,
 the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
@@ -74,9 +73,6 @@ GGX, BECKMANN = 0, 1                               # COOK_TORRANCE choice: micro
 NONE, SCHLICK, DIELECTRIC, CONDUCTOR = 0, 1, 2, 3  # COOK_TORRANCE form: microfacet.FRESNELS
 TWO_SQRT_PI = 2 * math.sqrt(math.pi)
 CLEARCOAT_ROUGHNESS = 0.25   # PRINCIPLED: α of the clearcoat's Smith G (principled.CLEARCOAT_ROUGHNESS)
-#: model -> (choice constant, form constant): which options stay compile-time constants (the
-#: module docstring says why); the others are runtime arguments
-CONSTANT_OPTIONS = {PHONG: (True, False), COOK_TORRANCE: (True, True)}
 
 
 # ---- rows, directions and the horizon --------------------------------------------------
@@ -135,7 +131,7 @@ def sq(x):
 
 def _compile(loop, three, model, choice, form):
     @jit(parallel=loop is prange)
-    def kernel(wi, wo, cosine, out, colours, scalars, run_choice, run_form):
+    def kernel(wi, wo, cosine, out, colours, scalars):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
@@ -150,8 +146,8 @@ def _compile(loop, three, model, choice, form):
                 if model == LAMBERT:
                     lambert_row(o, i, C, iz, oz, cosine, colours, T)
                 elif model == PHONG:
-                    phong_row(o, i, C, choice, run_form, ix, iy, iz, ox, oy, oz, cosine,
-                              colours, s0, s1, tiny, T)
+                    phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
+                              s0, s1, tiny, T)
                 elif model == COOK_TORRANCE:
                     cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
                                       colours, s0, s1, tiny, T)
@@ -207,11 +203,9 @@ def launch_choice(rows):
 
 
 def kernel_of(model, parallel, three=True, choice=0, form=0):
-    """The compiled variant of ``model`` (see the module docstring for which options are
-    compile-time constants): ``kernel(wi, wo, cosine, out, colours, scalars, choice, form)``."""
-    fixed_choice, fixed_form = CONSTANT_OPTIONS.get(model, (False, False))
-    return _variant(bool(parallel), bool(three), model, choice if fixed_choice else 0,
-                    form if fixed_form else 0)
+    """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
+    with these options (the module docstring says why they are compile-time constants)."""
+    return _variant(bool(parallel), bool(three), model, choice, form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
@@ -220,12 +214,12 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     launch = launch_choice(len(wi))
     kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
     if not launch["parallel"]:
-        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+        return kernel(wi, wo, cosine, out, colours, scalars)
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
     try:
         with parallel_chunksize(launch["chunk"]):
-            return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+            return kernel(wi, wo, cosine, out, colours, scalars)
     finally:
         set_num_threads(before)
 
