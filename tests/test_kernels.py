@@ -8,6 +8,7 @@ at grazing; wi = wo = n). float32: finite, and within a per-model bound of float
 from functools import partial
 
 import json
+import os
 import subprocess
 import sys
 
@@ -174,7 +175,15 @@ def test_parallel_path(case):
     big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
     for f in kernels_of(model):
         assert np.array_equal(f(big_wi, big_wo), np.tile(f(wi, wo), (reps, 1)))
+    # the parallel variant itself (evaluate takes the serial one when the cores are busy)
+    from brdfviz.kernels import brdf as kb
+    _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
+    out = np.empty((len(big_wi), model.channels))
+    kernel = kb.kernel_of(m, True, True, choice, form)
+    assert kernel(big_wi, big_wo, False, out, colours, scalars) == 0
+    assert np.array_equal(out, model.f(big_wi, big_wo, backend="numba"))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
+    assert kernel(big_wi, big_wo, False, out, colours, scalars) == 1
     with pytest.raises(InputError):
         model.f(big_wi, big_wo, backend="numba")
 
@@ -363,3 +372,16 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
     assert image.shape == (256, 256, 3) and image.max() > 0.1
     np.testing.assert_array_equal(image, render_sphere(load_scene(default_scene_path()),
                                                        backend="numba"))
+
+
+def test_launch_choice():
+    """Serial below PARALLEL_ROWS; above, the parallel variant on no more threads than numba
+    has or than cores are free (at least one), in dynamic chunks when on more than one."""
+    import numba
+    from brdfviz.kernels import brdf as kb
+    assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
+    big = kb.launch_choice(PARALLEL_ROWS)
+    assert big["parallel"] is True
+    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
+    assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
+    assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)

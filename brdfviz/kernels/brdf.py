@@ -31,10 +31,19 @@ vectorizes; a second loop counts non-finite inputs while they are in cache. Cons
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
 The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (parallel) or, below ``PARALLEL_ROWS`` rows, where waking threads costs more than
-the work, with ``range``; for C = 3 channels, a constant that lets LLVM unroll the channel
-loop and vectorize the stores, or for any C; and per model, choice and form. They are closure
-constants, so numba's branch pruning removes the code of every other model and choice.
+``prange`` (parallel, in dynamic chunks of ``CHUNK`` blocks) or, below ``PARALLEL_ROWS`` rows,
+where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
+that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
+distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
+and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
+with distribution, Fresnel term and C at run time fell from 1.1e8 to 1.1-1.8e7 GGX-Schlick
+float32 pairs/s on one thread; the Phong family's form (lecture or normalized) at run time ran
+the Phong and Blinn models at 0.7-0.76x in float32; a runtime C alone turned Ward's channel
+loop into a vector loop over three lanes (``--asm`` of ``benchmarks/bench_eval.py``).
+The terms that cost more than a call (Beckmann's erf and exp,
+the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
+numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
+every option inlined took 2.5x the compile time of the same with these out of line.
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -42,16 +51,19 @@ machine code behind; here a change to any helper recompiles every kernel. The on
 helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
-import functools
 import math
+import os
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, parallel_chunksize, prange, set_num_threads
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
+#: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
+#: shares its core with another process takes fewer (``brdfviz bench --only threads``)
+CHUNK = 4
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
 LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
@@ -152,16 +164,64 @@ def _compile(loop, three, model, choice, form):
     return kernel
 
 
-@functools.cache
-def _variant(parallel, three, model, choice, form):
-    return _compile(prange if parallel else range, three, model, choice, form)
+#: (parallel, three, model, choice, form) -> its compiled variant, made on first use
+KERNELS = {}
+
+
+def _variant(*key):
+    if key not in KERNELS:
+        parallel, three, model, choice, form = key
+        KERNELS[key] = _compile(prange if parallel else range, three, model, choice, form)
+    return KERNELS[key]
+
+
+def free_cores():
+    """Cores that no other runnable thread holds at this moment: the CPU count less the
+    running threads of ``/proc/loadavg`` other than this one (at least 1); the CPU count where
+    that file is missing."""
+    cpus = os.cpu_count() or 1
+    try:
+        with open("/proc/loadavg") as fh:
+            running = int(fh.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return cpus
+    return max(1, cpus - (running - 1))
+
+
+def launch_choice(rows):
+    """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
+    int}``. The serial variant below :data:`PARALLEL_ROWS`; from there the parallel variant
+    on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
+    blocks, and on one thread when other processes hold every core but this one: waking a
+    thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
+    0.01-0.7x the rate of one (``brdfviz bench --only threads``). One thread runs the parallel
+    variant, not the serial one, which ran 4-18x slower per row in the same study."""
+    if rows < PARALLEL_ROWS:
+        return {"parallel": False, "threads": 1, "chunk": 0}
+    threads = min(get_num_threads(), free_cores())
+    return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
+
+
+def kernel_of(model, parallel, three=True, choice=0, form=0):
+    """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
+    with these options (the module docstring says why they are compile-time constants)."""
+    return _variant(bool(parallel), bool(three), model, choice, form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
-    kernel = _variant(len(wi) >= PARALLEL_ROWS, out.shape[1] == 3, model, choice, form)
-    return kernel(wi, wo, cosine, out, colours, scalars)
+    launch = launch_choice(len(wi))
+    kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
+    if not launch["parallel"]:
+        return kernel(wi, wo, cosine, out, colours, scalars)
+    before = get_num_threads()
+    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    try:
+        with parallel_chunksize(launch["chunk"]):
+            return kernel(wi, wo, cosine, out, colours, scalars)
+    finally:
+        set_num_threads(before)
 
 
 # ---- Lambert: f_r = ρ_d/π (Lambert._f_numpy) -------------------------------------------
@@ -223,9 +283,18 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
     """G1(w)/cos θ: g1_over_cos_ggx, or g1_over_cos_beckmann with the exact Λ."""
     s = projected_alpha(x, y, ax, ay)
     if distribution == BECKMANN:
-        a = c / max(s, tiny)
-        return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
+        return g1_over_cos_beckmann(c, s, tiny, T)
     return T(2) / (c + math.sqrt(c * c + s * s))
+
+
+@jit
+def g1_over_cos_beckmann(c, s, tiny, T):
+    """Beckmann's G1/cos θ of s = α(φ) sin θ. Out of line, as d_beckmann and the dielectric
+    and conductor Fresnel terms: erf and exp cost more than the call, and numba's
+    inline="always" retypes an inlined body at every call site, so each inlined copy costs
+    compile time."""
+    a = c / max(s, tiny)
+    return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
 
 
 @jit(inline="always")
@@ -233,12 +302,18 @@ def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
     """D(h), the density of microfacet normals: d_ggx (Cartesian form) or d_beckmann (slope
     form); pa = π αx αy."""
     if distribution == BECKMANN:
-        tx, ty = hx / hz, hy / hz
-        e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
-        t2 = tx * tx + ty * ty
-        return (e * sq(T(1) + t2) if e > T(0) else T(0)) / pa
+        return d_beckmann(hx, hy, hz, ax, ay, pa, T)
     q = sq(hx / ax) + sq(hy / ay) + hz * hz
     return T(1) / (pa * q * q)
+
+
+@jit
+def d_beckmann(hx, hy, hz, ax, ay, pa, T):
+    """facets.d_beckmann in slope form (out of line, see g1_over_cos_beckmann)."""
+    tx, ty = hx / hz, hy / hz
+    e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
+    t2 = tx * tx + ty * ty
+    return (e * sq(T(1) + t2) if e > T(0) else T(0)) / pa
 
 
 @jit(inline="always")
@@ -249,7 +324,7 @@ def fresnel_schlick(c, f0, T):
     return f0 + (T(1) - f0) * (m2 * m2 * m)
 
 
-@jit(inline="always")
+@jit
 def fresnel_dielectric(c, eta, T):
     """facets.fresnel_dielectric (Walter et al. 2007 eq. 22); 1 under total internal
     reflection."""
@@ -260,7 +335,7 @@ def fresnel_dielectric(c, eta, T):
     return T(0.5) * a * a * (T(1) + b * b) if g2 > T(0) else T(1)
 
 
-@jit(inline="always")
+@jit
 def cdiv(ar, ai, br, bi, T):
     """Complex (ar + i ai)/(br + i bi) by Smith's method, in numpy's order (it multiplies by the
     reciprocal of the scaled denominator); the two cases are one formula with swapped parts."""
@@ -273,7 +348,7 @@ def cdiv(ar, ai, br, bi, T):
     return (u + v * rat) * scl, (im if big else -im)
 
 
-@jit(inline="always")
+@jit
 def csqrt(x, y, tiny, T):
     """Principal complex square root in glibc's csqrt order (numpy's np.sqrt for complex):
     sqrt((|z| + |x|)/2) and the other part from 2 Re Im = y, without cancellation."""
@@ -282,7 +357,7 @@ def csqrt(x, y, tiny, T):
     return (t if x > T(0) else abs(u)), (u if x > T(0) else math.copysign(t, y))
 
 
-@jit(inline="always")
+@jit
 def fresnel_conductor(c, eta, k, tiny, T):
     """facets.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
     sin²θt = (1 - c²)/n², cos θt = sqrt(1 - sin²θt), F = (|r∥|² + |r⊥|²)/2."""

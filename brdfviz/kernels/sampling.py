@@ -9,8 +9,11 @@ params, probs, pdf)`` the density alone; :func:`table_sample` and :func:`table_p
 a :class:`~brdfviz.brdf.tabulated_sampling.TableDensity`. Sampling computes in float64.
 
 They follow :mod:`brdfviz.kernels.brdf`: rows in blocks of ``BLOCK``, over the blocks with
-``prange`` from ``PARALLEL_ROWS`` rows on, each variant a closure compiled the first time it is
-used, and the microfacet helpers (``half_vector``, ``normal_distribution``, ``g1_over_cos``,
+``prange`` from ``PARALLEL_ROWS`` rows on (a serial and a parallel closure of each driver,
+compiled the first time it is used; sampling or only the density is a runtime argument, a
+branch per row beside the warps' transcendental functions; ``lobe_sample`` and ``lobe_pdf``
+are out of line, compiled once instead of at each call site), and the microfacet helpers
+(``half_vector``, ``normal_distribution``, ``g1_over_cos``,
 ``gtr1_distribution``) are that module's. numba's ``cache=True`` only watches the file of the
 cached function, so each kernel here holds the SHA-256 of ``kernels/brdf.py`` as a closure
 constant: numba hashes a closure's constants into the key of its cache, so a change to those
@@ -133,7 +136,7 @@ def reflect_about(ix, iy, iz, hx, hy, hz):
 
 # ---- one lobe ----------------------------------------------------------------------------------
 
-@jit(inline="always")
+@jit
 def lobe_sample(kind, p0, p1, ix, iy, iz, u1, u2):
     """lobes.lobe_sample for one direction above the horizon."""
     if kind == COSINE:
@@ -152,7 +155,7 @@ def lobe_sample(kind, p0, p1, ix, iy, iz, u1, u2):
     return reflect_about(ix, iy, iz, hx, hy, hz)
 
 
-@jit(inline="always")
+@jit
 def lobe_pdf(kind, p0, p1, ix, iy, iz, ox, oy, oz):
     """lobes.lobe_pdf for one pair above the horizon."""
     if kind == COSINE:
@@ -272,11 +275,11 @@ def table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, n
 
 # ---- the kernels: a driver for the mixture and one for the table, compiled per variant ----------
 
-def _mixture_kernel(loop, sampling):
+def _mixture_kernel(loop):
     digest = HELPERS_DIGEST         # a closure constant: in the cache key (module docstring)
 
     @jit(parallel=loop is prange)
-    def kernel(wi, second, kinds, params, probs, wo, pdf):
+    def kernel(wi, second, kinds, params, probs, wo, pdf, sampling):
         """Sampling: second = u, fill wo and pdf; else second = wo, fill pdf."""
         if digest == "":            # never true; it keeps the digest in the closure
             return
@@ -299,11 +302,12 @@ def _mixture_kernel(loop, sampling):
     return kernel
 
 
-def _table_kernel(loop, sampling):
+def _table_kernel(loop):
     digest = HELPERS_DIGEST
 
     @jit(parallel=loop is prange)
-    def kernel(wi, second, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf):
+    def kernel(wi, second, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf,
+               sampling):
         """As the mixture's driver, for the TableDensity's arrays and defensive share ε."""
         if digest == "":
             return
@@ -327,21 +331,21 @@ def _table_kernel(loop, sampling):
 
 
 @functools.cache
-def _variant(make, parallel, sampling):
-    return make(prange if parallel else range, sampling)
+def _variant(make, parallel):
+    return make(prange if parallel else range)
 
 
 def mixture_sample(wi, u, kinds, params, probs, wo, pdf):
     """lobes.sample_mixture: fill wo (N, 3) and pdf (N,) (all arrays float64 and C-contiguous,
     kinds int64 (K,), params (K, 2), probs (N, K))."""
-    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS, True)(wi, u, kinds, params, probs,
-                                                               wo, pdf)
+    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, kinds, params, probs, wo, pdf,
+                                                         True)
 
 
 def mixture_pdf(wi, wo, kinds, params, probs, pdf):
     """lobes.pdf_mixture: fill pdf (N,)."""
-    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS, False)(wi, wo, kinds, params, probs,
-                                                                wo, pdf)
+    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, kinds, params, probs, wo, pdf,
+                                                         False)
 
 
 def _table_args(d):
@@ -351,9 +355,9 @@ def _table_args(d):
 
 def table_sample(wi, u, d, wo, pdf):
     """tabulated_sampling.sample_numpy with the TableDensity ``d``: fill wo and pdf."""
-    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS, True)(wi, u, *_table_args(d), wo, pdf)
+    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, *_table_args(d), wo, pdf, True)
 
 
 def table_pdf(wi, wo, d, pdf):
     """tabulated_sampling.pdf_numpy: fill pdf."""
-    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS, False)(wi, wo, *_table_args(d), wo, pdf)
+    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, *_table_args(d), wo, pdf, False)
