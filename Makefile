@@ -20,12 +20,20 @@ TEST_PACKAGES := xvfb xauth chromium
 demo: $(VENV)/.installed
 	$(BIN)/brdfviz demo --out $(OUT)/
 
-# The suite runs on one pytest-xdist worker per core (TEST_JOBS=1: serially); each test file
-# stays on one worker (--dist loadfile), so a file's module fixtures are built once.
+# The suite runs in two steps. First the demo's test alone: the demo runs its parts in one
+# process per core, which on a first run compile the numba kernels the demo needs side by side
+# into numba's shared cache. Then the rest on one pytest-xdist worker per core (TEST_JOBS=1:
+# serially), which load those kernels from the cache instead of each compiling them again;
+# each test file stays on one worker (--dist loadfile), so a file's module fixtures are built
+# once. Both steps always run; make fails if either does.
 TEST_JOBS ?= auto
+DEMO_TEST := tests/test_demo.py
 
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile
+	status=0; \
+	$(BIN)/python -m pytest $(DEMO_TEST) || status=$$?; \
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --ignore=$(DEMO_TEST) || status=$$?; \
+	exit $$status
 
 venv: $(VENV)/.created
 

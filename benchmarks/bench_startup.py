@@ -29,10 +29,16 @@ Parts (all by default, in this order):
   each in a fresh process that records numba's compile events: the number of compiled
   variants (signatures of the dispatchers after the demo), compile time per kernel, cache
   hits, and both wall times. Skipped by ``--quick`` (the cold demo compiles for minutes).
-- ``rows``: the issue's table, each row measured in this run against its peer, with the
-  figures measured before (at 00416d0) and the goal. The GGX throughput, rasterizer and
-  analytic-sphere rows are measured by ``bench_eval.py``, ``bench_raster.py`` and
-  ``bench_sphere.py`` and are marked so here.
+- ``peers``: the issue's rows that have a peer, each measured in this process in turns with
+  it: GGX f_r in float32 on 10^6 pairs (the target row of ``bench_eval.py``) against Mitsuba 3
+  llvm ``roughconductor``, quiet and with the other core busy, ours also on one thread; the
+  per-pixel raster frame at 1024² for 2k, 20k and 200k triangles (``bench_raster.py``'s mesh,
+  camera and material) under one directional, point or spot light against VTK/llvmpipe; the
+  analytic sphere at 512² (``bench_sphere.py``'s three-light scene) against Mitsuba 3 llvm's
+  ``direct`` integrator at 1 spp. The workloads and the timing in turns are those scripts'
+  own functions, imported.
+- ``rows``: the issue's table from the parts run: the figures measured before (at 00416d0),
+  now and the goal.
 
 ``--clone demo,test`` also clones this repository (its committed HEAD) into a temporary
 directory and times ``make demo`` and/or ``make test`` there as on a fresh machine: a new
@@ -47,6 +53,7 @@ before and after each part.
 """
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -61,7 +68,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.dirname(sys.executable)
 BRDFVIZ = os.path.join(BIN, "brdfviz")
-PARTS = ("imports", "commands", "crossover", "compile", "rows")
+PARTS = ("imports", "commands", "crossover", "compile", "peers", "rows")
 
 #: name -> (arguments after the executable, whether it is a brdfviz command); {out} is a file
 #: name in a temporary directory
@@ -91,11 +98,6 @@ BEFORE = {
     "warm eval / brdfviz --help": ("1.3 s, 7.8x", "<= 2x"),
     "warm sphere --out s.png": ("2.9 s", "<= 1.0 s"),
     "warm lobe 3D PNG": ("2.8 s", "<= 1.5 s"),
-}
-ELSEWHERE = {
-    "GGX f_r float32 1e6 pairs vs Mitsuba 3 llvm": "benchmarks/bench_eval.py",
-    "per-pixel raster 1024² vs VTK llvmpipe": "benchmarks/bench_raster.py",
-    "analytic sphere 512² vs Mitsuba 3 direct": "benchmarks/bench_sphere.py",
 }
 
 
@@ -491,6 +493,205 @@ def _stamp_time(d, first, last):
         return None
 
 
+# -- the issue's table: the peer rows --------------------------------------------------------
+# The rows measured against a peer in this process, with the other benchmarks' own functions:
+# the workload of bench_eval (its models, brdfviz.bench.precision's directions), the mesh,
+# camera, material and VTK set-up of bench_raster, the three-light scene of bench_sphere, and
+# bench_raster.interleaved_ms, which times functions in turns (a change of load hits all).
+
+def _benchmarks():
+    if HERE not in sys.path:
+        sys.path.insert(0, HERE)
+    if ROOT not in sys.path:
+        sys.path.insert(1, ROOT)
+    import bench_eval
+    import bench_raster
+    import bench_sphere
+    return bench_eval, bench_raster, bench_sphere
+
+
+def _mitsuba(variant="llvm_ad_rgb"):
+    """(mitsuba, drjit) with ``variant`` set, or None when that variant does not load here."""
+    try:
+        import drjit as dr
+        import mitsuba as mi
+        mi.set_variant(variant)
+    except (ImportError, AttributeError, RuntimeError) as e:
+        print(f"  Mitsuba 3 {variant} unavailable: {e}")
+        return None
+    return mi, dr
+
+
+class _BusyCore:
+    """A child process spinning on one core while the block runs (the issue's busy rows)."""
+
+    def __enter__(self):
+        self.p = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        time.sleep(0.5)
+        return self
+
+    def __exit__(self, *exc):
+        self.p.kill()
+        self.p.wait()
+
+
+def _with_threads(n, fn):
+    """``fn`` run with ``n`` numba threads (restored afterwards)."""
+    import numba
+
+    def run():
+        before = numba.get_num_threads()
+        numba.set_num_threads(n)
+        try:
+            return fn()
+        finally:
+            numba.set_num_threads(before)
+    return run
+
+
+def rows_ggx(n, frames):
+    """bench_eval's target row (Cook-Torrance GGX, Schlick, float32, ``n`` pairs) against
+    Mitsuba 3 llvm ``roughconductor`` GGX of the same α on the same pairs: evaluations per
+    second, quiet and with the other core busy; ours with the default threads and with one."""
+    import numpy as np
+    bench_eval, bench_raster, _ = _benchmarks()
+    from brdfviz import make_brdf
+    from brdfviz.bench.precision import directions
+    label, dtype = bench_eval.TARGET[:2]
+    _, name, params = next(m for m in bench_eval.models() if m[0] == label)
+    model = make_brdf(name, **params)
+    rng = np.random.default_rng(12345)
+    wi, wo = (np.ascontiguousarray(directions(n, rng), dtype=dtype) for _ in range(2))
+    fns = {"ours": lambda: model.f(wi, wo), "ours, 1 thread": _with_threads(1, lambda: model.f(wi, wo))}
+    m = _mitsuba()
+    if m is not None:
+        mi, dr = m
+        bsdf = mi.load_dict({"type": "roughconductor", "distribution": "ggx",
+                             "alpha": params["alpha"]})
+        si = dr.zeros(mi.SurfaceInteraction3f, n)
+        si.wi = mi.Vector3f(*(np.ascontiguousarray(wi[:, k]) for k in range(3)))
+        v_wo = mi.Vector3f(*(np.ascontiguousarray(wo[:, k]) for k in range(3)))
+        dr.eval(si, v_wo)
+        ctx = mi.BSDFContext()
+
+        def peer():
+            value = bsdf.eval(ctx, si, v_wo)
+            dr.eval(value)
+            dr.sync_thread()
+        fns["Mitsuba 3 llvm"] = peer
+    out = {}
+    for load_name, busy in (("quiet", False), ("other core busy", True)):
+        with _BusyCore() if busy else contextlib.nullcontext():
+            la = load()
+            ms = bench_raster.interleaved_ms(list(fns.values()), frames)
+        out[load_name] = {"load": la, **{k: n / (t / 1e3) for k, t in zip(fns, ms)}}
+    return {"label": f"{label} {dtype}", "n": n, "alpha": params["alpha"], **out}
+
+
+def rows_raster(size, triangles, frames):
+    """Per-pixel raster frames (bench_raster's mesh, camera and material) with one
+    directional, point or spot light, against bench_raster's VTK/llvmpipe frame of the same
+    mesh (VTK's cost does not depend on the light type): ms per frame and the ratio."""
+    import dataclasses
+
+    import numpy as np
+    _, bench_raster, _ = _benchmarks()
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    from brdfviz.lights import make_light
+    from brdfviz.raster import RasterScene
+    from brdfviz.raster.mesh import uv_sphere, uv_sphere_segments
+    toward = bench_raster.LIGHT_TOWARD
+    position = (5 * toward).tolist()              # 5 units away, toward the centre
+    e = 2.5                                       # bench_raster's irradiance at the centre
+    lights = {"directional": make_light("directional", direction=(-toward).tolist(),
+                                        irradiance=e),
+              "point": make_light("point", position=position, intensity=e * 25),
+              "spot": make_light("spot", position=position, direction=(-toward).tolist(),
+                                 intensity=e * 25, cone_deg=30)}
+    base = bench_raster.scene(size)
+    out = []
+    for count in triangles:
+        mesh = uv_sphere(uv_sphere_segments(count))
+        frame_v, _, _, gl, close = bench_raster.vtk(mesh, size, 2)
+        fns = [frame_v]
+        for light in lights.values():
+            sc = dataclasses.replace(base, lights=(light,))
+            rs = RasterScene(sc, meshes=[(mesh, sc.materials["m"])], check_inside=False)
+            fns.append(lambda rs=rs: rs.render("phong"))
+        la = load()
+        ms = bench_raster.interleaved_ms(fns, frames)
+        close()
+        out.append({"triangles": len(mesh.faces), "load": la, "vtk_ms": ms[0], "gl": gl,
+                    **{f"{k}_ms": t for k, t in zip(lights, ms[1:])}})
+    return {"size": size, "rows": out, "np": np.__version__}
+
+
+def rows_sphere(size, frames):
+    """bench_sphere's three-light Cook-Torrance sphere against Mitsuba 3 llvm's ``direct``
+    integrator at 1 spp (one emitter sample per light) on the same scene as
+    :func:`brdfviz.export.mitsuba_scene_xml` writes it; Mitsuba has no ambient term and only
+    the linear spot falloff, so its scene drops the ambient light and its spot is linear."""
+    import dataclasses
+    _, bench_raster, bench_sphere = _benchmarks()
+    from brdfviz.export import mitsuba_scene_xml
+    from brdfviz.lights import Spot
+    from brdfviz.sphere import render_sphere
+    scene = bench_sphere.three_light_scene(size)
+    fns = {"ours": lambda: render_sphere(scene)}
+    m = _mitsuba()
+    if m is not None:
+        mi, dr = m
+        lights = tuple(lt.replace(falloff="linear") if isinstance(lt, Spot) else lt
+                       for lt in scene.lights)
+        peer_scene = dataclasses.replace(scene, ambient=None, lights=lights)
+        ms = mi.load_string(mitsuba_scene_xml(peer_scene, spp=1))
+
+        def peer():
+            image = mi.render(ms, spp=1)
+            dr.eval(image)
+            dr.sync_thread()
+        fns["Mitsuba 3 llvm direct, 1 spp"] = peer
+    la = load()
+    times = bench_raster.interleaved_ms(list(fns.values()), frames)
+    return {"size": size, "load": la, **{f"{k} ms": t for k, t in zip(fns, times)}}
+
+
+def part_peers(args, env, result, tmp):
+    print("\n## the peer rows (this process, timed in turns with the peer)")
+    la0 = say_load("before")
+    n, frames = (10 ** 5, 5) if args.quick else (10 ** 6, 15)
+    ggx = rows_ggx(n, frames)
+    rows = []
+    for name in ("quiet", "other core busy"):
+        r = ggx[name]
+        peer = r.get("Mitsuba 3 llvm")
+        rows.append((ggx["label"], name, f"{r['load']:.2f}", f"{r['ours'] / 1e6:.0f} M/s",
+                     f"{r['ours, 1 thread'] / 1e6:.0f} M/s",
+                     f"{peer / 1e6:.0f} M/s" if peer else "-",
+                     f"{r['ours'] / peer:.2f}x" if peer else "-"))
+    print(f"  f_r of {n:,} pairs, median of {frames}:")
+    print(table(("model", "machine", "load", "ours", "ours 1 thread", "Mitsuba 3 llvm",
+                 "ours / Mitsuba"), rows))
+    size = 256 if args.quick else 1024
+    ras = rows_raster(size, (2000,) if args.quick else (2000, 20000, 200000), frames)
+    rows = [(str(r["triangles"]), f"{r['load']:.2f}", f"{r['vtk_ms']:.1f}",
+             *(f"{r[k + '_ms']:.1f} ({r[k + '_ms'] / r['vtk_ms']:.2f}x)"
+               for k in ("directional", "point", "spot"))) for r in ras["rows"]]
+    print(f"  per-pixel raster {size}², ms per frame (ours / VTK), median of {frames}; "
+          f"VTK: {ras['rows'][0]['gl']}")
+    print(table(("triangles", "load", "VTK", "ours directional", "ours point", "ours spot"),
+                rows))
+    sph = rows_sphere(256 if args.quick else 512, frames)
+    ours = sph["ours ms"]
+    peer = sph.get("Mitsuba 3 llvm direct, 1 spp ms")
+    print(f"  analytic sphere {sph['size']}², Cook-Torrance, three lights (+ ambient for ours): "
+          f"ours {ours:.1f} ms, Mitsuba 3 llvm direct 1 spp "
+          + (f"{peer:.1f} ms: {ours / peer:.2f}x" if peer else "unavailable")
+          + f" (load {sph['load']:.2f})")
+    say_load("after")
+    result["peers"] = {"ggx": ggx, "raster": ras, "sphere": sph}
+
+
 # -- the issue's table ----------------------------------------------------------------------
 def part_rows(result):
     print("\n## the issue's table: before (00416d0) / now (this run) / goal")
@@ -498,6 +699,7 @@ def part_rows(result):
     cmd = result.get("commands")
     comp = result.get("compile")
     clone = result.get("clone", {})
+    peers = result.get("peers")
     for target in ("demo", "test"):
         key = f"make {target} (fresh clone)"
         c = clone.get(target)
@@ -517,7 +719,8 @@ def part_rows(result):
         rows.append(("compiling everything the demo uses",
                      BEFORE["compiling everything the demo uses"][0],
                      f"{comp['cold']['compile_s']:.0f} s of a {fmt_s(comp['cold']['wall_s'])} "
-                     f"cold demo (warm {fmt_s(comp['warm_plain_s'])})", "<= 60 s"))
+                     f"cold demo (warm {fmt_s(comp['warm_plain_s'])}); "
+                     f"{comp['cold']['variants']} variants", "<= 60 s"))
     if cmd:
         h, p = w["brdfviz --help"], w["python -c pass"]
         e = w["eval (one pair)"]
@@ -527,8 +730,32 @@ def part_rows(result):
                                 ("warm lobe 3D PNG", "lobe 3D PNG", 1.5)):
             rows.append((key, BEFORE[key][0], f"{w[name]:.2f} s ({w[name] / h:.1f}x --help, "
                                               f"{w[name] / p:.1f}x python)", f"<= {goal} s"))
-    for key, where in ELSEWHERE.items():
-        rows.append((key, "see the issue", f"measured by {where}", "see the issue"))
+    if peers:
+        g = peers["ggx"]
+        for name, before, goal in (("quiet", "287 M/s vs 453 M/s (0.63x)", ">= 1.0x"),
+                                   ("other core busy", "43-62 M/s (1 thread 139), Mitsuba 439",
+                                    ">= 0.8x, never below 1 thread")):
+            r = g[name]
+            peer = r.get("Mitsuba 3 llvm")
+            rows.append((f"GGX f_r float32 1e6 pairs vs Mitsuba 3 llvm, {name}", before,
+                         f"{r['ours'] / 1e6:.0f} M/s (1 thread {r['ours, 1 thread'] / 1e6:.0f})"
+                         + (f" vs {peer / 1e6:.0f} M/s ({r['ours'] / peer:.2f}x)" if peer else ""),
+                         goal))
+        for r in peers["raster"]["rows"]:
+            rows.append((f"per-pixel raster {peers['raster']['size']}², {r['triangles']} tri., "
+                         f"point light vs VTK", "79.8 vs 44 ms (1.81x) at 19.6k",
+                         f"{r['point_ms']:.1f} vs {r['vtk_ms']:.1f} ms "
+                         f"({r['point_ms'] / r['vtk_ms']:.2f}x; directional "
+                         f"{r['directional_ms'] / r['vtk_ms']:.2f}x, spot "
+                         f"{r['spot_ms'] / r['vtk_ms']:.2f}x)", "<= 0.5x"))
+        s = peers["sphere"]
+        peer = s.get("Mitsuba 3 llvm direct, 1 spp ms")
+        rows.append((f"analytic sphere {s['size']}² vs Mitsuba 3 direct 1 spp", "86 vs 20 ms (4.6x)",
+                     f"{s['ours ms']:.1f}" + (f" vs {peer:.1f} ms ({s['ours ms'] / peer:.2f}x)"
+                                              if peer else " ms"), "<= 1.0x"))
+    else:
+        rows.append(("GGX / raster / sphere against their peers", "see the issue",
+                     "run with --only ...,peers", "see the issue"))
     print(table(("row", "before", "now", "goal"), rows))
     result["rows"] = rows
 
@@ -573,7 +800,8 @@ def main():
             wall(argv_of("eval (one pair)", os.path.join(tmp, "out")),
                  child_env(os.path.join(tmp, "numba-warm")))
         for part, fn in (("imports", part_imports), ("commands", part_commands),
-                         ("crossover", part_crossover), ("compile", part_compile)):
+                         ("crossover", part_crossover), ("compile", part_compile),
+                         ("peers", part_peers)):
             if part in parts:
                 fn(args, env, result, tmp)
         if clone:

@@ -36,3 +36,33 @@ def test_demo_writes_its_files(tmp_path):
     np.testing.assert_allclose(rows[:, header.index("lambert_R")], 0.8, rtol=1e-9)
     assert rows[-1, header.index("phong_R")] > 1 > rows[:, header.index("phong_normalized_R")].max()
     assert json.loads((out / "models.json").read_text())["models"][0]["name"] == "lambert"
+
+
+def test_parallel_order_names_every_part_once():
+    from brdfviz import demo
+    from brdfviz.bench import STUDIES
+    names = [p if isinstance(p, str) else p[0] for p in demo.PARTS if p != (".bench", "demo_bench")]
+    names += [f"bench:{s}" for s in STUDIES]
+    assert sorted(demo.LONGEST_FIRST) == sorted(names)
+    assert len(set(names)) == len(names)
+    assert demo.default_jobs() >= 1
+
+
+def test_run_part_returns_what_it_wrote(tmp_path):
+    """One part alone, as a process of the parallel demo runs it: the files it wrote and no
+    README rows for a part of this module."""
+    from brdfviz import demo
+    written, rows, curves = demo.run_part("demo_lights", tmp_path)
+    assert [os.path.basename(p) for p in written] == ["lights.png"]
+    assert (tmp_path / "lights.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert rows == [] and curves == []
+
+
+def test_curve_rows_name_each_model_and_its_method():
+    from brdfviz import demo
+    results = demo.demo_albedo(theta_deg=(0, 60))
+    rows = demo._curve_rows(results)
+    assert len(rows) == len(demo.DEMO_MODELS)
+    for row, (key, label, name, _), (_, _, brdf, alb) in zip(rows, demo.DEMO_MODELS, results):
+        assert row.startswith(f"| `{key}` | {label} | `{brdf.name}`: ")
+        assert row.endswith(f"| {alb.method} | {alb.evaluations} |")

@@ -260,7 +260,7 @@ def run_sections(outdir, sections=SECTIONS):
     return rows
 
 
-def _readme(results, written, rows=()):
+def _readme(curves, written, rows=()):
     lines = ["# brdfviz demo", "",
              "Written by `brdfviz demo` (`brdfviz.demo.run_demo`).", "",
              "| file | contents |", "|---|---|",
@@ -279,16 +279,23 @@ def _readme(results, written, rows=()):
              "## Curves", "",
              "| key | label | model and parameters (all values, defaults included) | "
              "method | BRDF evaluations per angle (max) |", "|---|---|---|---|---|"]
-    for key, label, brdf, alb in results:
-        params = ", ".join(f"{k}={_short(v)}" for k, v in brdf.to_dict().items()
-                           if k != "model")
-        lines.append(f"| `{key}` | {label} | `{brdf.name}`: {params} | {alb.method} | "
-                     f"{alb.evaluations} |")
+    lines += curves
     lines += ["", "ρ(θi) = ∫ f_r(wi, wo) cos θo dωo over the upper hemisphere: the fraction of "
               "light arriving from θi that is reflected. A model that conserves energy stays at "
               "or below 1 (the white-furnace test); the lecture's Phong divides its specular term "
               "by cos θi and so exceeds 1 towards grazing incidence.", ""]
     return "\n".join(lines)
+
+
+def _curve_rows(results):
+    """The README's table rows of the albedo curves of :func:`demo_albedo`."""
+    lines = []
+    for key, label, brdf, alb in results:
+        params = ", ".join(f"{k}={_short(v)}" for k, v in brdf.to_dict().items()
+                           if k != "model")
+        lines.append(f"| `{key}` | {label} | `{brdf.name}`: {params} | {alb.method} | "
+                     f"{alb.evaluations} |")
+    return lines
 
 
 def _short(v):
@@ -297,15 +304,9 @@ def _short(v):
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
-def run_demo(outdir):
-    """Write the demo files (see the module docstring) into ``outdir``, creating it.
-
-    Returns the list of paths written. Each file is written atomically.
-    """
+def demo_core(outdir, written):
+    """Write models.md, models.json, albedo.csv and albedo.png; the README's curve rows."""
     import json
-
-    outdir = output_directory(outdir, "demo directory")
-    written = []
 
     def put(name, text):
         path = os.path.join(outdir, name)
@@ -316,7 +317,6 @@ def run_demo(outdir):
     put("models.md", format_model_table(catalog, style="markdown"))
     put("models.json", json.dumps(jsonable({"models": catalog}), indent=2, ensure_ascii=False)
         + "\n")
-
     results = demo_albedo()
     put("albedo.csv", albedo_csv(results))
     fig = plot_albedo([(label, alb) for _, label, _, alb in results],
@@ -325,10 +325,96 @@ def run_demo(outdir):
     png = os.path.join(outdir, "albedo.png")
     save_figure(fig, png)
     written.append(png)
-    demo_sweep_sheets(outdir, written)
-    demo_lights(outdir, written)
-    demo_rgb_vs_spectral(outdir, written)
-    rows = run_sections(outdir)
-    written += [path for path, _ in rows]
-    put("README.md", _readme(results, written, rows))
-    return written
+    return _curve_rows(results)
+
+
+#: the parts of the demo in the order of its files: the functions of this module that take the
+#: output directory and the list of paths written, then the :data:`SECTIONS`
+PARTS = ("demo_core", "demo_sweep_sheets", "demo_lights", "demo_rgb_vs_spectral", *SECTIONS)
+#: the order in which the parallel demo's processes start its tasks (the parts, the bench
+#: section as one task per study: ``bench:<study>``): the longest first, as measured on a first
+#: run (empty numba cache, where compiling their kernels takes most of the time), so that the
+#: last tasks to start are short ones and the processes finish together
+LONGEST_FIRST = ("bench:precision", "demo_core", "bench:stability", "bench:shading",
+                 "bench:albedo", ".fit", ".sampling", "bench:sampling", "demo_lights", ".lobes",
+                 "demo_rgb_vs_spectral", "bench:spectral", "bench:tabulated",
+                 "demo_sweep_sheets", ".raster", "bench:plan")
+
+
+def run_part(part, outdir):
+    """Run one of :data:`PARTS` into ``outdir``: ``(paths written, README rows, curve rows)``."""
+    import importlib
+    if isinstance(part, tuple):
+        rows = getattr(importlib.import_module(part[0], __package__), part[1])(outdir)
+        return [path for path, _ in rows], rows, []
+    written = []
+    curves = globals()[part](outdir, written)
+    return written, [], curves or []
+
+
+def default_jobs():
+    """Processes for :func:`run_demo`: one per core this process may use, at most four."""
+    return max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                      else os.cpu_count() or 1))
+
+
+def run_demo(outdir, jobs=None):
+    """Write the demo files (see the module docstring) into ``outdir``, creating it.
+
+    The parts (:data:`PARTS`) run in ``jobs`` processes at once (default
+    :func:`default_jobs`; 1: one after another in this process). They share numba's cache, so
+    on a first run with an empty cache each process compiles the kernels of its parts while
+    the others compile theirs. Every part computes the same values either way; only the
+    demo's bench section, which times, sees the other processes' load. The processes are
+    spawned, so a script that calls this with ``jobs`` above 1 needs the usual
+    ``if __name__ == "__main__":`` guard of multiprocessing (the ``brdfviz`` command has it).
+
+    Returns the list of paths written, in the order of :data:`PARTS`. Each file is written
+    atomically.
+    """
+    outdir = output_directory(outdir, "demo directory")
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs <= 1:
+        done = [run_part(part, outdir) for part in PARTS]
+    else:
+        done = _run_parallel(outdir, jobs)
+    written, rows, curves = [], [], []
+    for w, r, c in done:
+        written += w
+        rows += r
+        curves += c
+    path = os.path.join(outdir, "README.md")
+    write_text_atomic(path, _readme(curves, written, rows))
+    return written + [path]
+
+
+def _run_parallel(outdir, jobs):
+    """The parts in ``jobs`` fresh processes (spawned: numba's threads and a forked parent do
+    not mix), the bench section as one task per study put together here; the tasks start in
+    the order of :data:`LONGEST_FIRST`. Results in :data:`PARTS` order, as :func:`run_part`."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..bench import STUDIES
+    from .bench import bench_study, write_bench
+    bench = (".bench", "demo_bench")
+    tasks = {_name(p): (run_part, p, outdir) for p in PARTS if p != bench}
+    if bench in PARTS:
+        tasks.update({f"bench:{s}": (bench_study, s) for s in STUDIES})
+    order = [k for k in LONGEST_FIRST if k in tasks] + [k for k in tasks if k not in LONGEST_FIRST]
+    with ProcessPoolExecutor(max_workers=min(jobs, len(order)),
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {k: pool.submit(*tasks[k]) for k in order}
+        done = {k: f.result() for k, f in futures.items()}
+    out = []
+    for p in PARTS:
+        if p == bench:
+            rows = write_bench(outdir, [done[f"bench:{s}"] for s in STUDIES])
+            out.append(([path for path, _ in rows], rows, []))
+        else:
+            out.append(done[_name(p)])
+    return out
+
+
+def _name(part):
+    return part if isinstance(part, str) else part[0]

@@ -2,14 +2,49 @@
 
 import os
 
-from ..bench import run_bench
+from ..bench import STUDIES, run_bench
+from ..bench.report import write_report
 
 
 def demo_bench(outdir):
     """The demo section: the quick report (:func:`run_bench` with ``quick=True``) written into
     ``<outdir>/bench/``; README rows ``[(path, description), ...]`` for its files."""
     sub = os.path.join(os.fspath(outdir), "bench")
-    report = run_bench(sub, quick=True)
+    return _rows(run_bench(sub, quick=True))
+
+
+def bench_study(name):
+    """One study of the quick report, run on its own (as a process of the parallel demo does):
+    :func:`run_bench`'s report of that study alone, its files written to a scratch directory
+    and dropped. :func:`write_bench` puts such reports together."""
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="brdfviz-demo-bench-") as tmp:
+        report = run_bench(tmp, quick=True, only=name)
+    del report["files"]
+    return report
+
+
+def write_bench(outdir, reports):
+    """The quick report of the studies of ``reports`` (from :func:`bench_study`, one per study
+    of :data:`~brdfviz.bench.STUDIES`) written into ``<outdir>/bench/`` as :func:`demo_bench`
+    writes it; its README rows. Each study is the one its own run measured; the report's
+    ``meta`` says when the first started, their seconds summed, and the load at the end."""
+    from ..files import output_directory
+    studies = {}
+    for r in reports:
+        studies.update(r["studies"])
+    first = reports[0]["meta"]
+    meta = {**first, "studies": [n for n in STUDIES if n in studies],
+            "started": min(r["meta"]["started"] for r in reports),
+            "seconds": round(sum(r["meta"]["seconds"] for r in reports), 3),
+            "load_average_after": [round(x, 2) for x in os.getloadavg()]}
+    report = {"meta": meta, "studies": {n: studies[n] for n in meta["studies"]}}
+    sub = output_directory(os.path.join(os.fspath(outdir), "bench"))
+    report["files"] = write_report(report, sub)
+    return _rows(report)
+
+
+def _rows(report):
     rows = []
     for path in report["files"]:
         base = os.path.basename(path)
