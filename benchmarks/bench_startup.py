@@ -552,7 +552,8 @@ def _with_threads(n, fn):
 def rows_ggx(n, frames):
     """bench_eval's target row (Cook-Torrance GGX, Schlick, float32, ``n`` pairs) against
     Mitsuba 3 llvm ``roughconductor`` GGX of the same α on the same pairs: evaluations per
-    second, quiet and with the other core busy; ours with the default threads and with one."""
+    second, on the machine as found (``load`` says how busy) and with one more core kept busy;
+    ours with the default threads and with one."""
     import numpy as np
     bench_eval, bench_raster, _ = _benchmarks()
     from brdfviz import make_brdf
@@ -580,7 +581,7 @@ def rows_ggx(n, frames):
             dr.sync_thread()
         fns["Mitsuba 3 llvm"] = peer
     out = {}
-    for load_name, busy in (("quiet", False), ("other core busy", True)):
+    for load_name, busy in (("as found", False), ("other core busy", True)):
         with _BusyCore() if busy else contextlib.nullcontext():
             la = load()
             ms = bench_raster.interleaved_ms(list(fns.values()), frames)
@@ -629,8 +630,10 @@ def rows_raster(size, triangles, frames):
 def rows_sphere(size, frames):
     """bench_sphere's three-light Cook-Torrance sphere against Mitsuba 3 llvm's ``direct``
     integrator at 1 spp (one emitter sample per light) on the same scene as
-    :func:`brdfviz.export.mitsuba_scene_xml` writes it; Mitsuba has no ambient term and only
-    the linear spot falloff, so its scene drops the ambient light and its spot is linear."""
+    :func:`brdfviz.export.mitsuba_scene_xml` writes it; Mitsuba has no ambient term, only the
+    linear spot falloff and no Schlick Fresnel, so its scene drops the ambient light, its spot
+    is linear and its Fresnel the nearest conductor's (``approximate=True``): the same work
+    per pixel, slightly different values."""
     import dataclasses
     _, bench_raster, bench_sphere = _benchmarks()
     from brdfviz.export import mitsuba_scene_xml
@@ -644,7 +647,7 @@ def rows_sphere(size, frames):
         lights = tuple(lt.replace(falloff="linear") if isinstance(lt, Spot) else lt
                        for lt in scene.lights)
         peer_scene = dataclasses.replace(scene, ambient=None, lights=lights)
-        ms = mi.load_string(mitsuba_scene_xml(peer_scene, spp=1))
+        ms = mi.load_string(mitsuba_scene_xml(peer_scene, spp=1, approximate=True))
 
         def peer():
             image = mi.render(ms, spp=1)
@@ -662,7 +665,7 @@ def part_peers(args, env, result, tmp):
     n, frames = (10 ** 5, 5) if args.quick else (10 ** 6, 15)
     ggx = rows_ggx(n, frames)
     rows = []
-    for name in ("quiet", "other core busy"):
+    for name in ("as found", "other core busy"):
         r = ggx[name]
         peer = r.get("Mitsuba 3 llvm")
         rows.append((ggx["label"], name, f"{r['load']:.2f}", f"{r['ours'] / 1e6:.0f} M/s",
@@ -732,12 +735,12 @@ def part_rows(result):
                                               f"{w[name] / p:.1f}x python)", f"<= {goal} s"))
     if peers:
         g = peers["ggx"]
-        for name, before, goal in (("quiet", "287 M/s vs 453 M/s (0.63x)", ">= 1.0x"),
+        for name, before, goal in (("as found", "quiet: 287 M/s vs 453 M/s (0.63x)", ">= 1.0x"),
                                    ("other core busy", "43-62 M/s (1 thread 139), Mitsuba 439",
                                     ">= 0.8x, never below 1 thread")):
             r = g[name]
             peer = r.get("Mitsuba 3 llvm")
-            rows.append((f"GGX f_r float32 1e6 pairs vs Mitsuba 3 llvm, {name}", before,
+            rows.append((f"GGX f_r float32 {g['n']:.0e} pairs vs Mitsuba 3 llvm, {name}", before,
                          f"{r['ours'] / 1e6:.0f} M/s (1 thread {r['ours, 1 thread'] / 1e6:.0f})"
                          + (f" vs {peer / 1e6:.0f} M/s ({r['ours'] / peer:.2f}x)" if peer else ""),
                          goal))
