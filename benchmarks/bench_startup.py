@@ -31,7 +31,8 @@ Parts (all by default, in this order):
   hits, and both wall times. Skipped by ``--quick`` (the cold demo compiles for minutes).
 - ``peers``: the issue's rows that have a peer, each measured in this process in turns with
   it: GGX f_r in float32 on 10^6 pairs (the target row of ``bench_eval.py``) against Mitsuba 3
-  llvm ``roughconductor``, quiet and with the other core busy, ours also on one thread; the
+  llvm ``roughconductor``, on the machine as found and with one more core busy, ours also on
+  one thread; the
   per-pixel raster frame at 1024² for 2k, 20k and 200k triangles (``bench_raster.py``'s mesh,
   camera and material) under one directional, point or spot light against VTK/llvmpipe; the
   analytic sphere at 512² (``bench_sphere.py``'s three-light scene) against Mitsuba 3 llvm's

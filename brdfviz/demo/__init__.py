@@ -15,6 +15,10 @@ Files written:
 - ``rgb_vs_spectral.png``: ``data/scenes/colorchecker-spectral.toml`` rendered in RGB mode and in
   spectral mode (16 bands), and the CIEDE2000 difference between them per pixel.
 - ``README.md``: this list, the exact parameters of every curve and how they were computed.
+
+:func:`run_demo` runs the parts in one process per core (:data:`PARTS`; the bench section as
+one task per study), so that on a first run the processes compile their kernels side by side;
+the files are the same as from one process, only the bench's timings differ.
 """
 
 import math
