@@ -99,7 +99,7 @@ def test_plots_are_not_blank(report):
 
 def test_every_default_is_found_and_judged(report):
     for name, s in report["studies"].items():
-        if s["status"] != "ok" or s.get("kind") == "table":
+        if s["status"] != "ok" or s.get("kind") in ("table", "threads"):   # no knob panels
             continue
         for p in s["panels"]:
             assert p["verdicts"], (name, p["name"])
