@@ -40,7 +40,7 @@ def test_demo_writes_its_files(tmp_path):
 
 def test_parallel_order_names_every_part_once():
     from brdfviz import demo
-    from brdfviz.bench import STUDIES
+    from brdfviz.demo.bench import DEMO_STUDIES as STUDIES
     names = [p if isinstance(p, str) else p[0] for p in demo.PARTS if p != (".bench", "demo_bench")]
     names += [f"bench:{s}" for s in STUDIES]
     assert sorted(demo.LONGEST_FIRST) == sorted(names)

@@ -399,12 +399,11 @@ def _run_parallel(outdir, jobs):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..bench import STUDIES
-    from .bench import bench_study, write_bench
+    from .bench import DEMO_STUDIES, bench_study, write_bench
     bench = (".bench", "demo_bench")
     tasks = {_name(p): (run_part, p, outdir) for p in PARTS if p != bench}
     if bench in PARTS:
-        tasks.update({f"bench:{s}": (bench_study, s) for s in STUDIES})
+        tasks.update({f"bench:{s}": (bench_study, s) for s in DEMO_STUDIES})
     order = [k for k in LONGEST_FIRST if k in tasks] + [k for k in tasks if k not in LONGEST_FIRST]
     with ProcessPoolExecutor(max_workers=min(jobs, len(order)),
                              mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -413,7 +412,7 @@ def _run_parallel(outdir, jobs):
     out = []
     for p in PARTS:
         if p == bench:
-            rows = write_bench(outdir, [done[f"bench:{s}"] for s in STUDIES])
+            rows = write_bench(outdir, [done[f"bench:{s}"] for s in DEMO_STUDIES])
             out.append(([path for path, _ in rows], rows, []))
         else:
             out.append(done[_name(p)])

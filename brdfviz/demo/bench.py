@@ -6,11 +6,18 @@ from ..bench import STUDIES, run_bench
 from ..bench.report import write_report
 
 
+#: the studies of the demo's report: all but ``threads``, which measures the machine (it starts
+#: a busy loop on one core and a process per threading layer) rather than the library's knobs,
+#: and would slow the demo's other parts that run beside it
+DEMO_STUDIES = tuple(name for name in STUDIES if name != "threads")
+
+
 def demo_bench(outdir):
-    """The demo section: the quick report (:func:`run_bench` with ``quick=True``) written into
-    ``<outdir>/bench/``; README rows ``[(path, description), ...]`` for its files."""
+    """The demo section: the quick report (:func:`run_bench` with ``quick=True``) of
+    :data:`DEMO_STUDIES` written into ``<outdir>/bench/``; README rows ``[(path,
+    description), ...]`` for its files."""
     sub = os.path.join(os.fspath(outdir), "bench")
-    return _rows(run_bench(sub, quick=True))
+    return _rows(run_bench(sub, quick=True, only=DEMO_STUDIES))
 
 
 def bench_study(name):
@@ -26,7 +33,7 @@ def bench_study(name):
 
 def write_bench(outdir, reports):
     """The quick report of the studies of ``reports`` (from :func:`bench_study`, one per study
-    of :data:`~brdfviz.bench.STUDIES`) written into ``<outdir>/bench/`` as :func:`demo_bench`
+    of :data:`DEMO_STUDIES`) written into ``<outdir>/bench/`` as :func:`demo_bench`
     writes it; its README rows. Each study is the one its own run measured; the report's
     ``meta`` says when the first started, their seconds summed, and the load at the end."""
     from ..files import output_directory
