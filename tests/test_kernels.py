@@ -385,3 +385,23 @@ def test_launch_choice():
     assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
     assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
     assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)
+
+
+def test_free_cores_counts_out_this_process(monkeypatch):
+    """The machine's runnable threads less this process's own: the thread asking is running
+    and is not another process's (counting it, and numba's spinning workers, sent quiet
+    machines to one thread); many others leave one core; an unreadable /proc all of them."""
+    from brdfviz.kernels import brdf as kb
+    cpus = os.cpu_count() or 1
+    monkeypatch.setattr(kb, "_running_threads", lambda: 1)
+    assert kb.free_cores() == cpus
+    monkeypatch.setattr(kb, "_running_threads", lambda: 2)       # this thread and one other
+    assert kb.free_cores() >= max(1, cpus - 1)
+    monkeypatch.setattr(kb, "_running_threads", lambda: 10 ** 6)
+    assert kb.free_cores() == 1
+    assert kb.launch_choice(kb.PARALLEL_ROWS) == {"parallel": True, "threads": 1, "chunk": 0}
+
+    def unreadable():
+        raise OSError("no /proc")
+    monkeypatch.setattr(kb, "_running_threads", unreadable)
+    assert kb.free_cores() == cpus

@@ -175,17 +175,32 @@ def _variant(*key):
     return KERNELS[key]
 
 
+def _running_threads():
+    """Runnable threads of the whole machine now (``/proc/loadavg``'s fourth field)."""
+    with open("/proc/loadavg") as fh:
+        return int(fh.read().split()[3].split("/")[0])
+
+
 def free_cores():
-    """Cores that no other runnable thread holds at this moment: the CPU count less the
-    running threads of ``/proc/loadavg`` other than this one (at least 1); the CPU count where
-    that file is missing."""
+    """Cores that no other process's runnable thread holds at this moment: the CPU count less
+    the running threads of ``/proc/loadavg`` that are not this process's own (at least 1); the
+    CPU count where those files are missing. This process's threads are counted out: numba's
+    workers spin for a while after a parallel region and show as running, and counting them
+    sent calls on a quiet machine to one thread (GGX float32 at half its rate). They are
+    counted before the machine's total is read again: a spinning worker only goes to sleep,
+    so the count of the others errs low, toward using the cores."""
     cpus = os.cpu_count() or 1
     try:
-        with open("/proc/loadavg") as fh:
-            running = int(fh.read().split()[3].split("/")[0])
+        if _running_threads() <= 1:              # only the thread reading the file
+            return cpus
+        own = 0
+        for task in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{task}/stat") as fh:
+                own += fh.read().rpartition(")")[2].split()[0] == "R"
+        others = _running_threads() - own
     except (OSError, ValueError, IndexError):
         return cpus
-    return max(1, cpus - (running - 1))
+    return max(1, cpus - max(others, 0))
 
 
 def launch_choice(rows):
