@@ -300,6 +300,11 @@ def test_pareto_floor_and_margins():
     # 5 % slower but 4x more accurate beats the point (timing noise is not an alibi)
     assert position(0, [1.0, 1.05], [4e-3, 1e-3]) == "off"
     assert position(0, [1.0, 1.05], [1.5e-3, 1e-3]) == "on"
+    # equal errors (two exact settings, or both at the floor) within the timing noise: the
+    # faster is on the front, the slower near it; equal is not "2x more accurate"
+    assert [position(i, [1.0, 1.05], [0.0, 0.0]) for i in (0, 1)] == ["on", "near"]
+    assert [position(i, [1.0, 1.05], [1e-17, 1e-16], floor=1e-15) for i in (0, 1)] == \
+        ["on", "near"]
     # several errors: better in one, worse in another is no domination
     assert position(0, [2.0, 1.0], [[1e-3, 1e-6], [1e-4, 1e-2]]) == "on"
     with pytest.raises(ParameterError):

@@ -115,13 +115,20 @@ def dominated_by(i, times, errors, floor=0.0, time_margin=TIME_MARGIN,
 
     >>> dominated_by(0, [1.0, 1.05], [4e-3, 1e-3]), dominated_by(0, [1.0, 1.05], [1.5e-3, 1e-3])
     ([1], [])
+
+    Two exact settings (error 0) 5 % apart in time: neither beats the other by a margin.
+
+    >>> dominated_by(0, [1.0, 1.05], [0.0, 0.0]), dominated_by(1, [1.0, 1.05], [0.0, 0.0])
+    ([], [])
     """
     t, e = _points(times, errors, floor)
     out = []
     for j in range(t.size):
         if j == i or not np.all(e[j] <= e[i]) or t[j] > t[i] * (1 + time_tolerance):
             continue
-        if t[j] * time_margin <= t[i] or np.any(e[j] * error_margin <= e[i]):
+        # "more accurate" must be strictly so: at equal errors (two exact settings, errors
+        # 0, or both at the floor) e_j * margin <= e_i holds trivially
+        if t[j] * time_margin <= t[i] or np.any((e[j] * error_margin <= e[i]) & (e[j] < e[i])):
             out.append(j)
     return out
 
