@@ -565,21 +565,8 @@ def rows_ggx(n, frames):
     rng = np.random.default_rng(12345)
     wi, wo = (np.ascontiguousarray(directions(n, rng), dtype=dtype) for _ in range(2))
     fns = {"ours": lambda: model.f(wi, wo), "ours, 1 thread": _with_threads(1, lambda: model.f(wi, wo))}
-    m = _mitsuba()
-    if m is not None:
-        mi, dr = m
-        bsdf = mi.load_dict({"type": "roughconductor", "distribution": "ggx",
-                             "alpha": params["alpha"]})
-        si = dr.zeros(mi.SurfaceInteraction3f, n)
-        si.wi = mi.Vector3f(*(np.ascontiguousarray(wi[:, k]) for k in range(3)))
-        v_wo = mi.Vector3f(*(np.ascontiguousarray(wo[:, k]) for k in range(3)))
-        dr.eval(si, v_wo)
-        ctx = mi.BSDFContext()
-
-        def peer():
-            value = bsdf.eval(ctx, si, v_wo)
-            dr.eval(value)
-            dr.sync_thread()
+    peer = bench_eval.mitsuba_eval(wi, wo)     # roughconductor GGX, alpha 0.3, gold's eta, k
+    if peer is not None:
         fns["Mitsuba 3 llvm"] = peer
     out = {}
     for load_name, busy in (("as found", False), ("other core busy", True)):
