@@ -9,10 +9,10 @@ background). A scene's meshes are not drawn here (they are for the rasterizer).
 
 With the numba backend the rays, hits, frames and every light's wi and irradiance are one
 numba pass (:func:`brdfviz.kernels.sphere.shade_setup_kernel`, the lights' twins of
-:mod:`brdfviz.kernels.lights`), then the BRDF kernel runs per sphere and light and adds
-into the rays' radiance: the same arithmetic as ``ShadingPlan.shade`` on the numpy glue of
-``backend="numpy"`` (the reference; textured spheres take it too), which the tests hold it
-to within 1e-6.
+:mod:`brdfviz.kernels.lights`), then the BRDF kernel runs per sphere and light and one
+pass sums the lights into the rays' radiance: the same arithmetic as ``ShadingPlan.shade``
+on the numpy glue of ``backend="numpy"`` (the reference; textured spheres take it too),
+which the tests hold it to within 1e-6.
 
 Image conventions: (H, W, C) float32 linear radiance (C = 3 in RGB mode, the number of
 bands in spectral mode), row 0 at the top, x to the right. Pixel (i, j) (row i, column j)
@@ -65,7 +65,8 @@ from .shading import ShadingPlan, f_cos_into, light_color
 from .textures import SphereTexturePlan, textured_plans
 
 __all__ = ["render_sphere", "render_light_sweep", "light_direction", "sweep_irradiance",
-           "camera_rays", "pixel_offsets", "intersect_spheres", "intersect_numpy"]
+           "plane_coordinates", "camera_rays", "pixel_offsets", "intersect_spheres",
+           "intersect_numpy"]
 
 CHUNK_RAYS = 1 << 19        # rays traced and shaded at a time (bounds memory: ~200 B per ray)
 
@@ -84,6 +85,27 @@ def pixel_offsets(samples):
     c = (np.arange(k) + 0.5) / k
     x, y = np.meshgrid(c, c)
     return np.stack([x.ravel(), y.ravel()], axis=-1)
+
+
+def plane_coordinates(camera, samples=1, rows=None):
+    """Where the camera's rays cross the image plane: ``x`` (W, k²) = hx u for each column
+    and sample, ``y`` (len(rows), k²) = hy v for each row and sample (the module docstring's
+    u and v of the samples of :func:`pixel_offsets`; hx, hy the camera's half extent).
+
+    Examples
+    --------
+    >>> from brdfviz.scene_file import scene_from_dict
+    >>> cam = scene_from_dict({"camera": {"type": "orthographic", "view_width": 4,
+    ...                                   "width": 2, "height": 2}}).camera
+    >>> [a.tolist() for a in plane_coordinates(cam)]     # pixel centres at ±1 (half of 2)
+    [[[-1.0], [1.0]], [[1.0], [-1.0]]]
+    """
+    rows = range(camera.height) if rows is None else rows
+    off = pixel_offsets(samples)
+    hx, hy = camera.half_extent
+    u = 2 * (np.arange(camera.width)[:, None] + off[None, :, 0]) / camera.width - 1    # (W, S)
+    v = 1 - 2 * (np.asarray(rows)[:, None] + off[None, :, 1]) / camera.height          # (h, S)
+    return hx * u, hy * v
 
 
 def camera_rays(camera, samples=1, rows=None):
@@ -110,14 +132,10 @@ def camera_rays(camera, samples=1, rows=None):
     >>> (d[0, 1, 0] * np.sqrt(1.5)).round(12).tolist()   # top right: (½, ½, -1) normalized
     [0.5, 0.5, -1.0]
     """
-    rows = range(camera.height) if rows is None else rows
-    off = pixel_offsets(samples)
+    xs, ys = plane_coordinates(camera, samples, rows)
     right, up, forward = camera.basis
-    hx, hy = camera.half_extent
-    u = 2 * (np.arange(camera.width)[:, None] + off[None, :, 0]) / camera.width - 1    # (W, S)
-    v = 1 - 2 * (np.asarray(rows)[:, None] + off[None, :, 1]) / camera.height          # (h, S)
-    x, y = hx * u[None, :, :], hy * v[:, None, :]                                   # (h, W, S)
-    shape = (len(rows), camera.width, off.shape[0], 3)
+    x, y = xs[None, :, :], ys[:, None, :]                                             # (h, W, S)
+    shape = (ys.shape[0], camera.width, xs.shape[1], 3)
     out = np.empty(shape)
     if camera.type == "perspective":
         # |forward + x right + y up|² = 1 + x² + y² (an orthonormal basis)
@@ -264,18 +282,16 @@ def _numpy_chunk(scene, k, rows, plan_sets, backend):
 def _fused_chunk(scene, k, rows, plan_sets, backend):
     """As :func:`_numpy_chunk` in numba: one pass for rays and nearest hits, one per plan
     set for the hits' frames, wo and lights (sphere by sphere, so each sphere's hits are one
-    slice), then per sphere and light the BRDF kernel and the sum into the rays' radiance
-    (:mod:`brdfviz.kernels.sphere`)."""
-    from .kernels.lights import DIRECTIONAL
-    from .kernels.sphere import accumulate_kernel, hits_kernel, shade_setup_kernel
+    slice), then per sphere the BRDF kernel per light and one sum of the lights into the
+    rays' radiance (:mod:`brdfviz.kernels.sphere`)."""
+    from .kernels.sphere import hits_kernel, shade_setup_kernel, sum_kernel
 
     cam, c = scene.camera, scene.channels
     n_rays = len(rows) * cam.width * k * k
     centers = np.array([s.center for s in scene.spheres], dtype=np.float64)
     radii = np.array([s.radius for s in scene.spheres], dtype=np.float64)
     args = (np.asarray(cam.eye, dtype=np.float64), np.asarray(cam.basis, dtype=np.float64),
-            *map(float, cam.half_extent), cam.type == "perspective", cam.width, cam.height,
-            rows.start, pixel_offsets(k), centers, radii)
+            cam.type == "perspective", *plane_coordinates(cam, k, rows), centers, radii)
     t, idx = np.empty(n_rays), np.empty(n_rays, dtype=np.int64)
     count = np.empty((len(centers), len(rows)), dtype=np.int64)
     hits_kernel(*args, t, idx, count)
@@ -290,18 +306,14 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
         wi, e = np.empty((len(table), n_hits, 3)), np.empty((len(table), n_hits, c))
         shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi, e)
         radiance = np.zeros((n_rays, c))
-        fc = None
+        fc = np.empty((len(table), n_hits, c))
         for m, plan in enumerate(plans):
-            hit = slice(first[m, 0], first[m, 0] + count[m].sum())
+            lo, hi = int(first[m, 0]), int(first[m, 0] + count[m].sum())
             ambient = np.zeros(c) if plan.ambient_term is None else \
                 np.ascontiguousarray(np.broadcast_to(plan.ambient_term, (c,)), dtype=np.float64)
-            if not len(table):
-                accumulate_kernel(radiance, ray[hit], np.zeros((len(ray[hit]), c)),
-                                  np.zeros((1, c)), ambient, True)
             for j in range(len(table)):
-                fc = f_cos_into(plan, wi[j, hit], wo[hit], fc)
-                ej = intensity[j:j + 1] if table[j, 0] == DIRECTIONAL else e[j, hit]
-                accumulate_kernel(radiance, ray[hit], fc, ej, ambient, j == len(table) - 1)
+                f_cos_into(plan, wi[j, lo:hi], wo[lo:hi], fc[j, lo:hi])
+            sum_kernel(radiance, ray, fc, e, table, intensity, ambient, lo, hi)
         out.append(radiance)
     return out
 

@@ -28,7 +28,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-from .lights import frame, lights_into, local
+from .lights import DIRECTIONAL, frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
@@ -95,11 +95,10 @@ def intersect_kernel(origins, directions, centers, radii):
 # -- the fused pass of brdfviz.sphere: rays, hits, frames and lights ---------------------------
 
 @jit(inline="always")
-def _camera_ray(eye, basis, hx, hy, perspective, width, height, i, j, ox, oy):
-    """Origin and unit direction of the ray through (j + ox, i + oy) in pixel units, with the
-    arithmetic of :func:`brdfviz.sphere.camera_rays` (``basis`` rows: right, up, forward)."""
-    x = hx * (2.0 * (j + ox) / width - 1.0)
-    y = hy * (1.0 - 2.0 * (i + oy) / height)
+def _camera_ray(eye, basis, perspective, x, y):
+    """Origin and unit direction of the ray through the image-plane point (x, y) (``hx u``
+    and ``hy v`` of :func:`brdfviz.sphere.plane_coordinates`), with the arithmetic of
+    :func:`brdfviz.sphere.camera_rays` (``basis`` rows: right, up, forward)."""
     if perspective:
         inv = 1.0 / math.sqrt(1.0 + x * x + y * y)
         x, y = x * inv, y * inv
@@ -111,21 +110,19 @@ def _camera_ray(eye, basis, hx, hy, perspective, width, height, i, j, ox, oy):
 
 
 @jit(parallel=True)
-def hits_kernel(eye, basis, hx, hy, perspective, width, height, row0, offsets, centers, radii,
-                t_out, idx_out, count):
-    """The nearest hits (``t_out``, ``idx_out``; :func:`_nearest`) of the camera rays of the
-    rows row0, row0 + 1, ... (``count.shape[1]`` of them; per pixel one ray per sub-pixel
-    offset of ``offsets`` (S, 2), rays in (row, column, offset) order), and ``count`` (M, R):
-    the hits of sphere m on row r. Rows in parallel."""
-    s = offsets.shape[0]
-    for r in prange(count.shape[1]):
+def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out, count):
+    """The nearest hits (``t_out``, ``idx_out``; :func:`_nearest`) of the camera rays of a
+    chunk of rows: ray (r, j, a) of row r, column j and sub-pixel sample a goes through the
+    image-plane point (``xs[j, a]``, ``ys[r, a]``), rays in (row, column, sample) order; and
+    ``count`` (M, R): the hits of sphere m on row r. Rows in parallel."""
+    width, s = xs.shape[0], xs.shape[1]
+    for r in prange(ys.shape[0]):
         for m in range(count.shape[0]):
             count[m, r] = 0
         for j in range(width):
             for a in range(s):
-                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, hx, hy, perspective, width,
-                                                     height, row0 + r, j, offsets[a, 0],
-                                                     offsets[a, 1])
+                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, perspective, xs[j, a],
+                                                     ys[r, a])
                 n = (r * width + j) * s + a
                 t_out[n], idx_out[n] = _nearest(ox, oy, oz, dx, dy, dz, centers, radii)
                 if idx_out[n] >= 0:
@@ -133,16 +130,16 @@ def hits_kernel(eye, basis, hx, hy, perspective, width, height, row0, offsets, c
 
 
 @jit(parallel=True)
-def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, offsets, centers,
-                       radii, t, idx, cursor, up, table, intensity, out_ray, out_wo, out_wi, out_e):
+def shade_setup_kernel(eye, basis, perspective, xs, ys, centers, radii, t, idx, cursor, up,
+                       table, intensity, out_ray, out_wo, out_wi, out_e):
     """For the hits of :func:`hits_kernel` (``t``, ``idx``), sphere by sphere and row by row
     (hit f of sphere m on row r at ``cursor[m, r]``, which counts up from the exclusive
     prefix sum of its ``count``): the ray (``out_ray``), wo = -d and every light of ``table``
     (:func:`brdfviz.kernels.lights.lights_into`) in the frame of the unit normal
     (x - c) / r (:func:`brdfviz.kernels.lights.frame` with ``up``), as :func:`brdfviz.sphere`
     passes them to ``ShadingPlan.shade``. Rows in parallel."""
-    s = offsets.shape[0]
-    for r in prange(cursor.shape[1]):
+    width, s = xs.shape[0], xs.shape[1]
+    for r in prange(ys.shape[0]):
         for j in range(width):
             for a in range(s):
                 n = (r * width + j) * s + a
@@ -152,9 +149,8 @@ def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, off
                 f = cursor[m, r]
                 cursor[m, r] += 1
                 out_ray[f] = n
-                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, hx, hy, perspective, width,
-                                                     height, row0 + r, j, offsets[a, 0],
-                                                     offsets[a, 1])
+                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, perspective, xs[j, a],
+                                                     ys[r, a])
                 tn, rm = t[n], radii[m]
                 px, py, pz = ox + tn * dx, oy + tn * dy, oz + tn * dz
                 nx = (ox - centers[m, 0] + tn * dx) / rm
@@ -170,15 +166,16 @@ def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, off
 
 
 @jit
-def accumulate_kernel(radiance, ray, fc, e, ambient, last):
-    """radiance[ray[f]] += fc[f] e[f] (``e`` (F, C) or one row (1, C) for all), and then, when
-    ``last``, + ``ambient`` (C,): the sum of ``ShadingPlan.shade`` in its order. On the
-    calling thread: a light pass, where waking the threads would cost more on a busy machine
-    than it saves."""
-    step = 0 if e.shape[0] == 1 else 1
-    for f in prange(ray.shape[0]):
+def sum_kernel(radiance, ray, fc, e, table, intensity, ambient, lo, hi):
+    """radiance[ray[f]] = Σ_k fc[k, f] E_k + ``ambient`` (C,) for the hits f in [lo, hi) of
+    one sphere: E_k is ``e[k, f]``, or light k's row of ``intensity`` for a directional light;
+    the sum of ``ShadingPlan.shade`` in its order. On the calling thread: a light pass, where
+    waking the threads would cost more on a busy machine than it saves."""
+    for f in range(lo, hi):
         n = ray[f]
-        for c in range(fc.shape[1]):
-            radiance[n, c] += fc[f, c] * e[f * step, c]
-            if last:
-                radiance[n, c] += ambient[c]
+        for c in range(radiance.shape[1]):
+            acc = 0.0
+            for k in range(table.shape[0]):
+                acc += fc[k, f, c] * (intensity[k, c] if table[k, 0] == DIRECTIONAL
+                                      else e[k, f, c])
+            radiance[n, c] = acc + ambient[c]
