@@ -53,6 +53,7 @@ Examples
 
 import math
 import numbers
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -279,6 +280,25 @@ def _numpy_chunk(scene, k, rows, plan_sets, backend):
     return out
 
 
+@contextmanager
+def _threads(rays):
+    """Run the parallel passes of ``rays`` rays as the BRDF kernels run theirs
+    (:func:`brdfviz.kernels.brdf.launch_choice`): on as many threads as there are free cores,
+    rows taken in dynamic chunks, so that a thread whose core another process holds neither
+    decides the time of the pass nor costs the other thread its time slices."""
+    from numba import get_num_threads, parallel_chunksize, set_num_threads
+    from .kernels.brdf import launch_choice
+
+    launch = launch_choice(rays)
+    before = get_num_threads()
+    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    try:
+        with parallel_chunksize(launch["chunk"]):
+            yield
+    finally:
+        set_num_threads(before)
+
+
 def _fused_chunk(scene, k, rows, plan_sets, backend):
     """As :func:`_numpy_chunk` in numba: one pass for rays and nearest hits, one per plan
     set for the hits' frames, wo and lights (sphere by sphere, so each sphere's hits are one
@@ -294,7 +314,8 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
             cam.type == "perspective", *plane_coordinates(cam, k, rows), centers, radii)
     t, idx = np.empty(n_rays), np.empty(n_rays, dtype=np.int64)
     count = np.empty((len(centers), len(rows)), dtype=np.int64)
-    hits_kernel(*args, t, idx, count)
+    with _threads(n_rays):
+        hits_kernel(*args, t, idx, count)
     first = (np.cumsum(count.ravel()) - count.ravel()).reshape(count.shape)
     n_hits = int(count.sum())
     out = []
@@ -304,7 +325,9 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
         table, intensity = plans[0].light_table()
         ray, wo = np.empty(n_hits, dtype=np.int64), np.empty((n_hits, 3))
         wi, e = np.empty((len(table), n_hits, 3)), np.empty((len(table), n_hits, c))
-        shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi, e)
+        with _threads(n_rays):
+            shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi,
+                               e)
         radiance = np.zeros((n_rays, c))
         fc = np.empty((len(table), n_hits, c))
         for m, plan in enumerate(plans):
