@@ -242,6 +242,41 @@ def test_small_far_sphere_is_precise():
         np.testing.assert_allclose(np.linalg.norm(p - c, axis=1), 1e-3, rtol=1e-6)
 
 
+@pytest.mark.parametrize("camera", [
+    {"fov_deg": 40, "width": 37, "height": 23},
+    {"type": "orthographic", "view_width": 3.0, "width": 37, "height": 23},
+    {"eye": [0.1, 0.2, 0.3], "target": [0, 0, -1], "fov_deg": 100, "width": 37, "height": 23}],
+    ids=["perspective", "orthographic", "inside"])
+@pytest.mark.parametrize("samples", [1, 3])
+def test_hits_pass_equals_camera_rays_and_numpy(camera, samples):
+    # the vectorized hits pass of the fused render (rays from the plane coordinates,
+    # sphere by sphere without branches) against camera_rays + intersect_numpy: two equal
+    # spheres (ties go to the first), a small sphere in front, a camera inside a sphere
+    from brdfviz.kernels.sphere import hits_kernel
+    from brdfviz.sphere import plane_coordinates
+    cam = scene_from_dict({"camera": camera}).camera
+    centers = np.array([[0, 0, 0.0], [0, 0, 0], [0.6, 0.4, 0.9], [-1.5, -0.5, -1]])
+    radii = np.array([1.0, 1.0, 0.2, 0.8])
+    rows = range(3, 20)
+    xs, ys = plane_coordinates(cam, samples, rows)
+    t = np.empty(len(rows) * cam.width * samples ** 2)
+    idx = np.empty(t.shape, dtype=np.int64)
+    count = np.empty((len(radii), len(rows)), dtype=np.int64)
+    hits_kernel(np.asarray(cam.eye, dtype=float), np.asarray(cam.basis, dtype=float),
+                cam.type == "perspective", xs, ys, centers, radii, t, idx, count)
+    o, d = camera_rays(cam, samples, rows)
+    t_ref, idx_ref = intersect_numpy(o.reshape(-1, 3), d.reshape(-1, 3), centers, radii)
+    np.testing.assert_array_equal(idx, idx_ref)
+    np.testing.assert_array_equal(t, t_ref)             # the same arithmetic: the same bits
+    per_row = idx.reshape(len(rows), -1)
+    np.testing.assert_array_equal(count, [(per_row == m).sum(axis=1) for m in range(4)])
+    assert count[1].sum() == 0 and count[0].sum() > 0
+    if "eye" in camera:                                 # from inside: the far wall, always
+        assert np.all(idx == 0)
+    else:
+        assert count[2].sum() > 0 and count[3].sum() > 0 and (idx < 0).any()
+
+
 def test_point_light_on_the_surface_no_nan():
     # the centre pixel (odd size) sees exactly (0, 0, 1), where the light sits
     scene = ortho_scene([UNIT], {"m": {"model": "cook-torrance", "alpha": 0.1,
