@@ -1,7 +1,8 @@
 """Milliseconds per lit-sphere frame: numba against numpy, and the contact sheet.
 
     python benchmarks/bench_sphere.py [--size 512] [--sheet-size 256] [--repeat 5]
-                                      [--threads T] [--no-mitsuba] [--json out.json]
+                                      [--threads T] [--no-mitsuba] [--stages] [--no-sheet]
+                                      [--json out.json]
 
 1. A size x size sphere (Cook-Torrance GGX with Schlick Fresnel over a diffuse base) under
    three lights (directional, point, spot) and ambient light, with the default numba kernels
@@ -19,6 +20,10 @@
    calls; rendering only (no PNG encoding). Then the whole contact sheet as ``brdfviz sphere
    --sweep 16 --out sheet.png`` makes it: render, sRGB encoding (colour-science), the labelled
    sheet (``brdfviz.plots.contact``) and the PNG written to a temporary directory.
+
+``--stages`` also times each pass of our numba frame (:func:`stage_ms`): the hits, the setup
+(frames, wo and the lights), the BRDF kernel (every light), the sum of the lights and the rest
+(numpy glue, Python). ``--no-sheet`` leaves out part 2.
 
 The shading plan ("model only what a scene needs") against the plan that evaluates every
 term is ``brdfviz bench --only plan`` (:mod:`brdfviz.bench.plan`).
@@ -104,6 +109,44 @@ def mitsuba_render(size):
     return lambda: np.array(mi.render(scene, spp=1, seed=next(seed)))
 
 
+def stage_ms(scene, repeat):
+    """Median ms of each pass of one numba frame of ``scene`` (rendered once before, so that
+    numba's compilation is out): every call of the kernels of :mod:`brdfviz.kernels.sphere`
+    that :func:`brdfviz.sphere.render_sphere` makes, and of the BRDF through
+    :func:`brdfviz.shading.f_cos_into`, timed where it is made; "rest" is the frame less
+    those."""
+    import brdfviz.sphere as sphere
+    from brdfviz.kernels import sphere as kernels
+    names = {"hits": (kernels, "hits_kernel"), "setup": (kernels, "shade_setup_kernel"),
+             "brdf": (sphere, "f_cos_into"), "sum": (kernels, "sum_kernel")}
+    spent = dict.fromkeys(names, 0.0)
+    saved = {name: getattr(module, attr) for name, (module, attr) in names.items()}
+
+    def timed(name, fn):
+        def call(*args):
+            t = time.perf_counter()
+            try:
+                return fn(*args)
+            finally:
+                spent[name] += time.perf_counter() - t
+        return call
+    rows = []
+    try:
+        for name, (module, attr) in names.items():
+            setattr(module, attr, timed(name, saved[name]))
+        sphere.render_sphere(scene, backend="numba")
+        for _ in range(repeat):
+            spent.update(dict.fromkeys(names, 0.0))
+            t = time.perf_counter()
+            sphere.render_sphere(scene, backend="numba")
+            total = time.perf_counter() - t
+            rows.append({**spent, "rest": total - sum(spent.values()), "frame": total})
+    finally:
+        for name, (module, attr) in names.items():
+            setattr(module, attr, saved[name])
+    return {k: 1e3 * float(np.median([r[k] for r in rows])) for k in rows[0]}
+
+
 def sheet_directions():
     """16 light directions (θ, φ) in degrees: head-on, then rings at 30°, 60° and 90°."""
     return [(0.0, 0.0)] + [(30.0, p) for p in range(0, 360, 72)] + \
@@ -126,6 +169,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--threads", type=int, help="numba threads (default: one per core)")
     ap.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba 3 llvm peer")
+    ap.add_argument("--stages", action="store_true", help="also time each pass of our frame")
+    ap.add_argument("--no-sheet", action="store_true", help="skip part 2 (the contact sheet)")
     ap.add_argument("--json", help="also write the rows to this JSON file")
     args = ap.parse_args(argv)
 
@@ -167,6 +212,12 @@ def main(argv=None):
     for backend in ("numba", "numpy"):
         t, _ = median_ms(intersect_only(scene, backend), args.repeat)
         row("frame", f"{n}, intersection only: {backend}", t)
+    if args.stages:
+        stages = stage_ms(scene, args.repeat)
+        row("frame", f"{n}, numba: the passes of one frame", (stages["frame"], float("nan")),
+            ", ".join(f"{k} {v:.1f}" for k, v in stages.items() if k != "frame"))
+    if args.no_sheet:
+        return report(rows, args)
 
     # 2. the contact sheet
     default = load_scene(default_scene_path())
@@ -200,6 +251,11 @@ def main(argv=None):
     row("sheet", f"16 directions at {s}: contact sheet including PNG", t_png,
         "render + sRGB encoding + labels + PNG file")
 
+    return report(rows, args)
+
+
+def report(rows, args):
+    """Print the rows (and write them to ``--json``); returns them."""
     width = max(len(r["case"]) for r in rows)
     print(f"{'case'.ljust(width)}  {'median ms':>9}  {'min ms':>7}  note")
     for r in rows:

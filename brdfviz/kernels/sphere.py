@@ -135,8 +135,8 @@ def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out,
                 ray[0, q], ray[1, q], ray[2, q], ray[3, q], ray[4, q], ray[5, q] = \
                     _camera_ray(eye, basis, perspective, xs[j, a], y)
         best_t, best = t_out[r * size:(r + 1) * size], idx_out[r * size:(r + 1) * size]
-        best_t[:] = np.inf
-        best[:] = -1
+        for q in range(size):
+            best_t[q], best[q] = np.inf, -1
         for m in range(radii.shape[0]):
             cx, cy, cz, rm = centers[m, 0], centers[m, 1], centers[m, 2], radii[m]
             for q in range(size):
