@@ -12,7 +12,9 @@
    integrator at 1 sample per pixel, 3 emitter samples (one per light on average) and no BSDF
    samples, ``roughplastic`` GGX (alpha 0.2) for the material, no ambient term (Mitsuba has
    none); its JIT warmed by one render, each timed render converted to a numpy array (so
-   the kernel has run). Dr.Jit needs libLLVM 16 or newer (Debian 12: ``apt-get install
+   the kernel has run). Ours and Mitsuba's are timed in turn, each call 50 ms after the one
+   before (:func:`in_turn_ms`: worker threads that still spin from the call before slow
+   the next). Dr.Jit needs libLLVM 16 or newer (Debian 12: ``apt-get install
    libllvm19``); ``DRJIT_LIBLLVM_PATH`` is set to the newest ``libLLVM-NN.so`` found when
    unset.
 2. The lecture's contact sheet: the default scene at sheet-size² under 16 directional lights
@@ -43,6 +45,8 @@ import time
 
 import numpy as np
 
+PAUSE = 0.05    # seconds between two timed calls of in_turn_ms
+
 
 def median_ms(fn, repeat):
     """(median, min) wall time of ``fn()`` in ms over ``repeat`` calls after one warm-up call,
@@ -54,6 +58,25 @@ def median_ms(fn, repeat):
         fn()
         times.append(time.perf_counter() - t)
     return (1e3 * float(np.median(times)), 1e3 * float(np.min(times))), out
+
+
+def in_turn_ms(fns, repeat, pause=PAUSE):
+    """Median ms of each function, called in turn (so that a change of the machine's load hits
+    all alike) after two warm-up rounds, each call ``pause`` seconds after the one before:
+    Dr.Jit's and numba's worker threads spin for a while after a call, and back to back the
+    call after Mitsuba's took 23-26 ms for a frame that takes 14-16 ms after a pause or in a
+    block of its own (and Mitsuba's 17-19 ms either way; load 1.25)."""
+    for _ in range(2):
+        for fn in fns:
+            fn()
+    times = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, t in zip(fns, times):
+            time.sleep(pause)
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [1e3 * float(np.median(t)) for t in times]
 
 
 def three_light_scene(size):
@@ -195,8 +218,7 @@ def main(argv=None):
     n = f"{args.size}²"
     peer = None if args.no_mitsuba else mitsuba_render(args.size)
     if peer is not None:                     # ours and Mitsuba's in turn: the same load
-        from bench_raster import interleaved_ms     # medians only: no min
-        t_numba, t_mi = ((t, float("nan")) for t in interleaved_ms(
+        t_numba, t_mi = ((t, float("nan")) for t in in_turn_ms(
             [lambda: render_sphere(scene), peer], args.repeat))
         img_numba = render_sphere(scene)
     else:
