@@ -7,12 +7,16 @@ Haines et al. 2019); the nearest hit gives the point x, the normal n = (x - c)/r
 wo = -d, which :class:`brdfviz.shading.ShadingPlan` shades. Rays that hit nothing are 0 (the
 background). A scene's meshes are not drawn here (they are for the rasterizer).
 
-With the numba backend the rays, hits, frames and every light's wi and irradiance are one
-numba pass (:func:`brdfviz.kernels.sphere.shade_setup_kernel`, the lights' twins of
-:mod:`brdfviz.kernels.lights`), then the BRDF kernel runs per sphere and light and one
-pass sums the lights into the rays' radiance: the same arithmetic as ``ShadingPlan.shade``
-on the numpy glue of ``backend="numpy"`` (the reference; textured spheres take it too),
-which the tests hold it to within 1e-6.
+With the numba backend one pass makes the rays and their nearest hits
+(:func:`brdfviz.kernels.sphere.hits_kernel`, vectorized), a second the hits' frames, wo and
+every light's wi and irradiance (:func:`brdfviz.kernels.sphere.shade_setup_kernel`, the
+lights' twins of :mod:`brdfviz.kernels.lights`); then the BRDF kernel runs per sphere and
+light, and one pass sums the lights into the rays' radiance: the same arithmetic as
+``ShadingPlan.shade`` on the numpy glue of ``backend="numpy"`` (the reference; textured
+spheres take it too), which the tests hold it to within 1e-6 (the images are the same to
+the bit). The BRDF is not inside the per-pixel pass: a scalar row function there ran at half
+the rate of the BRDF's vectorized kernel, and it would compile a pass per material variant
+(10-12 s each) where the BRDF kernels are shared with every other caller.
 
 Image conventions: (H, W, C) float32 linear radiance (C = 3 in RGB mode, the number of
 bands in spectral mode), row 0 at the top, x to the right. Pixel (i, j) (row i, column j)
