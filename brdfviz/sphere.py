@@ -285,15 +285,14 @@ def _numpy_chunk(scene, k, rows, plan_sets, backend):
 
 
 @contextmanager
-def _threads(rays):
-    """Run the parallel passes of ``rays`` rays as the BRDF kernels run theirs
-    (:func:`brdfviz.kernels.brdf.launch_choice`): on as many threads as there are free cores,
-    rows taken in dynamic chunks, so that a thread whose core another process holds neither
-    decides the time of the pass nor costs the other thread its time slices."""
+def _threads(launch):
+    """Run a parallel pass as the BRDF kernels run theirs, with ``launch`` of
+    :func:`brdfviz.kernels.brdf.launch_choice` (made once per chunk: it reads /proc, ~0.1 ms):
+    on as many threads as there are free cores, rows taken in dynamic chunks, so that a
+    thread whose core another process holds neither decides the time of the pass nor costs
+    the other thread its time slices."""
     from numba import get_num_threads, parallel_chunksize, set_num_threads
-    from .kernels.brdf import launch_choice
 
-    launch = launch_choice(rays)
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
     try:
@@ -308,6 +307,7 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
     set for the hits' frames, wo and lights (sphere by sphere, so each sphere's hits are one
     slice), then per sphere the BRDF kernel per light and one sum of the lights into the
     rays' radiance (:mod:`brdfviz.kernels.sphere`)."""
+    from .kernels.brdf import launch_choice
     from .kernels.sphere import hits_kernel, shade_setup_kernel, sum_kernel
 
     cam, c = scene.camera, scene.channels
@@ -318,7 +318,8 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
             cam.type == "perspective", *plane_coordinates(cam, k, rows), centers, radii)
     t, idx = np.empty(n_rays), np.empty(n_rays, dtype=np.int64)
     count = np.empty((len(centers), len(rows)), dtype=np.int64)
-    with _threads(n_rays):
+    launch = launch_choice(n_rays)
+    with _threads(launch):
         hits_kernel(*args, t, idx, count)
     first = (np.cumsum(count.ravel()) - count.ravel()).reshape(count.shape)
     n_hits = int(count.sum())
@@ -329,7 +330,7 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
         table, intensity = plans[0].light_table()
         ray, wo = np.empty(n_hits, dtype=np.int64), np.empty((n_hits, 3))
         wi, e = np.empty((len(table), n_hits, 3)), np.empty((len(table), n_hits, c))
-        with _threads(n_rays):
+        with _threads(launch):
             shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi,
                                e)
         radiance = np.zeros((n_rays, c))
