@@ -28,7 +28,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-from .lights import frame, lights_into, local
+from .lights import DIRECTIONAL, frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
@@ -39,25 +39,30 @@ PARALLEL_ROWS = 1 << 14   # below this many rays the serial kernel runs (waking 
 
 
 @jit(inline="always")
+def _sphere_hit(ox, oy, oz, dx, dy, dz, cx, cy, cz, r):
+    """(t, hit) of one ray and the sphere (c, r): the distance of the hit the module docstring
+    describes and whether there is one. Without branches (sqrt of max(Δ, 0), whose value only
+    counts where Δ >= 0), so that a loop of it over rays vectorizes."""
+    fx, fy, fz = ox - cx, oy - cy, oz - cz
+    b = fx * dx + fy * dy + fz * dz
+    lx, ly, lz = fx - b * dx, fy - b * dy, fz - b * dz
+    disc = r * r - (lx * lx + ly * ly + lz * lz)
+    c = (fx * fx + fy * fy + fz * fz) - r * r
+    q = -(b + math.copysign(math.sqrt(max(disc, 0.0)), b))
+    t0, t1 = c / q, q
+    near, far = min(t0, t1), max(t0, t1)
+    t = near if near > 0.0 else far
+    return t, (disc >= 0.0) & (q != 0.0) & (t > 0.0)
+
+
+@jit(inline="always")
 def _nearest(ox, oy, oz, dx, dy, dz, centers, radii):
     """(t, index) of the nearest hit of one ray, (inf, -1) for a miss."""
     best_t, best = np.inf, -1
     for m in range(radii.shape[0]):
-        fx, fy, fz = ox - centers[m, 0], oy - centers[m, 1], oz - centers[m, 2]
-        r = radii[m]
-        b = fx * dx + fy * dy + fz * dz
-        lx, ly, lz = fx - b * dx, fy - b * dy, fz - b * dz
-        disc = r * r - (lx * lx + ly * ly + lz * lz)
-        if disc < 0.0:
-            continue
-        c = (fx * fx + fy * fy + fz * fz) - r * r
-        q = -(b + math.copysign(math.sqrt(disc), b))
-        if q == 0.0:
-            continue
-        t0, t1 = c / q, q
-        near, far = min(t0, t1), max(t0, t1)
-        t = near if near > 0.0 else far
-        if t > 0.0 and t < best_t:
+        t, hit = _sphere_hit(ox, oy, oz, dx, dy, dz, centers[m, 0], centers[m, 1],
+                             centers[m, 2], radii[m])
+        if hit and t < best_t:
             best_t, best = t, m
     return best_t, best
 
@@ -95,11 +100,10 @@ def intersect_kernel(origins, directions, centers, radii):
 # -- the fused pass of brdfviz.sphere: rays, hits, frames and lights ---------------------------
 
 @jit(inline="always")
-def _camera_ray(eye, basis, hx, hy, perspective, width, height, i, j, ox, oy):
-    """Origin and unit direction of the ray through (j + ox, i + oy) in pixel units, with the
-    arithmetic of :func:`brdfviz.sphere.camera_rays` (``basis`` rows: right, up, forward)."""
-    x = hx * (2.0 * (j + ox) / width - 1.0)
-    y = hy * (1.0 - 2.0 * (i + oy) / height)
+def _camera_ray(eye, basis, perspective, x, y):
+    """Origin and unit direction of the ray through the image-plane point (x, y) (``hx u``
+    and ``hy v`` of :func:`brdfviz.sphere.plane_coordinates`), with the arithmetic of
+    :func:`brdfviz.sphere.camera_rays` (``basis`` rows: right, up, forward)."""
     if perspective:
         inv = 1.0 / math.sqrt(1.0 + x * x + y * y)
         x, y = x * inv, y * inv
@@ -111,38 +115,54 @@ def _camera_ray(eye, basis, hx, hy, perspective, width, height, i, j, ox, oy):
 
 
 @jit(parallel=True)
-def hits_kernel(eye, basis, hx, hy, perspective, width, height, row0, offsets, centers, radii,
-                t_out, idx_out, count):
-    """The nearest hits (``t_out``, ``idx_out``; :func:`_nearest`) of the camera rays of the
-    rows row0, row0 + 1, ... (``count.shape[1]`` of them; per pixel one ray per sub-pixel
-    offset of ``offsets`` (S, 2), rays in (row, column, offset) order), and ``count`` (M, R):
-    the hits of sphere m on row r. Rows in parallel."""
-    s = offsets.shape[0]
-    for r in prange(count.shape[1]):
+def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out, count):
+    """The nearest hits (``t_out``, ``idx_out``: distance and sphere, inf and -1 for a miss;
+    of equal distances the first sphere) of the camera rays of a chunk of rows: ray (r, j, a)
+    of row r, column j and sub-pixel sample a goes through the image-plane point
+    (``xs[j, a]``, ``ys[r, a]``), rays in (row, column, sample) order; and ``count`` (M, R):
+    the hits of sphere m on row r. Rows in parallel; in a row, the rays are made into
+    per-row arrays and then intersected sphere by sphere in loops without branches, which
+    LLVM vectorizes (the loop of :func:`_nearest` over spheres inside a loop over rays
+    does not; 3-5x faster, the same numbers)."""
+    width, s = xs.shape[0], xs.shape[1]
+    size = width * s
+    for r in prange(ys.shape[0]):
+        ray = np.empty((6, size))
+        for a in range(s):
+            y = ys[r, a]
+            for j in range(width):
+                q = j * s + a
+                ray[0, q], ray[1, q], ray[2, q], ray[3, q], ray[4, q], ray[5, q] = \
+                    _camera_ray(eye, basis, perspective, xs[j, a], y)
+        best_t, best = t_out[r * size:(r + 1) * size], idx_out[r * size:(r + 1) * size]
+        for q in range(size):
+            best_t[q], best[q] = np.inf, -1
+        for m in range(radii.shape[0]):
+            cx, cy, cz, rm = centers[m, 0], centers[m, 1], centers[m, 2], radii[m]
+            for q in range(size):
+                t, hit = _sphere_hit(ray[0, q], ray[1, q], ray[2, q], ray[3, q], ray[4, q],
+                                     ray[5, q], cx, cy, cz, rm)
+                better = hit & (t < best_t[q])
+                best_t[q] = t if better else best_t[q]
+                best[q] = m if better else best[q]
         for m in range(count.shape[0]):
             count[m, r] = 0
-        for j in range(width):
-            for a in range(s):
-                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, hx, hy, perspective, width,
-                                                     height, row0 + r, j, offsets[a, 0],
-                                                     offsets[a, 1])
-                n = (r * width + j) * s + a
-                t_out[n], idx_out[n] = _nearest(ox, oy, oz, dx, dy, dz, centers, radii)
-                if idx_out[n] >= 0:
-                    count[idx_out[n], r] += 1
+        for q in range(size):
+            if best[q] >= 0:
+                count[best[q], r] += 1
 
 
 @jit(parallel=True)
-def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, offsets, centers,
-                       radii, t, idx, cursor, up, table, intensity, out_ray, out_wo, out_wi, out_e):
+def shade_setup_kernel(eye, basis, perspective, xs, ys, centers, radii, t, idx, cursor, up,
+                       table, intensity, out_ray, out_wo, out_wi, out_e):
     """For the hits of :func:`hits_kernel` (``t``, ``idx``), sphere by sphere and row by row
     (hit f of sphere m on row r at ``cursor[m, r]``, which counts up from the exclusive
     prefix sum of its ``count``): the ray (``out_ray``), wo = -d and every light of ``table``
     (:func:`brdfviz.kernels.lights.lights_into`) in the frame of the unit normal
     (x - c) / r (:func:`brdfviz.kernels.lights.frame` with ``up``), as :func:`brdfviz.sphere`
     passes them to ``ShadingPlan.shade``. Rows in parallel."""
-    s = offsets.shape[0]
-    for r in prange(cursor.shape[1]):
+    width, s = xs.shape[0], xs.shape[1]
+    for r in prange(ys.shape[0]):
         for j in range(width):
             for a in range(s):
                 n = (r * width + j) * s + a
@@ -152,9 +172,8 @@ def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, off
                 f = cursor[m, r]
                 cursor[m, r] += 1
                 out_ray[f] = n
-                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, hx, hy, perspective, width,
-                                                     height, row0 + r, j, offsets[a, 0],
-                                                     offsets[a, 1])
+                ox, oy, oz, dx, dy, dz = _camera_ray(eye, basis, perspective, xs[j, a],
+                                                     ys[r, a])
                 tn, rm = t[n], radii[m]
                 px, py, pz = ox + tn * dx, oy + tn * dy, oz + tn * dz
                 nx = (ox - centers[m, 0] + tn * dx) / rm
@@ -170,15 +189,16 @@ def shade_setup_kernel(eye, basis, hx, hy, perspective, width, height, row0, off
 
 
 @jit
-def accumulate_kernel(radiance, ray, fc, e, ambient, last):
-    """radiance[ray[f]] += fc[f] e[f] (``e`` (F, C) or one row (1, C) for all), and then, when
-    ``last``, + ``ambient`` (C,): the sum of ``ShadingPlan.shade`` in its order. On the
-    calling thread: a light pass, where waking the threads would cost more on a busy machine
-    than it saves."""
-    step = 0 if e.shape[0] == 1 else 1
-    for f in prange(ray.shape[0]):
+def sum_kernel(radiance, ray, fc, e, table, intensity, ambient, lo, hi):
+    """radiance[ray[f]] = Σ_k fc[k, f] E_k + ``ambient`` (C,) for the hits f in [lo, hi) of
+    one sphere: E_k is ``e[k, f]``, or light k's row of ``intensity`` for a directional light;
+    the sum of ``ShadingPlan.shade`` in its order. On the calling thread: a light pass, where
+    waking the threads would cost more on a busy machine than it saves."""
+    for f in range(lo, hi):
         n = ray[f]
-        for c in range(fc.shape[1]):
-            radiance[n, c] += fc[f, c] * e[f * step, c]
-            if last:
-                radiance[n, c] += ambient[c]
+        for c in range(radiance.shape[1]):
+            acc = 0.0
+            for k in range(table.shape[0]):
+                acc += fc[k, f, c] * (intensity[k, c] if table[k, 0] == DIRECTIONAL
+                                      else e[k, f, c])
+            radiance[n, c] = acc + ambient[c]
