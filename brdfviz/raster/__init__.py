@@ -48,6 +48,7 @@ from .mesh import scene_meshes
 from .shade import (
     STRATEGIES,
     frame_up,
+    fused_phong,
     shade_fragments,
     shade_into,
     shade_local,
@@ -245,6 +246,15 @@ class RasterScene:
         finally:
             numba.set_num_threads(threads)
 
+    def _fused(self, shading):
+        """The fused per-pixel kernel and its material's rows (:func:`.shade.fused_phong`)
+        for ``phong`` shading of one untextured mesh, else None."""
+        if shading != "phong" or self.textured or len(self.meshes) != 1 or not self.triangles:
+            return None
+        if "_fused_phong" not in self.__dict__:
+            self._fused_phong = fused_phong(self.plans[0])
+        return self._fused_phong
+
     def _render(self, shading, timings):
         import numba
 
@@ -269,11 +279,27 @@ class RasterScene:
                                      tris["bary"], tris["clipped_face"], self.faces, colour, out)
             else:
                 flat_image_kernel(ibuf, tris["n_faces"], tris["clipped_face"], colour, out)
+        elif self._fused(shading) is not None:
+            # one pass writes every pixel: fragments, lights, BRDF, image
+            kernel, colours, scalars = self._fused(shading)
+            tris, ibuf = self._raster()
+            t1 = time.perf_counter()
+            plan = self.plans[0]
+            table, intensity = plan.light_table()
+            base = (np.zeros(c) if plan.ambient_term is None
+                    else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
+            base = np.ascontiguousarray(np.broadcast_to(base, (c,)), dtype=np.float64)
+            out = np.empty((cam.height * cam.width, c), dtype=np.float32)
+            kernel(ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                   tris["clipped_face"], self.faces, self.vertices, self.normals, cam.eye,
+                   -cam.basis[2], self.frame_up, cam.type == "perspective", table, intensity,
+                   base, colours, scalars, out)
         elif one_pass:
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
         else:
             out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
-        if self.triangles and (shading == "phong" or self.textured):
+        if self.triangles and (shading == "phong" or self.textured) and \
+                self._fused(shading) is None:
             tris, ibuf = self._raster()
             t1 = time.perf_counter()
             if shading == "phong":

@@ -51,7 +51,7 @@ from .kernels import (
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
            "shade_local", "shade_into", "shade_points", "view_directions",
-           "frame_up"]
+           "frame_up", "fused_phong"]
 
 STRATEGIES = ("flat", "gouraud", "phong")
 
@@ -215,3 +215,25 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
     elif not len(table):
         scatter_kernel(image, pixels, np.ascontiguousarray(np.broadcast_to(
             base, (len(pixels), plan.channels))))
+
+
+def fused_phong(plan):
+    """``(kernel, colours, scalars)`` of the fused per-pixel kernel
+    (:func:`brdfviz.raster.kernels.fused_kernel`) for a plan whose material is one analytic
+    model evaluated by :func:`brdfviz.kernels.brdf.evaluate` (what :func:`f_cos_into` calls
+    for it), or None (a sum, a table, the numpy backend: :func:`shade_into` then)."""
+    from ..brdf.base import BRDF
+    from ..kernels.brdf import evaluate
+    from .kernels import fused_kernel
+    brdf = plan.brdf
+    if (plan.backend == "numpy" or type(brdf)._evaluate is not BRDF._evaluate
+            or type(brdf).f_cos is not BRDF.f_cos or type(brdf)._numba is not BRDF._numba):
+        return None
+    try:
+        kernel, (model, choice, form, colours, scalars) = brdf._kernel(np.dtype(np.float64))
+    except NotImplementedError:
+        return None
+    if kernel is not evaluate:
+        return None
+    return (fused_kernel(model, choice, form, plan.channels == 3), colours,
+            tuple(float(x) for x in scalars))
