@@ -98,11 +98,13 @@ def ours(mesh, size, kind):
 def stage_ms(rs, frames):
     """Median ms of each stage of one frame of ``rs`` (a RasterScene already rendered once,
     so numba's compilation is out): vertex transform and clipping, scan conversion (setup
-    and z-buffer), per pixel: fragments (collecting the covered pixels, interpolation,
-    frames), BRDF (f_cos of the first light), writes (a zeroed image and the scatter, or
-    on several threads one pass writing every pixel); per vertex / per face: the points'
-    shading and the image pass. The stages are those of
-    ``RasterScene._render``, called one by one."""
+    and z-buffer), per pixel on the staged path: fragments (collecting the covered pixels,
+    interpolation, frames), BRDF (f_cos of the first light), writes (a zeroed image and the
+    scatter, or on several threads one pass writing every pixel); ``fused``: the one pass
+    that replaces those three where the material has a fused kernel
+    (``brdfviz.raster.kernels.fused_kernel``); per vertex / per face: the points' shading
+    and the image pass. The stages are those of ``RasterScene._render``, called one by
+    one."""
     import numba
     from brdfviz.raster import kernels as k, transform
     from brdfviz.shading import f_cos_into
@@ -130,6 +132,17 @@ def stage_ms(rs, frames):
             image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
             k.add_scatter_kernel(image, pixels, fc, e, base)
     out["writes"] = med(write)
+    fused = rs._fused("phong")
+    if fused is not None:             # what the frame runs instead: one pass, raster to image
+        kernel, colours, scalars = fused
+        base = (np.zeros(plan.channels) if plan.ambient_term is None
+                else np.ascontiguousarray(np.broadcast_to(plan.ambient_term, plan.channels)))
+        image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
+        out["fused"] = med(lambda: kernel(
+            ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+            tris["clipped_face"], rs.faces, rs.vertices, rs.normals, cam.eye, -cam.basis[2],
+            rs.frame_up, cam.type == "perspective", table, intensity, base, colours, scalars,
+            image))
     image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
     for strategy in ("gouraud", "flat"):
         out[f"{strategy}_points"] = med(lambda: rs._colours(strategy, tris))
@@ -259,14 +272,15 @@ def main(argv=None):
               f"{o['phong_parts_ms']['shade']:7.1f} {o['gouraud']:8.1f} {o['flat']:6.1f} "
               f"{r['pixels']:8d} {100 * r['coverage_mismatch']:9.2f}%")
     if args.stages:
-        names = list(rows[0]["stages_ms"])
-        print("stages of our frame, median ms (phong: vertex + scan + fragments + brdf + "
-              "writes; gouraud / flat: vertex + scan + points + image pass):")
+        names = list(dict.fromkeys(n for r in rows for n in r["stages_ms"]))
+        print("stages of our frame, median ms (phong: vertex + scan + fused, or on the staged "
+              "path + fragments + brdf + writes; gouraud / flat: vertex + scan + points + "
+              "image pass):")
         print(f"{'triangles':>10} {'light':>11} " + " ".join(f"{n:>{max(7, len(n))}}"
                                                               for n in names))
         for r in rows:
             print(f"{r['triangles']:>10} {r['light']:>11} " + " ".join(
-                f"{r['stages_ms'][n]:>{max(7, len(n))}.1f}" for n in names))
+                f"{r['stages_ms'].get(n, np.nan):>{max(7, len(n))}.1f}" for n in names))
     first_o = ", ".join(f"{r['ours']['first_call_s']:.2f} s" for r in rows)
     first_v = ", ".join(f"{r['vtk']['first_call_s']:.2f} s" for r in rows)
     print(f"first call (numba cache load or compile; not in the figures): {first_o}; VTK "

@@ -34,6 +34,12 @@ def _scene(material, lights, camera):
                             "ambient": {"color": [0.02, 0.03, 0.04]}})
 
 
+@pytest.fixture(autouse=True)
+def fused_at_every_size(monkeypatch):
+    import brdfviz.raster.kernels
+    monkeypatch.setattr(brdfviz.raster.kernels, "FUSED_PIXELS", 0)
+
+
 def _both(rs):
     """(fused image, staged image) of a RasterScene."""
     assert rs._fused("phong") is not None
@@ -95,6 +101,14 @@ def test_hard_fragments():
     drawn_cap = cap[rs._buffers[1][rs._buffers[1] >= 0]]
     assert drawn_cap.sum() > 50                  # fragments lit with face normals
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
+
+
+def test_small_images_take_the_staged_path(monkeypatch):
+    import brdfviz.raster.kernels
+    monkeypatch.setattr(brdfviz.raster.kernels, "FUSED_PIXELS", 72 * 60 + 1)
+    rs = RasterScene(_scene(MODELS["lambert"], EVERY_LIGHT[:1], {"eye": [0, 0, 5]}),
+                     tessellation=12)
+    assert rs._fused("phong") is None and rs.render("phong").max() > 0
 
 
 def test_a_sum_takes_the_staged_path():

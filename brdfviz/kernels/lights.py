@@ -79,7 +79,8 @@ def spot_profile(cos_theta, cos_max, cos_beam, exponent, falloff, cone_deg, beam
     (``falloff`` the index of :data:`FALLOFFS`)."""
     if falloff == 0.0:                                 # power: (cos θ)^f inside the cone
         if cos_theta > cos_max and cos_theta > 0.0:
-            return cos_theta ** exponent
+            # (cos θ)^1 is cos θ exactly: the default exponent needs no call to pow
+            return cos_theta if exponent == 1.0 else cos_theta ** exponent
         return 0.0
     if falloff == 1.0:                                 # smoothstep(cos θ_max, cos θ_beam)
         t = _clip01((cos_theta - cos_max) / (cos_beam - cos_max))

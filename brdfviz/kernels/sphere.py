@@ -32,7 +32,7 @@ from .lights import frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
-LIGHTS_DIGEST = "c7c65a374fffb621"
+LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 PARALLEL_ROWS = 1 << 14   # below this many rays the serial kernel runs (waking threads costs more)

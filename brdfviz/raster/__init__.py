@@ -248,8 +248,10 @@ class RasterScene:
 
     def _fused(self, shading):
         """The fused per-pixel kernel and its material's rows (:func:`.shade.fused_phong`)
-        for ``phong`` shading of one untextured mesh, else None."""
-        if shading != "phong" or self.textured or len(self.meshes) != 1 or not self.triangles:
+        for ``phong`` shading of one untextured mesh in an image of at least
+        :data:`brdfviz.raster.kernels.FUSED_PIXELS` pixels, else None."""
+        if (shading != "phong" or self.textured or len(self.meshes) != 1 or not self.triangles
+                or self.camera.width * self.camera.height < kernels.FUSED_PIXELS):
             return None
         if "_fused_phong" not in self.__dict__:
             self._fused_phong = fused_phong(self.plans[0])

@@ -87,7 +87,7 @@ from ..kernels.lights import (
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
-LIGHTS_DIGEST = "c7c65a374fffb621"
+LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
 BANDS_PER_THREAD = 4
@@ -731,20 +731,146 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, in
 
 
 # -- per pixel, fused: fragments, lights, BRDF and the image in one pass ----------------------
-
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
 #: rows of the image per task of the fused kernel (each task allocates its row scratch once)
 FUSED_ROWS = 8
-# the rows of the fused kernel's per-row scratch ``g`` (W columns each)
+#: images of fewer pixels take the staged per-pixel path: the fused kernel is one more compiled
+#: function per BRDF (~10 s on this machine against ~8 s for the staged kernels it replaces,
+#: most of which other commands compile too), and saves ~1-3 ms a frame there
+FUSED_PIXELS = PARALLEL_PIXELS
+# the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and
+# its squared length before normalizing), the tangent frame, wo and wi in it, a light's
+# angular factor and d²
 _PX, _PY, _PZ, _NX, _NY, _NZ, _L2, _SX, _SY, _SZ, _TX, _TY, _TZ, _OX, _OY, _OZ, _IX, _IY, _IZ, \
     _S, _D2 = range(21)
+SCRATCH_ROWS = 21
+
+
+@jit(inline="always")
+def fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+                 eye, back, up, perspective, g, pix):
+    """The fragments of image row i (as :func:`_fragment`) into the columns of the scratch
+    ``g`` (:data:`SCRATCH_ROWS`, W): point, unit normal, tangent frame and wo in it; their
+    pixel columns into ``pix``. Returns their number. One scalar loop gathers the points and
+    normals; the loop after it (normals, view directions, frames) branches on uniform values
+    only, so LLVM runs it on vector lanes. Called once per row (not inlined: the fused
+    kernels of every BRDF share this one compiled function)."""
+    n = 0
+    for j in range(ibuf.shape[1]):
+        t = ibuf[i, j]
+        if t < 0:
+            continue
+        w0, w1, w2 = _weights(i, j, t, sx, sy, inv_w)
+        inv_s = 1.0 / (w0 + w1 + w2)
+        fc, b0, b1, b2 = _in_face(t, w0 * inv_s, w1 * inv_s, w2 * inv_s, n_faces, bary,
+                                  clipped_face)
+        i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
+        g[_PX, n] = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
+        g[_PY, n] = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
+        g[_PZ, n] = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
+        mx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
+        my = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
+        mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
+        l2 = mx * mx + my * my + mz * mz
+        if not l2 >= 1e-24:
+            mx, my, mz = _face_normal(vertices, i0, i1, i2)
+            l2 = mx * mx + my * my + mz * mz
+        g[_NX, n], g[_NY, n], g[_NZ, n], g[_L2, n] = mx, my, mz, l2
+        pix[n] = j
+        n += 1
+    for f in range(n):
+        inv = 1.0 / math.sqrt(g[_L2, f])
+        nx, ny, nz = g[_NX, f] * inv, g[_NY, f] * inv, g[_NZ, f] * inv
+        if perspective:
+            vx, vy, vz = eye[0] - g[_PX, f], eye[1] - g[_PY, f], eye[2] - g[_PZ, f]
+            inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+            vx, vy, vz = vx * inv, vy * inv, vz * inv
+        else:
+            vx, vy, vz = back[0], back[1], back[2]
+        ax, ay, az, bx, by, bz = frame(nx, ny, nz, up)
+        g[_OX, f], g[_OY, f], g[_OZ, f] = local(vx, vy, vz, ax, ay, az, bx, by, bz, nx, ny, nz)
+        g[_NX, f], g[_NY, f], g[_NZ, f] = nx, ny, nz
+        g[_SX, f], g[_SY, f], g[_SZ, f] = ax, ay, az
+        g[_TX, f], g[_TY, f], g[_TZ, f] = bx, by, bz
+    return n
+
+
+@jit
+def light_row(k, n, table, intensity, g, e):
+    """Light k of ``table`` at the n fragments of the scratch ``g`` (:func:`fragment_row`), as
+    :func:`brdfviz.kernels.lights.lights_into`: wi in their frames (``g``'s wi rows) and the
+    irradiance per channel (``e`` (C, W); a directional light's is its row of
+    ``intensity``). toward's common case runs on vector lanes, its rare cases (d² denormal,
+    0 or overflowing) are redone by toward itself."""
+    kind = table[k, 0]
+    if kind == DIRECTIONAL:
+        for f in range(n):
+            g[_IX, f], g[_IY, f], g[_IZ, f] = table[k, 1], table[k, 2], table[k, 3]
+        for c in range(e.shape[0]):
+            ic = intensity[k, c]
+            for f in range(n):
+                e[c, f] = ic
+    else:
+        lx, ly, lz = table[k, 1], table[k, 2], table[k, 3]
+        for f in range(n):
+            dx, dy, dz = lx - g[_PX, f], ly - g[_PY, f], lz - g[_PZ, f]
+            d2 = dx * dx + dy * dy + dz * dz
+            r = math.sqrt(d2)
+            g[_IX, f], g[_IY, f], g[_IZ, f], g[_D2, f] = dx / r, dy / r, dz / r, d2
+        for f in range(n):
+            d2 = g[_D2, f]
+            if not (d2 >= TINY and d2 < np.inf):
+                g[_IX, f], g[_IY, f], g[_IZ, f], g[_D2, f] = toward(
+                    lx, ly, lz, g[_PX, f], g[_PY, f], g[_PZ, f])
+        if kind == SPOT:
+            for f in range(n):
+                g[_S, f] = spot_profile(
+                    -(g[_IX, f] * table[k, 4] + g[_IY, f] * table[k, 5]
+                      + g[_IZ, f] * table[k, 6]), table[k, 7], table[k, 8], table[k, 9],
+                    table[k, 10], table[k, 11], table[k, 12])
+        else:
+            for f in range(n):
+                g[_S, f] = 1.0
+        for c in range(e.shape[0]):
+            ic = intensity[k, c]
+            for f in range(n):
+                e[c, f] = irradiance(ic, g[_S, f], g[_D2, f])
+    for f in range(n):
+        g[_IX, f], g[_IY, f], g[_IZ, f] = local(g[_IX, f], g[_IY, f], g[_IZ, f], g[_SX, f],
+                                                g[_SY, f], g[_SZ, f], g[_TX, f], g[_TY, f],
+                                                g[_TZ, f], g[_NX, f], g[_NY, f], g[_NZ, f])
+
+
+@jit(inline="always")
+def add_row(first, n, fc, e, base, acc):
+    """acc[c, f] = (base[c] if ``first`` else acc[c, f]) + fc[C f + c] e[c, f] in float32,
+    the sums of :func:`first_light_image_kernel` and :func:`add_scatter_kernel`."""
+    C = acc.shape[0]
+    for c in range(C):
+        for f in range(n):
+            v = fc[C * f + c] * e[c, f]
+            acc[c, f] = (base[c] + v) if first else (acc[c, f] + v)
+
+
+@jit(inline="always")
+def write_row(i, n, pix, acc, image):
+    """Image row i (W columns of the flat (H W, C) image): acc at the fragments' columns
+    ``pix``, 0 elsewhere."""
+    width, C = pix.shape[0], acc.shape[0]
+    row = i * width
+    for j in range(width):
+        for c in range(C):
+            image[row + j, c] = 0.0
+    for f in range(n):
+        for c in range(C):
+            image[row + pix[f], c] = acc[c, f]
 
 
 def _fused(model, choice, form, three):
     # the closure holds numbers and a string only: numba hashes its cells into the key of its
-    # cache, and a dispatcher there (a row function) would give a new key in every process
+    # cache (a dispatcher there, a row function, would give a new key in every process)
     digest = BRDF_DIGEST
 
     @jit(parallel=True)
@@ -758,91 +884,18 @@ def _fused(model, choice, form, three):
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         for task in prange((height + FUSED_ROWS - 1) // FUSED_ROWS):
-            g = np.empty((21, width))
+            g = np.empty((SCRATCH_ROWS, width))
             pix = np.empty(width, dtype=np.int64)
             fc = np.empty(C * width)
             e = np.empty((C, width))
             acc = np.empty((C, width), dtype=np.float32)
             for i in range(task * FUSED_ROWS, min(task * FUSED_ROWS + FUSED_ROWS, height)):
-                # 1. the row's fragments: face, point and interpolated normal (_fragment)
-                n = 0
-                for j in range(width):
-                    t = ibuf[i, j]
-                    if t < 0:
-                        continue
-                    w0, w1, w2 = _weights(i, j, t, sx, sy, inv_w)
-                    inv_s = 1.0 / (w0 + w1 + w2)
-                    fc_, b0, b1, b2 = _in_face(t, w0 * inv_s, w1 * inv_s, w2 * inv_s, n_faces,
-                                               bary, clipped_face)
-                    i0, i1, i2 = faces[fc_, 0], faces[fc_, 1], faces[fc_, 2]
-                    g[_PX, n] = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
-                    g[_PY, n] = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
-                    g[_PZ, n] = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
-                    mx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
-                    my = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
-                    mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
-                    l2 = mx * mx + my * my + mz * mz
-                    if not l2 >= 1e-24:
-                        mx, my, mz = _face_normal(vertices, i0, i1, i2)
-                        l2 = mx * mx + my * my + mz * mz
-                    g[_NX, n], g[_NY, n], g[_NZ, n], g[_L2, n] = mx, my, mz, l2
-                    pix[n] = j
-                    n += 1
-                # 2. unit normal, tangent frame and wo in it (_directions): no branch but
-                # uniform ones, so the loop runs on vector lanes
-                for f in range(n):
-                    inv = 1.0 / math.sqrt(g[_L2, f])
-                    nx, ny, nz = g[_NX, f] * inv, g[_NY, f] * inv, g[_NZ, f] * inv
-                    if perspective:
-                        vx, vy, vz = eye[0] - g[_PX, f], eye[1] - g[_PY, f], eye[2] - g[_PZ, f]
-                        inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
-                        vx, vy, vz = vx * inv, vy * inv, vz * inv
-                    else:
-                        vx, vy, vz = back[0], back[1], back[2]
-                    ax, ay, az, bx, by, bz = frame(nx, ny, nz, up)
-                    g[_OX, f], g[_OY, f], g[_OZ, f] = local(vx, vy, vz, ax, ay, az, bx, by, bz,
-                                                            nx, ny, nz)
-                    g[_NX, f], g[_NY, f], g[_NZ, f] = nx, ny, nz
-                    g[_SX, f], g[_SY, f], g[_SZ, f] = ax, ay, az
-                    g[_TX, f], g[_TY, f], g[_TZ, f] = bx, by, bz
-                # 3. each light (light_at, irradiance), its f_cos, added up as
-                # first_light_image_kernel and add_scatter_kernel do
+                n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                                 vertices, normals, eye, back, up, perspective, g, pix)
                 for k in range(table.shape[0]):
-                    kind = table[k, 0]
-                    if kind == DIRECTIONAL:
-                        for f in range(n):
-                            g[_IX, f], g[_IY, f], g[_IZ, f] = table[k, 1], table[k, 2], \
-                                table[k, 3]
-                    else:
-                        lx, ly, lz = table[k, 1], table[k, 2], table[k, 3]
-                        for f in range(n):             # toward's common case, on vector lanes
-                            dx, dy, dz = lx - g[_PX, f], ly - g[_PY, f], lz - g[_PZ, f]
-                            d2 = dx * dx + dy * dy + dz * dz
-                            r = math.sqrt(d2)
-                            g[_IX, f], g[_IY, f], g[_IZ, f], g[_D2, f] = dx / r, dy / r, \
-                                dz / r, d2
-                        for f in range(n):             # its rare cases
-                            d2 = g[_D2, f]
-                            if not (d2 >= TINY and d2 < np.inf):
-                                g[_IX, f], g[_IY, f], g[_IZ, f], g[_D2, f] = toward(
-                                    lx, ly, lz, g[_PX, f], g[_PY, f], g[_PZ, f])
-                        if kind == SPOT:
-                            for f in range(n):
-                                g[_S, f] = spot_profile(
-                                    -(g[_IX, f] * table[k, 4] + g[_IY, f] * table[k, 5]
-                                      + g[_IZ, f] * table[k, 6]), table[k, 7], table[k, 8],
-                                    table[k, 9], table[k, 10], table[k, 11], table[k, 12])
-                        else:
-                            for f in range(n):
-                                g[_S, f] = 1.0
-                        for c in range(C):
-                            ic = intensity[k, c]
-                            for f in range(n):
-                                e[c, f] = irradiance(ic, g[_S, f], g[_D2, f])
-                    for f in range(n):
-                        ix, iy, iz = local(g[_IX, f], g[_IY, f], g[_IZ, f], g[_SX, f],
-                                           g[_SY, f], g[_SZ, f], g[_TX, f], g[_TY, f],
-                                           g[_TZ, f], g[_NX, f], g[_NY, f], g[_NZ, f])
+                    light_row(k, n, table, intensity, g, e)
+                    for f in range(n):      # f_cos, the one loop compiled per BRDF
+                        ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
                         ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
                         if model == LAMBERT:
                             lambert_row(fc, f, C, iz, oz, True, colours, T)
@@ -861,26 +914,12 @@ def _fused(model, choice, form, three):
                         else:
                             principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
                                            scalars, tiny, T)
-                    for c in range(C):
-                        if kind == DIRECTIONAL:
-                            ic = intensity[k, c]
-                            for f in range(n):
-                                e[c, f] = ic
-                        for f in range(n):
-                            v = fc[C * f + c] * e[c, f]
-                            acc[c, f] = (base[c] + v) if k == 0 else (acc[c, f] + v)
+                    add_row(k == 0, n, fc, e, base, acc)
                 if table.shape[0] == 0:
                     for c in range(C):
                         for f in range(n):
                             acc[c, f] = base[c]
-                # 4. the image row: the fragments' radiance, 0 where nothing is drawn
-                row = i * width
-                for j in range(width):
-                    for c in range(C):
-                        image[row + j, c] = 0.0
-                for f in range(n):
-                    for c in range(C):
-                        image[row + pix[f], c] = acc[c, f]
+                write_row(i, n, pix, acc, image)
     return kernel
 
 
@@ -898,9 +937,10 @@ def fused_kernel(model, choice, form, three):
     :func:`brdfviz.kernels.brdf.evaluate` per light and :func:`first_light_image_kernel` /
     :func:`add_scatter_kernel` compute, the same arithmetic in the same order (so the same
     image bit for bit), in one pass with no per-fragment arrays. Tasks of ``FUSED_ROWS``
-    rows in parallel; per row, a scalar loop gathers the fragments' points and normals and
-    the loops after it (frame, lights, BRDF, sums) run over the row's fragments with
-    branches only on uniform values, so LLVM can put them on vector lanes."""
+    rows in parallel; per row :func:`fragment_row`, then per light :func:`light_row`, the
+    BRDF's row function over the row's fragments and :func:`add_row`, and :func:`write_row`.
+    Only the BRDF loop is compiled per variant: the row functions are called (not inlined),
+    one compiled function shared by every variant."""
     key = (int(model), int(choice), int(form), bool(three))
     if key not in FUSED:
         FUSED[key] = _fused(*key)
