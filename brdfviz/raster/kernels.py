@@ -553,16 +553,18 @@ def _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, table, in
 
 
 @jit(inline="always")
-def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-              eye, back, up, perspective, table, intensity, out_wo, out_wi, out_e):
-    """Fragment f: pixel (i, j) drawn by triangle t (see :func:`fragment_kernel`)."""
+def _point_and_normal(i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices,
+                      normals):
+    """(p, m, |m|²) of pixel (i, j) drawn by triangle t: the point and the normal m
+    interpolated with the perspective-correct barycentrics in the original face (the face
+    normal where the interpolated one vanishes), m not yet normalized."""
     w0, w1, w2 = _weights(i, j, t, sx, sy, inv_w)
     inv_s = 1.0 / (w0 + w1 + w2)      # one division (:func:`_resolved` divides thrice)
     fc, b0, b1, b2 = _in_face(t, w0 * inv_s, w1 * inv_s, w2 * inv_s, n_faces, bary, clipped_face)
     i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
-    px_ = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
-    py_ = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
-    pz_ = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
+    px = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
+    py = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
+    pz = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
     mx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
     my = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
     mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
@@ -570,6 +572,15 @@ def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
     if not l2 >= 1e-24:
         mx, my, mz = _face_normal(vertices, i0, i1, i2)
         l2 = mx * mx + my * my + mz * mz
+    return px, py, pz, mx, my, mz, l2
+
+
+@jit(inline="always")
+def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+              eye, back, up, perspective, table, intensity, out_wo, out_wi, out_e):
+    """Fragment f: pixel (i, j) drawn by triangle t (see :func:`fragment_kernel`)."""
+    px_, py_, pz_, mx, my, mz, l2 = _point_and_normal(i, j, t, sx, sy, inv_w, n_faces, bary,
+                                                      clipped_face, faces, vertices, normals)
     inv = 1.0 / math.sqrt(l2)
     nx, ny, nz = mx * inv, my * inv, mz * inv
     _directions(f, px_, py_, pz_, nx, ny, nz, eye, back, up, perspective, table, intensity,
@@ -755,29 +766,16 @@ def fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
     ``g`` (:data:`SCRATCH_ROWS`, W): point, unit normal, tangent frame and wo in it; their
     pixel columns into ``pix``. Returns their number. One scalar loop gathers the points and
     normals; the loop after it (normals, view directions, frames) branches on uniform values
-    only, so LLVM runs it on vector lanes. Called once per row (not inlined: the fused
-    kernels of every BRDF share this one compiled function)."""
+    only, so LLVM runs it on vector lanes. Inlined: called, as one compiled function for
+    every BRDF, the fused frame ran no faster than the staged path (measured, issue #13)."""
     n = 0
     for j in range(ibuf.shape[1]):
         t = ibuf[i, j]
         if t < 0:
             continue
-        w0, w1, w2 = _weights(i, j, t, sx, sy, inv_w)
-        inv_s = 1.0 / (w0 + w1 + w2)
-        fc, b0, b1, b2 = _in_face(t, w0 * inv_s, w1 * inv_s, w2 * inv_s, n_faces, bary,
-                                  clipped_face)
-        i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
-        g[_PX, n] = b0 * vertices[i0, 0] + b1 * vertices[i1, 0] + b2 * vertices[i2, 0]
-        g[_PY, n] = b0 * vertices[i0, 1] + b1 * vertices[i1, 1] + b2 * vertices[i2, 1]
-        g[_PZ, n] = b0 * vertices[i0, 2] + b1 * vertices[i1, 2] + b2 * vertices[i2, 2]
-        mx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
-        my = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
-        mz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
-        l2 = mx * mx + my * my + mz * mz
-        if not l2 >= 1e-24:
-            mx, my, mz = _face_normal(vertices, i0, i1, i2)
-            l2 = mx * mx + my * my + mz * mz
-        g[_NX, n], g[_NY, n], g[_NZ, n], g[_L2, n] = mx, my, mz, l2
+        (g[_PX, n], g[_PY, n], g[_PZ, n], g[_NX, n], g[_NY, n], g[_NZ, n],
+         g[_L2, n]) = _point_and_normal(i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face,
+                                        faces, vertices, normals)
         pix[n] = j
         n += 1
     for f in range(n):
@@ -939,8 +937,8 @@ def fused_kernel(model, choice, form, three):
     image bit for bit), in one pass with no per-fragment arrays. Tasks of ``FUSED_ROWS``
     rows in parallel; per row :func:`fragment_row`, then per light :func:`light_row`, the
     BRDF's row function over the row's fragments and :func:`add_row`, and :func:`write_row`.
-    Only the BRDF loop is compiled per variant: the row functions are called (not inlined),
-    one compiled function shared by every variant."""
+    :func:`light_row` is called, one compiled function shared by every variant; the others
+    are inlined into each."""
     key = (int(model), int(choice), int(form), bool(three))
     if key not in FUSED:
         FUSED[key] = _fused(*key)
