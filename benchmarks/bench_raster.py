@@ -2,7 +2,7 @@
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
         [--triangles 2000,20000,200000] [--lights directional,point,spot] [--threads 2]
-        [--cold] [--stages] [--json out.json]
+        [--cold] [--stages] [--clock wall|cpu] [--json out.json]
 
 The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
 default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
@@ -70,18 +70,21 @@ def scene(size, kind="directional"):
         "lights": [light(kind)]}, "bench")
 
 
-def interleaved_ms(fns, frames):
+def interleaved_ms(fns, frames, clock=time.perf_counter):
     """Median ms per frame of each function, timed in turn frame by frame (so a change in
-    the machine's load hits all alike), after two warm-up rounds."""
+    the machine's load hits all alike), after two warm-up rounds; ``clock`` may be
+    ``time.process_time`` (CPU time of the whole process, VTK's llvmpipe threads included:
+    on a busy machine it leaves out the waits for a core, which round wall times up to the
+    scheduler's time slices; meaningful with one thread on each side)."""
     for _ in range(2):
         for fn in fns:
             fn()
     times = [[] for _ in fns]
     for _ in range(frames):
         for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            t.append(time.perf_counter() - t0)
+            t.append(clock() - t0)
     return [1e3 * float(np.median(t)) for t in times]
 
 
@@ -224,6 +227,9 @@ def main(argv=None):
                     "set NUMBA_NUM_THREADS for ours")
     ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
     ap.add_argument("--stages", action="store_true", help="also time each stage of our frame")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="frame times in wall time, or in the process's CPU time (for a busy "
+                    "machine; use with NUMBA_NUM_THREADS=1 --threads 1)")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
@@ -238,7 +244,8 @@ def main(argv=None):
         frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads, kind)
         ms_phong, ms_vtk, ms_gouraud, ms_flat = interleaved_ms(
             [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
-             lambda: rs.render("flat")], args.frames)
+             lambda: rs.render("flat")], args.frames,
+            time.process_time if args.clock == "cpu" else time.perf_counter)
         close()
         parts = {}
         rs.render("phong", timings=parts)
@@ -255,12 +262,14 @@ def main(argv=None):
                      "coverage_mismatch": mismatch, "pixels": int(cover_o.sum()),
                      "stages_ms": stages})
     load1 = os.getloadavg()
-    result = {"size": args.size, "frames": args.frames, "numba_threads": numba.get_num_threads(),
+    result = {"size": args.size, "frames": args.frames, "clock": args.clock,
+              "numba_threads": numba.get_num_threads(),
               "llvmpipe_threads": args.threads, "load_before": load0, "load_after": load1,
               "rows": rows}
     if args.cold:
         result["cold_compile_s"] = cold_compile_s(256)
-    print(f"{args.size}x{args.size}, per-pixel shading, median of {args.frames} interleaved frames; numba "
+    print(f"{args.size}x{args.size}, per-pixel shading, median {args.clock} time of {args.frames} "
+          f"interleaved frames; numba "
           f"threads {result['numba_threads']}, llvmpipe threads {args.threads} "
           f"({rows[0]['vtk']['gl_renderer']})")
     print(f"{'triangles':>10} {'light':>11} {'ours ms':>8} {'VTK ms':>8} {'ours/VTK':>9} {'(raster':>8} "
