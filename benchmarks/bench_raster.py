@@ -2,7 +2,7 @@
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
         [--triangles 2000,20000,200000] [--lights directional,point,spot] [--threads 2]
-        [--cold] [--stages] [--json out.json]
+        [--cold] [--stages] [--clock wall|cpu] [--json out.json]
 
 The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
 default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
@@ -70,18 +70,21 @@ def scene(size, kind="directional"):
         "lights": [light(kind)]}, "bench")
 
 
-def interleaved_ms(fns, frames):
+def interleaved_ms(fns, frames, clock=time.perf_counter):
     """Median ms per frame of each function, timed in turn frame by frame (so a change in
-    the machine's load hits all alike), after two warm-up rounds."""
+    the machine's load hits all alike), after two warm-up rounds; ``clock`` may be
+    ``time.process_time`` (CPU time of the whole process, VTK's llvmpipe threads included:
+    on a busy machine it leaves out the waits for a core, which round wall times up to the
+    scheduler's time slices; meaningful with one thread on each side)."""
     for _ in range(2):
         for fn in fns:
             fn()
     times = [[] for _ in fns]
     for _ in range(frames):
         for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            t.append(time.perf_counter() - t0)
+            t.append(clock() - t0)
     return [1e3 * float(np.median(t)) for t in times]
 
 
@@ -98,11 +101,13 @@ def ours(mesh, size, kind):
 def stage_ms(rs, frames):
     """Median ms of each stage of one frame of ``rs`` (a RasterScene already rendered once,
     so numba's compilation is out): vertex transform and clipping, scan conversion (setup
-    and z-buffer), per pixel: fragments (collecting the covered pixels, interpolation,
-    frames), BRDF (f_cos of the first light), writes (a zeroed image and the scatter, or
-    on several threads one pass writing every pixel); per vertex / per face: the points'
-    shading and the image pass. The stages are those of
-    ``RasterScene._render``, called one by one."""
+    and z-buffer), per pixel on the staged path: fragments (collecting the covered pixels,
+    interpolation, frames), BRDF (f_cos of the first light), writes (a zeroed image and the
+    scatter, or on several threads one pass writing every pixel); ``fused``: the one pass
+    that replaces those three where the material has a fused kernel
+    (``brdfviz.raster.kernels.fused_kernel``); per vertex / per face: the points' shading
+    and the image pass. The stages are those of ``RasterScene._render``, called one by
+    one."""
     import numba
     from brdfviz.raster import kernels as k, transform
     from brdfviz.shading import f_cos_into
@@ -130,6 +135,17 @@ def stage_ms(rs, frames):
             image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
             k.add_scatter_kernel(image, pixels, fc, e, base)
     out["writes"] = med(write)
+    fused = rs._fused("phong")
+    if fused is not None:             # what the frame runs instead: one pass, raster to image
+        kernel, colours, scalars = fused
+        base = (np.zeros(plan.channels) if plan.ambient_term is None
+                else np.ascontiguousarray(np.broadcast_to(plan.ambient_term, plan.channels)))
+        image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
+        out["fused"] = med(lambda: kernel(
+            ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+            tris["clipped_face"], rs.faces, rs.vertices, rs.normals, cam.eye, -cam.basis[2],
+            rs.frame_up, cam.type == "perspective", table, intensity, base, colours, scalars,
+            image))
     image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
     for strategy in ("gouraud", "flat"):
         out[f"{strategy}_points"] = med(lambda: rs._colours(strategy, tris))
@@ -211,6 +227,9 @@ def main(argv=None):
                     "set NUMBA_NUM_THREADS for ours")
     ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
     ap.add_argument("--stages", action="store_true", help="also time each stage of our frame")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="frame times in wall time, or in the process's CPU time (for a busy "
+                    "machine; use with NUMBA_NUM_THREADS=1 --threads 1)")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
@@ -225,7 +244,8 @@ def main(argv=None):
         frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads, kind)
         ms_phong, ms_vtk, ms_gouraud, ms_flat = interleaved_ms(
             [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
-             lambda: rs.render("flat")], args.frames)
+             lambda: rs.render("flat")], args.frames,
+            time.process_time if args.clock == "cpu" else time.perf_counter)
         close()
         parts = {}
         rs.render("phong", timings=parts)
@@ -242,12 +262,14 @@ def main(argv=None):
                      "coverage_mismatch": mismatch, "pixels": int(cover_o.sum()),
                      "stages_ms": stages})
     load1 = os.getloadavg()
-    result = {"size": args.size, "frames": args.frames, "numba_threads": numba.get_num_threads(),
+    result = {"size": args.size, "frames": args.frames, "clock": args.clock,
+              "numba_threads": numba.get_num_threads(),
               "llvmpipe_threads": args.threads, "load_before": load0, "load_after": load1,
               "rows": rows}
     if args.cold:
         result["cold_compile_s"] = cold_compile_s(256)
-    print(f"{args.size}x{args.size}, per-pixel shading, median of {args.frames} interleaved frames; numba "
+    print(f"{args.size}x{args.size}, per-pixel shading, median {args.clock} time of {args.frames} "
+          f"interleaved frames; numba "
           f"threads {result['numba_threads']}, llvmpipe threads {args.threads} "
           f"({rows[0]['vtk']['gl_renderer']})")
     print(f"{'triangles':>10} {'light':>11} {'ours ms':>8} {'VTK ms':>8} {'ours/VTK':>9} {'(raster':>8} "
@@ -259,14 +281,15 @@ def main(argv=None):
               f"{o['phong_parts_ms']['shade']:7.1f} {o['gouraud']:8.1f} {o['flat']:6.1f} "
               f"{r['pixels']:8d} {100 * r['coverage_mismatch']:9.2f}%")
     if args.stages:
-        names = list(rows[0]["stages_ms"])
-        print("stages of our frame, median ms (phong: vertex + scan + fragments + brdf + "
-              "writes; gouraud / flat: vertex + scan + points + image pass):")
+        names = list(dict.fromkeys(n for r in rows for n in r["stages_ms"]))
+        print("stages of our frame, median ms (phong: vertex + scan + fused, or on the staged "
+              "path + fragments + brdf + writes; gouraud / flat: vertex + scan + points + "
+              "image pass):")
         print(f"{'triangles':>10} {'light':>11} " + " ".join(f"{n:>{max(7, len(n))}}"
                                                               for n in names))
         for r in rows:
             print(f"{r['triangles']:>10} {r['light']:>11} " + " ".join(
-                f"{r['stages_ms'][n]:>{max(7, len(n))}.1f}" for n in names))
+                f"{r['stages_ms'].get(n, np.nan):>{max(7, len(n))}.1f}" for n in names))
     first_o = ", ".join(f"{r['ours']['first_call_s']:.2f} s" for r in rows)
     first_v = ", ".join(f"{r['vtk']['first_call_s']:.2f} s" for r in rows)
     print(f"first call (numba cache load or compile; not in the figures): {first_o}; VTK "
