@@ -166,16 +166,16 @@ def test_float32_arithmetic_is_float32(case):
 
 @pytest.mark.parametrize("case", ["lambert", "ggx-schlick-diffuse", "ward-aniso"])
 def test_parallel_path(case):
-    """Enough rows for the parallel kernels: the same numbers as the serial ones, row by row,
-    and an InputError for one NaN among them. (A few models only: the parallel variants take
-    seconds to compile, and share their loop body with the serial ones.)"""
+    """Enough rows for the parallel launch: the same numbers as a launch on the calling thread,
+    row by row, and an InputError for one NaN among them. (A few models only: a launch on
+    several threads is the same compiled kernel as one on the calling thread.)"""
     model = model_of(case)
     wi, wo = direction_pairs()
     reps = -(-PARALLEL_ROWS // len(wi)) + 1
     big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
     for f in kernels_of(model):
         assert np.array_equal(f(big_wi, big_wo), np.tile(f(wi, wo), (reps, 1)))
-    # the parallel variant itself (evaluate takes the serial one when the cores are busy)
+    # the kernel itself, on numba's thread count
     from brdfviz.kernels import brdf as kb
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
     out = np.empty((len(big_wi), model.channels))
@@ -375,8 +375,8 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
 
 
 def test_launch_choice():
-    """Serial below PARALLEL_ROWS; above, the parallel variant on no more threads than numba
-    has or than cores are free (at least one), in dynamic chunks when on more than one."""
+    """The calling thread alone below PARALLEL_ROWS; above, on no more threads than numba has
+    or than cores are free (at least one), in dynamic chunks when on more than one."""
     import numba
     from brdfviz.kernels import brdf as kb
     assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
@@ -385,6 +385,23 @@ def test_launch_choice():
     assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
     assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
     assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)
+
+
+def test_one_variant_for_every_launch():
+    """There is no serial variant: both launches of a model share one compiled kernel, and a
+    call on the calling thread leaves numba's thread count and chunk size as they were."""
+    import numba
+    from brdfviz.kernels import brdf as kb
+    model = model_of("ggx-schlick-diffuse")
+    _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
+    assert kb.kernel_of(m, False, True, choice, form) is kb.kernel_of(m, True, True, choice, form)
+    assert all(len(key) == 4 for key in kb.KERNELS)
+    wi, wo = direction_pairs()
+    threads, chunk = numba.get_num_threads(), numba.get_parallel_chunksize()
+    out = np.empty((len(wi), 3))
+    assert kb.evaluate(wi, wo, False, out, m, choice, form, colours, scalars) == 0
+    assert (numba.get_num_threads(), numba.get_parallel_chunksize()) == (threads, chunk)
+    np.testing.assert_allclose(out, model.f(wi, wo, backend="numpy"), rtol=1e-12, atol=0)
 
 
 def test_free_cores_counts_out_this_process(monkeypatch):

@@ -31,8 +31,19 @@ vectorizes; a second loop counts non-finite inputs while they are in cache. Cons
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
 The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (parallel, in dynamic chunks of ``CHUNK`` blocks) or, below ``PARALLEL_ROWS`` rows,
-where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
+``prange`` (in dynamic chunks of ``CHUNK`` blocks), and below ``PARALLEL_ROWS`` rows, where
+waking threads costs more than the work, the same variant on the calling thread alone. There is
+no serial (``range``) variant. LLVM did not vectorize its row loop (no 8-lane float32 code in its
+IR), while the body of a ``prange`` loop, which numba compiles as a function of its own with its
+arrays marked ``noalias``, is vectorized and runs so; a serial loop moved into a function of its
+own was vectorized in the IR (with or without ``noalias``) but ran no faster, so the cause lies
+elsewhere in numba's serial lowering and was not isolated. On one thread the serial variant took
+1.4-4.9x as long for 4096 to 16,383 rows (Cook-Torrance GGX, the Phong family, the principled
+BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A launch of the
+parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
+only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
+reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
+Also compiled per variant: for C = 3 channels, a constant
 that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
 distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
 and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
@@ -56,7 +67,7 @@ import os
 from functools import partial
 
 import numpy as np
-from numba import get_num_threads, njit, parallel_chunksize, prange, set_num_threads
+from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
@@ -129,8 +140,8 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(loop, three, model, choice, form):
-    @jit(parallel=loop is prange)
+def _compile(three, model, choice, form):
+    @jit(parallel=True)
     def kernel(wi, wo, cosine, out, colours, scalars):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
@@ -138,7 +149,7 @@ def _compile(loop, three, model, choice, form):
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3 if three else out.shape[1]
         bad = 0
-        for blk in loop((n + BLOCK - 1) // BLOCK):
+        for blk in prange((n + BLOCK - 1) // BLOCK):
             lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
             for i in range(lo, hi):
                 ix, iy, iz = load3(a, i)
@@ -164,14 +175,13 @@ def _compile(loop, three, model, choice, form):
     return kernel
 
 
-#: (parallel, three, model, choice, form) -> its compiled variant, made on first use
+#: (three, model, choice, form) -> its compiled variant, made on first use
 KERNELS = {}
 
 
 def _variant(*key):
     if key not in KERNELS:
-        parallel, three, model, choice, form = key
-        KERNELS[key] = _compile(prange if parallel else range, three, model, choice, form)
+        KERNELS[key] = _compile(*key)
     return KERNELS[key]
 
 
@@ -205,37 +215,38 @@ def free_cores():
 
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``. The serial variant below :data:`PARALLEL_ROWS`; from there the parallel variant
-    on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
+    int}``. Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no
+    worker is woken); from there on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
     blocks, and on one thread when other processes hold every core but this one: waking a
     thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
-    0.01-0.7x the rate of one (``brdfviz bench --only threads``). One thread runs the parallel
-    variant, not the serial one, which ran 4-18x slower per row in the same study."""
+    0.01-0.7x the rate of one (``brdfviz bench --only threads``). Every launch runs the one
+    (parallel) variant of a kernel (the module docstring says why there is no serial one)."""
     if rows < PARALLEL_ROWS:
         return {"parallel": False, "threads": 1, "chunk": 0}
     threads = min(get_num_threads(), free_cores())
     return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
-def kernel_of(model, parallel, three=True, choice=0, form=0):
+def kernel_of(model, parallel=True, three=True, choice=0, form=0):
     """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
-    with these options (the module docstring says why they are compile-time constants)."""
-    return _variant(bool(parallel), bool(three), model, choice, form)
+    with these options (the module docstring says why they are compile-time constants). It runs
+    on numba's current thread count (``numba.set_num_threads``); ``parallel`` is kept for
+    callers and ignored: one variant serves every launch."""
+    return _variant(bool(three), model, choice, form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
-    if not launch["parallel"]:
-        return kernel(wi, wo, cosine, out, colours, scalars)
+    kernel = kernel_of(model, True, out.shape[1] == 3, choice, form)
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than its context manager)
     try:
-        with parallel_chunksize(launch["chunk"]):
-            return kernel(wi, wo, cosine, out, colours, scalars)
+        return kernel(wi, wo, cosine, out, colours, scalars)
     finally:
+        set_parallel_chunksize(chunk)
         set_num_threads(before)
 
 
