@@ -1,7 +1,7 @@
 """Evaluations of f_r per second: the numpy references against the numba kernels.
 
     python benchmarks/bench_eval.py [--n 1000000] [--repeat 5] [--json out.json]
-                                    [--threads T] [--asm]
+                                    [--threads T] [--asm] [--peer-only]
 
 For each model, ``model.f`` on n random direction pairs (upper hemisphere) in float64 and
 float32, with ``backend="numpy"`` and with the default numba backend: the median of ``repeat``
@@ -12,7 +12,7 @@ numpy-against-numba ratio, the issue's throughput target, the GGX peer (Mitsuba 
 roughconductor in its ``llvm_ad_rgb`` variant on the same float32 pairs, timed in turns with
 brdfviz's Cook-Torrance GGX, see :data:`PEER`) and, with ``--asm``, the SIMD
 registers of the compiled kernels (every kernel is compiled afresh in a temporary numba cache
-for that, which takes a few minutes).
+for that, which takes a few minutes). ``--peer-only`` runs the GGX peer alone (a short run).
 Timings on a shared machine depend on its load; the load average is printed before and after.
 """
 
@@ -142,6 +142,8 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5, help="timed calls per case (default 5)")
     parser.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     parser.add_argument("--threads", type=int, help="numba threads (default: one per core)")
+    parser.add_argument("--peer-only", action="store_true",
+                        help="only the GGX rows against Mitsuba 3 (no table of models)")
     parser.add_argument("--asm", action="store_true",
                         help="compile afresh in a temporary numba cache and report SIMD use")
     args = parser.parse_args(argv)
@@ -166,7 +168,7 @@ def main(argv=None):
     print(head)
     print("-" * len(head))
     results = []
-    for label, name, params in models():
+    for label, name, params in () if args.peer_only else models():
         model = make_brdf(name, **params)
         for dtype in (np.float64, np.float32):
             wi, wo = wi64.astype(dtype), wo64.astype(dtype)
@@ -180,11 +182,13 @@ def main(argv=None):
             print(f"{label:31} {np.dtype(dtype).name:7} {r_np:10.3e} {r_nb:10.3e} "
                   f"{r_nb / r_np:11.1f}{e}", flush=True)
     load_after = os.getloadavg()
+    from brdfviz.kernels.brdf import launch_choice
+    launch = launch_choice(args.n)
     rates, diff = peer_rates(wi64, wo64, args.repeat)
     load_peer = os.getloadavg()
     mitsuba = rates.get("mitsuba 3 llvm roughconductor ggx")
     print(f"\nGGX float32 against Mitsuba 3 (llvm_ad_rgb), the same {args.n} pairs, in turns; "
-          f"load average {load_peer[0]:.2f}:")
+          f"load average {load_peer[0]:.2f}; brdfviz's launch before the run: {launch}:")
     for key, r in rates.items():
         versus = f" {r / mitsuba:6.2f}x Mitsuba" if mitsuba else ""
         print(f"  {key:36} {r:10.3e} ev/s{versus}")
@@ -192,16 +196,18 @@ def main(argv=None):
         print(f"  largest relative difference of the conductor row from Mitsuba / cos θi: "
               f"{diff:.1e}")
     label, dtype, target_rate, target_ratio = TARGET
-    row = next(r for r in results if r["model"] == label and r["dtype"] == dtype)
-    met = row["numba"] >= target_rate and row["ratio"] >= target_ratio
-    print(f"\ntarget, {label} in {dtype}: >= {target_rate:.2g} ev/s and >= {target_ratio:g}x"
-          f" numpy; got {row['numba']:.3e} ev/s, {row['ratio']:.1f}x: {'met' if met else 'NOT met'}")
+    row = next((r for r in results if r["model"] == label and r["dtype"] == dtype), None)
+    met = row is not None and row["numba"] >= target_rate and row["ratio"] >= target_ratio
+    if row is not None:
+        print(f"\ntarget, {label} in {dtype}: >= {target_rate:.2g} ev/s and >= "
+              f"{target_ratio:g}x numpy; got {row['numba']:.3e} ev/s, {row['ratio']:.1f}x: "
+              f"{'met' if met else 'NOT met'}")
     print(f"numba threading layer {numba.threading_layer()}; load average "
           f"{load_before[0]:.2f} before, {load_after[0]:.2f} after (each busy cpu adds 1)")
     out = dict(n=args.n, repeat=args.repeat, threads=numba.get_num_threads(), cpu=cpu_name,
                numba=numba.__version__, numpy=np.__version__, load=[load_before, load_after],
                results=results, target_met=met, peer=rates, peer_difference=diff,
-               peer_load=load_peer)
+               peer_load=load_peer, peer_launch=launch)
     if args.asm:
         print("\nfloating-point instructions of the compiled kernels (packed ps/pd by register):")
         rows = simd_summary()
