@@ -404,6 +404,23 @@ def test_one_variant_for_every_launch():
     np.testing.assert_allclose(out, model.f(wi, wo, backend="numpy"), rtol=1e-12, atol=0)
 
 
+def test_launch_reads_the_cores_at_most_every_ttl(monkeypatch):
+    """One reading of the free cores serves the launches of FREE_CORES_TTL seconds; the next
+    launch after that reads them again."""
+    from brdfviz.kernels import brdf as kb
+    reads, clock = [], [100.0]
+    monkeypatch.setattr(kb, "free_cores", lambda: reads.append(1) or 1)
+    monkeypatch.setattr(kb, "monotonic", lambda: clock[0])
+    monkeypatch.setattr(kb, "_reading", [float("-inf"), 0])
+    for _ in range(3):
+        assert kb.launch_choice(kb.PARALLEL_ROWS)["threads"] == 1
+    assert len(reads) == 1
+    kb.launch_choice(kb.PARALLEL_ROWS - 1)              # one thread: no reading needed
+    clock[0] += kb.FREE_CORES_TTL * 1.5
+    kb.launch_choice(kb.PARALLEL_ROWS)
+    assert len(reads) == 2
+
+
 def test_free_cores_counts_out_this_process(monkeypatch):
     """The machine's runnable threads less this process's own: the thread asking is running
     and is not another process's (counting it, and numba's spinning workers, sent quiet
@@ -416,6 +433,7 @@ def test_free_cores_counts_out_this_process(monkeypatch):
     assert kb.free_cores() >= max(1, cpus - 1)
     monkeypatch.setattr(kb, "_running_threads", lambda: 10 ** 6)
     assert kb.free_cores() == 1
+    monkeypatch.setattr(kb, "_reading", [float("-inf"), 0])     # no reading yet
     assert kb.launch_choice(kb.PARALLEL_ROWS) == {"parallel": True, "threads": 1, "chunk": 0}
 
     def unreadable():

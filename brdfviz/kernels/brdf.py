@@ -65,6 +65,7 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 import math
 import os
 from functools import partial
+from time import monotonic
 
 import numpy as np
 from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
@@ -75,6 +76,11 @@ PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thr
 #: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
 #: shares its core with another process takes fewer (``brdfviz bench --only threads``)
 CHUNK = 4
+#: seconds for which one reading of :func:`free_cores` serves :func:`launch_choice`: a reading
+#: costs 60-150 us here (/proc/loadavg and a file per thread of this process), as long as 16k
+#: rows take on two threads, and the machine's load does not change between calls that close
+FREE_CORES_TTL = 0.02
+_reading = [float("-inf"), 1]       # (monotonic() of the last reading, its free cores)
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
 LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
@@ -213,17 +219,27 @@ def free_cores():
     return max(1, cpus - max(others, 0))
 
 
+def _free_cores_recent():
+    """:func:`free_cores` as read at most :data:`FREE_CORES_TTL` seconds ago."""
+    now = monotonic()
+    if now - _reading[0] > FREE_CORES_TTL:
+        _reading[1] = free_cores()
+        _reading[0] = now
+    return _reading[1]
+
+
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
     int}``. Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no
-    worker is woken); from there on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
-    blocks, and on one thread when other processes hold every core but this one: waking a
+    worker is woken); from there on as many of numba's threads as there are free cores (as
+    read at most :data:`FREE_CORES_TTL` ago), in dynamic chunks of :data:`CHUNK` blocks, and
+    on one thread when other processes hold every core but this one: waking a
     thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
     0.01-0.7x the rate of one (``brdfviz bench --only threads``). Every launch runs the one
     (parallel) variant of a kernel (the module docstring says why there is no serial one)."""
     if rows < PARALLEL_ROWS:
         return {"parallel": False, "threads": 1, "chunk": 0}
-    threads = min(get_num_threads(), free_cores())
+    threads = min(get_num_threads(), _free_cores_recent())
     return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
