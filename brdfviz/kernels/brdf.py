@@ -55,6 +55,11 @@ The terms that cost more than a call (Beckmann's erf and exp,
 the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
 every option inlined took 2.5x the compile time of the same with these out of line.
+The conductor variant is therefore not vectorized across rows (LLVM's remarks: the calls, and
+a channel loop too large to unroll, so the row loop is not innermost): writing its three
+channels out, inlining the conductor term and squaring moduli instead of math.hypot vectorized
+it (float32 GGX 3.5e7 instead of 1.05e7 pairs/s) but took 55 s to compile instead of 7 s (and
+25 s for Schlick's and the dielectric term with their channels written out too; issue #13).
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
