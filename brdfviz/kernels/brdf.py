@@ -31,8 +31,19 @@ vectorizes; a second loop counts non-finite inputs while they are in cache. Cons
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
 The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (parallel, in dynamic chunks of ``CHUNK`` blocks) or, below ``PARALLEL_ROWS`` rows,
-where waking threads costs more than the work, with ``range``; for C = 3 channels, a constant
+``prange`` (in dynamic chunks of ``CHUNK`` blocks), and below ``PARALLEL_ROWS`` rows, where
+waking threads costs more than the work, the same variant on the calling thread alone. There is
+no serial (``range``) variant. LLVM did not vectorize its row loop (no 8-lane float32 code in its
+IR), while the body of a ``prange`` loop, which numba compiles as a function of its own with its
+arrays marked ``noalias``, is vectorized and runs so; a serial loop moved into a function of its
+own was vectorized in the IR (with or without ``noalias``) but ran no faster, so the cause lies
+elsewhere in numba's serial lowering and was not isolated. On one thread the serial variant took
+1.4-4.9x as long for 4096 to 16,383 rows (Cook-Torrance GGX, the Phong family, the principled
+BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A launch of the
+parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
+only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
+reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
+Also compiled per variant: for C = 3 channels, a constant
 that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
 distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
 and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
@@ -44,6 +55,11 @@ The terms that cost more than a call (Beckmann's erf and exp,
 the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
 every option inlined took 2.5x the compile time of the same with these out of line.
+The conductor variant is therefore not vectorized across rows (LLVM's remarks: the calls, and
+a channel loop too large to unroll, so the row loop is not innermost): writing its three
+channels out, inlining the conductor term and squaring moduli instead of math.hypot vectorized
+it (float32 GGX 3.5e7 instead of 1.05e7 pairs/s) but took 55 s to compile instead of 7 s (and
+25 s for Schlick's and the dielectric term with their channels written out too; issue #13).
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -54,9 +70,10 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 import math
 import os
 from functools import partial
+from time import monotonic
 
 import numpy as np
-from numba import get_num_threads, njit, parallel_chunksize, prange, set_num_threads
+from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
@@ -64,6 +81,11 @@ PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thr
 #: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
 #: shares its core with another process takes fewer (``brdfviz bench --only threads``)
 CHUNK = 4
+#: seconds for which one reading of :func:`free_cores` serves :func:`launch_choice`: a reading
+#: costs 60-150 us here (/proc/loadavg and a file per thread of this process), as long as 16k
+#: rows take on two threads, and the machine's load does not change between calls that close
+FREE_CORES_TTL = 0.02
+_reading = [float("-inf"), 1]       # (monotonic() of the last reading, its free cores)
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
 LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
@@ -129,8 +151,8 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(loop, three, model, choice, form):
-    @jit(parallel=loop is prange)
+def _compile(three, model, choice, form):
+    @jit(parallel=True)
     def kernel(wi, wo, cosine, out, colours, scalars):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
@@ -138,7 +160,7 @@ def _compile(loop, three, model, choice, form):
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3 if three else out.shape[1]
         bad = 0
-        for blk in loop((n + BLOCK - 1) // BLOCK):
+        for blk in prange((n + BLOCK - 1) // BLOCK):
             lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
             for i in range(lo, hi):
                 ix, iy, iz = load3(a, i)
@@ -164,14 +186,13 @@ def _compile(loop, three, model, choice, form):
     return kernel
 
 
-#: (parallel, three, model, choice, form) -> its compiled variant, made on first use
+#: (three, model, choice, form) -> its compiled variant, made on first use
 KERNELS = {}
 
 
 def _variant(*key):
     if key not in KERNELS:
-        parallel, three, model, choice, form = key
-        KERNELS[key] = _compile(prange if parallel else range, three, model, choice, form)
+        KERNELS[key] = _compile(*key)
     return KERNELS[key]
 
 
@@ -203,39 +224,50 @@ def free_cores():
     return max(1, cpus - max(others, 0))
 
 
+def _free_cores_recent():
+    """:func:`free_cores` as read at most :data:`FREE_CORES_TTL` seconds ago."""
+    now = monotonic()
+    if now - _reading[0] > FREE_CORES_TTL:
+        _reading[1] = free_cores()
+        _reading[0] = now
+    return _reading[1]
+
+
 def launch_choice(rows):
     """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``. The serial variant below :data:`PARALLEL_ROWS`; from there the parallel variant
-    on as many of numba's threads as there are free cores, in dynamic chunks of :data:`CHUNK`
-    blocks, and on one thread when other processes hold every core but this one: waking a
+    int}``. Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no
+    worker is woken); from there on as many of numba's threads as there are free cores (as
+    read at most :data:`FREE_CORES_TTL` ago), in dynamic chunks of :data:`CHUNK` blocks, and
+    on one thread when other processes hold every core but this one: waking a
     thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
-    0.01-0.7x the rate of one (``brdfviz bench --only threads``). One thread runs the parallel
-    variant, not the serial one, which ran 4-18x slower per row in the same study."""
+    0.01-0.7x the rate of one (``brdfviz bench --only threads``). Every launch runs the one
+    (parallel) variant of a kernel (the module docstring says why there is no serial one)."""
     if rows < PARALLEL_ROWS:
         return {"parallel": False, "threads": 1, "chunk": 0}
-    threads = min(get_num_threads(), free_cores())
+    threads = min(get_num_threads(), _free_cores_recent())
     return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
-def kernel_of(model, parallel, three=True, choice=0, form=0):
+def kernel_of(model, parallel=True, three=True, choice=0, form=0):
     """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
-    with these options (the module docstring says why they are compile-time constants)."""
-    return _variant(bool(parallel), bool(three), model, choice, form)
+    with these options (the module docstring says why they are compile-time constants). It runs
+    on numba's current thread count (``numba.set_num_threads``); ``parallel`` is kept for
+    callers and ignored: one variant serves every launch."""
+    return _variant(bool(three), model, choice, form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = kernel_of(model, launch["parallel"], out.shape[1] == 3, choice, form)
-    if not launch["parallel"]:
-        return kernel(wi, wo, cosine, out, colours, scalars)
+    kernel = kernel_of(model, True, out.shape[1] == 3, choice, form)
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than its context manager)
     try:
-        with parallel_chunksize(launch["chunk"]):
-            return kernel(wi, wo, cosine, out, colours, scalars)
+        return kernel(wi, wo, cosine, out, colours, scalars)
     finally:
+        set_parallel_chunksize(chunk)
         set_num_threads(before)
 
 
