@@ -67,12 +67,23 @@ $(VENV)/.system-test: $(VENV)/.system
 	$(call apt_install,$(TEST_PACKAGES))
 	touch $@
 
+# pip compiles every module it installs to bytecode, one file after another (about 40 of the
+# 70 s of installing the test extras here). Instead: install without compiling, then compile
+# in one process per core (compileall -j 0), leaving out the packages' own test suites, which
+# nothing imports. The bytecode is written now because Python may be told not to write it when
+# it imports (PYTHONDONTWRITEBYTECODE), and then every process would compile from source.
+PIP_INSTALL := $(BIN)/python -m pip install --no-compile
+COMPILE     := $(BIN)/python -m compileall -q -j 0 -x '/site-packages/.+/tests?/' \
+               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')"
+
 $(VENV)/.installed: $(VENV)/.system pyproject.toml
-	$(BIN)/python -m pip install -e .
+	$(PIP_INSTALL) -e .
+	$(COMPILE) >/dev/null
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml
-	$(BIN)/python -m pip install -e '.[test]'
+	$(PIP_INSTALL) -e '.[test]'
+	$(COMPILE) >/dev/null
 	touch $@ $(VENV)/.installed
 
 clean:
