@@ -69,3 +69,61 @@ def test_no_display(monkeypatch):
     assert not bv.display_available()
     line = assert_one_line_error(run("lobe", "phong", "--interactive"), "no display")
     assert "--out" in line
+
+
+_RENDER = """
+import sys, numpy as np
+if sys.argv[1] == "pyplot-first":
+    import matplotlib.pyplot
+from brdfviz import make_brdf
+from brdfviz.plots.lobe import lobe_mesh, render_lobes
+m = lobe_mesh(make_brdf("phong-normalized", n=40), 45.0, resolution=16)
+image = render_lobes([m], ["phong"], size=(160, 120))
+np.save(sys.argv[2], image)
+print(type(sys.modules["matplotlib.pyplot"]).__name__, "matplotlib.figure" in sys.modules)
+"""
+
+
+def test_a_lobe_renders_without_pyplot_and_the_same_pixels(tmp_path):
+    """pyvista imports pyplot at start-up; import_pyvista defers it, and the picture is the same
+    as with pyplot imported first (byte for byte)."""
+    import subprocess
+    import sys
+
+    import numpy as np
+    images, said = [], []
+    for mode in ("deferred", "pyplot-first"):
+        path = tmp_path / f"{mode}.npy"
+        done = subprocess.run([sys.executable, "-c", _RENDER, mode, str(path)],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        said.append(done.stdout.split())
+        images.append(np.load(path))
+    assert said == [["DeferredModule", "False"], ["module", "True"]]
+    assert images[0].shape == (120, 160, 3) and images[0].std() > 1      # not blank
+    np.testing.assert_array_equal(images[0], images[1])
+
+
+_DEFERRED = """
+import sys
+from brdfviz.plots.vtk import defer_import
+assert defer_import("matplotlib.pyplot") and not defer_import("matplotlib.pyplot")
+assert not defer_import("matplotlib.no_such_module")
+import matplotlib
+stub = matplotlib.pyplot
+assert "matplotlib.figure" not in sys.modules
+from matplotlib.pyplot import Figure          # the first read imports the real module
+import matplotlib.pyplot as plt
+assert plt is sys.modules["matplotlib.pyplot"] is matplotlib.pyplot is not stub
+assert stub.Figure is plt.Figure is Figure and stub.rcParams is plt.rcParams
+print("ok")
+"""
+
+
+def test_a_deferred_module_imports_the_real_one_on_first_use():
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, "-c", _DEFERRED], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0 and done.stdout.split() == ["ok"], done.stderr
+    assert not bv.defer_import("brdfviz.plots.vtk")     # imported already: left alone

@@ -21,6 +21,12 @@ and closes a connection to ``$DISPLAY`` with Xlib (no VTK involved), and
 
 Everyone who renders with VTK calls :func:`import_pyvista` (not ``import pyvista``).
 
+pyvista imports matplotlib's pyplot when it starts (for a colour cycle and its matplotlib
+charts, neither of which a lobe uses): 0.15-0.2 s of every 3D picture, measured.
+:func:`import_pyvista` therefore puts a stand-in for ``matplotlib.pyplot`` in ``sys.modules``
+first (:class:`DeferredModule`): it imports the real pyplot the first time anyone reads an
+attribute of it, so every use of pyplot still works, later and through pyvista alike.
+
 Pitfalls (measured): ``Plotter.screenshot()`` renders only on its first call, so call
 ``render()`` after changing the scene; multisampling adds a fixed cost per frame
 (``disable_anti_aliasing()`` removes it); VTK's "gouraud" and "phong" interpolation give the
@@ -34,14 +40,17 @@ Examples
 True
 """
 
+import importlib
+import importlib.util
 import os
 import subprocess
 import sys
+import types
 
 from ..errors import BrdfvizError
 
-__all__ = ["OFFSCREEN_CLASSES", "PACKAGES", "X_CLASS", "display_available", "import_pyvista",
-           "start_probe", "window_class"]
+__all__ = ["OFFSCREEN_CLASSES", "PACKAGES", "X_CLASS", "DeferredModule", "defer_import",
+           "display_available", "import_pyvista", "start_probe", "window_class"]
 
 #: the off-screen window classes, in the order they are tried
 OFFSCREEN_CLASSES = ("vtkEGLRenderWindow", "vtkOSOpenGLRenderWindow")
@@ -166,6 +175,49 @@ def display_available():
     return True
 
 
+class DeferredModule(types.ModuleType):
+    """A stand-in in ``sys.modules`` for a module not imported yet: reading any attribute it
+    does not have imports the real module (which then replaces it in ``sys.modules`` and on
+    its parent package) and returns the real attribute; later reads go on to the real one."""
+
+    def __getattr__(self, attr):
+        name = self.__name__
+        if sys.modules.get(name) is self:
+            del sys.modules[name]
+        return getattr(importlib.import_module(name), attr)
+
+
+def defer_import(name):
+    """Put a :class:`DeferredModule` for ``name`` (a submodule, e.g. ``"matplotlib.pyplot"``)
+    in ``sys.modules`` and on its parent package, unless it is imported already or cannot be
+    found; returns True if it did.
+
+    Examples
+    --------
+    >>> import subprocess, sys
+    >>> code = ("import sys; from brdfviz.plots.vtk import defer_import; "
+    ...         "print(defer_import('matplotlib.pyplot'), 'matplotlib.figure' in sys.modules); "
+    ...         "import matplotlib.pyplot as plt; print(plt.Figure.__name__, "
+    ...         "type(sys.modules['matplotlib.pyplot']).__name__)")
+    >>> print(subprocess.run([sys.executable, "-c", code], capture_output=True,
+    ...                      text=True).stdout.strip())
+    True False
+    Figure module
+    """
+    if name in sys.modules:
+        return False
+    parent, _, child = name.rpartition(".")
+    package = importlib.import_module(parent)
+    spec = importlib.util.find_spec(name)
+    if spec is None:
+        return False
+    stub = DeferredModule(name)
+    stub.__spec__, stub.__file__, stub.__package__ = spec, spec.origin, parent
+    sys.modules[name] = stub
+    setattr(package, child, stub)
+    return True
+
+
 def import_pyvista(interactive=False):
     """The pyvista module, with VTK set up to render off screen (or, with
     ``interactive=True``, in an X window).
@@ -199,6 +251,8 @@ def import_pyvista(interactive=False):
         os.environ[ENV] = X_CLASS
     else:
         start_probe()   # VTK reads ENV when it makes a window, not at import: import meanwhile
+    if "pyvista" not in sys.modules:
+        defer_import("matplotlib.pyplot")     # see the module docstring
     import pyvista
     if not interactive:
         os.environ[ENV] = window_class()
