@@ -25,14 +25,16 @@ demo: $(VENV)/.installed
 # into numba's shared cache. Then the rest on one pytest-xdist worker per core (TEST_JOBS=1:
 # serially), which load those kernels from the cache instead of each compiling them again;
 # each test file stays on one worker (--dist loadfile), so a file's module fixtures are built
-# once. Both steps always run; make fails if either does.
+# once, and the files start in the order of the collection (--no-loadscope-reorder), where
+# tests/conftest.py puts the longest first, so that both workers finish at about the same time.
+# Both steps always run; make fails if either does.
 TEST_JOBS ?= auto
 DEMO_TEST := tests/test_demo.py
 
 test: $(VENV)/.installed-test
 	status=0; \
 	$(BIN)/python -m pytest $(DEMO_TEST) || status=$$?; \
-	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --ignore=$(DEMO_TEST) || status=$$?; \
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder --ignore=$(DEMO_TEST) || status=$$?; \
 	exit $$status
 
 venv: $(VENV)/.created

@@ -37,6 +37,20 @@ def hard_pairs(dtype=np.float64):
     return wi, wo
 
 
+#: the test files that take longest (measured, on a first run after the demo's test), started
+#: first: pytest-xdist gives each worker one file at a time (--dist loadfile) in the order of
+#: the collection (--no-loadscope-reorder), so a long file that started last would keep one
+#: worker busy while the other has nothing left to do
+LONGEST_FILES_FIRST = ("test_explore.py", "test_tables.py", "test_readme.py", "test_check.py",
+                       "test_bench.py", "test_fit.py", "test_campaign.py", "test_tabulated.py")
+
+
+def pytest_collection_modifyitems(items):
+    """The items of :data:`LONGEST_FILES_FIRST` first, in that order; the rest as collected."""
+    rank = {name: k for k, name in enumerate(LONGEST_FILES_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
