@@ -52,7 +52,7 @@ from ..errors import InputError, ParameterError
 from ..files import atomic_path, check_writable
 from ..spectra.colorimetry import linear_srgb_to_xyz
 from .contact import font_path
-from .vtk import import_pyvista
+from .vtk import import_pyvista, pyvista_module
 
 __all__ = ["LobeMesh", "lobe_mesh", "lobe_grid", "incident_direction", "reduce_channels",
            "lobe_memory_bytes", "evaluate_f", "check_lobe_resolution", "lobe_polydata",
@@ -325,7 +325,7 @@ def write_lobes_vtp(meshes, labels, path):
     check_writable(path)
     if os.path.splitext(os.fspath(path))[1].lower() != ".vtp":
         raise InputError(f"--mesh-out {os.fspath(path)}: give a .vtp file name (VTK PolyData)")
-    import pyvista as pv  # writing a file needs no OpenGL window
+    pv = pyvista_module()   # writing a file needs no OpenGL window
     parts = []
     for k, mesh in enumerate(meshes):
         poly = lobe_polydata(pv, mesh)

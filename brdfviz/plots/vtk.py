@@ -50,7 +50,8 @@ import types
 from ..errors import BrdfvizError
 
 __all__ = ["OFFSCREEN_CLASSES", "PACKAGES", "X_CLASS", "DeferredModule", "defer_import",
-           "display_available", "import_pyvista", "start_probe", "window_class"]
+           "display_available", "import_pyvista", "pyvista_module", "start_probe",
+           "window_class"]
 
 #: the off-screen window classes, in the order they are tried
 OFFSCREEN_CLASSES = ("vtkEGLRenderWindow", "vtkOSOpenGLRenderWindow")
@@ -218,6 +219,15 @@ def defer_import(name):
     return True
 
 
+def pyvista_module():
+    """The pyvista module, imported with matplotlib's pyplot deferred (see the module
+    docstring), and no OpenGL set up: enough to build and write meshes, not to render."""
+    if "pyvista" not in sys.modules:
+        defer_import("matplotlib.pyplot")
+    import pyvista
+    return pyvista
+
+
 def import_pyvista(interactive=False):
     """The pyvista module, with VTK set up to render off screen (or, with
     ``interactive=True``, in an X window).
@@ -251,9 +261,7 @@ def import_pyvista(interactive=False):
         os.environ[ENV] = X_CLASS
     else:
         start_probe()   # VTK reads ENV when it makes a window, not at import: import meanwhile
-    if "pyvista" not in sys.modules:
-        defer_import("matplotlib.pyplot")     # see the module docstring
-    import pyvista
+    pyvista = pyvista_module()
     if not interactive:
         os.environ[ENV] = window_class()
     pyvista.OFF_SCREEN = not interactive
