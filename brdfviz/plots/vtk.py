@@ -262,21 +262,22 @@ def import_pyvista(interactive=False):
     else:
         start_probe()   # VTK reads ENV when it makes a window, not at import: import meanwhile
     pyvista = pyvista_module()
+    tools = _plotting_tools()   # every caller renders; imported before the probe's answer too
     if not interactive:
         os.environ[ENV] = window_class()
     pyvista.OFF_SCREEN = not interactive
-    _plotting_is_supported(pyvista)
+    if hasattr(tools, "SUPPORTS_PLOTTING"):
+        tools.SUPPORTS_PLOTTING = True      # see _plotting_tools
     return pyvista
 
 
-def _plotting_is_supported(pyvista):
-    """Tell pyvista that it can render here, which the probe (or the display check) has just
-    shown: otherwise its first Plotter asks ``xset -q`` and, without xset, makes an OpenGL
-    window to find out (0.2-0.4 s of every picture, measured). pyvista caches its answer in
-    ``pyvista.plotting.tools.SUPPORTS_PLOTTING``; a pyvista without it simply asks."""
-    try:                       # every caller renders, so pyvista.plotting is needed anyway
+def _plotting_tools():
+    """``pyvista.plotting.tools`` (None if it is missing), where pyvista caches whether it can
+    render, ``SUPPORTS_PLOTTING``, which :func:`import_pyvista` sets once the probe (or the
+    display check) has shown it: otherwise its first Plotter asks ``xset -q`` and, without
+    xset, makes an OpenGL window to find out (0.2-0.4 s of every picture, measured)."""
+    try:
         from pyvista.plotting import tools
     except ImportError:
-        return
-    if hasattr(tools, "SUPPORTS_PLOTTING"):
-        tools.SUPPORTS_PLOTTING = True
+        return None
+    return tools
