@@ -66,3 +66,23 @@ def test_curve_rows_name_each_model_and_its_method():
     for row, (key, label, name, _), (_, _, brdf, alb) in zip(rows, demo.DEMO_MODELS, results):
         assert row.startswith(f"| `{key}` | {label} | `{brdf.name}`: ")
         assert row.endswith(f"| {alb.method} | {alb.evaluations} |")
+
+
+def test_the_longest_test_files_are_started_first():
+    """The suite's order for pytest-xdist (tests/conftest.py): each named file exists, and the
+    hook moves their items to the front in that order, keeping the others as collected."""
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    import conftest
+    here = Path(conftest.__file__).parent
+    names = conftest.LONGEST_FILES_FIRST
+    assert len(set(names)) == len(names)
+    for name in names:
+        assert (here / name).is_file(), name
+    items = [SimpleNamespace(path=here / n, n=k) for k, n in
+             enumerate(["test_a.py", names[1], "test_b.py", names[0], names[1], "test_c.py"])]
+    conftest.pytest_collection_modifyitems(items)
+    assert [(i.path.name, i.n) for i in items] == [
+        (names[0], 3), (names[1], 1), (names[1], 4), ("test_a.py", 0), ("test_b.py", 2),
+        ("test_c.py", 5)]
