@@ -74,18 +74,20 @@ $(VENV)/.system-test: $(VENV)/.system
 # in one process per core (compileall -j 0), leaving out the packages' own test suites, which
 # nothing imports. The bytecode is written now because Python may be told not to write it when
 # it imports (PYTHONDONTWRITEBYTECODE), and then every process would compile from source.
+# A file that does not compile (pip skips those silently) is no reason to stop: say so, go on.
 PIP_INSTALL := $(BIN)/python -m pip install --no-compile
 COMPILE     := $(BIN)/python -m compileall -q -j 0 -x '/site-packages/.+/tests?/' \
-               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')"
+               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+               >/dev/null || echo "make: some installed modules did not compile to bytecode" >&2
 
 $(VENV)/.installed: $(VENV)/.system pyproject.toml
 	$(PIP_INSTALL) -e .
-	$(COMPILE) >/dev/null
+	$(COMPILE)
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml
 	$(PIP_INSTALL) -e '.[test]'
-	$(COMPILE) >/dev/null
+	$(COMPILE)
 	touch $@ $(VENV)/.installed
 
 clean:
