@@ -8,6 +8,10 @@ SIGINT, SIGTERM and SIGHUP unwind the command as an error does (every file being
 removed, as nothing half-written is ever left) and end it with one line, ``brdfviz: error:
 interrupted by SIGTERM``, and exit status 2.
 
+A command that succeeded ends the process without the interpreter's teardown of its modules
+(:func:`_exit_now`; output flushed and atexit handlers run first), unless a thread is still
+alive.
+
 Importing this module imports click and the command modules only: numpy, numba, scipy and
 matplotlib are imported inside the commands, so ``brdfviz --help`` answers at once.
 """
@@ -143,7 +147,31 @@ class BrdfvizGroup(click.Group):
                 if _is_brdfviz_error(e):
                     fail(str(e))
                 raise
-        sys.exit(rv if isinstance(rv, int) else 0)
+        status = rv if isinstance(rv, int) else 0
+        if args is None:                # the command line itself, not a caller in-process
+            _exit_now(status)
+        sys.exit(status)
+
+
+def _exit_now(status):
+    """End the process as soon as a command has succeeded, without the interpreter's teardown
+    of every module (0.2 s after a 3D lobe, which has imported VTK, pyvista and matplotlib;
+    measured), when nothing can be waiting for that: the output is flushed and the atexit
+    handlers run, as at any exit, and no other thread is alive. Otherwise it returns, and the
+    process ends as usual."""
+    import atexit
+    import threading
+    if threading.active_count() > 1:
+        return
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):         # a closed or broken pipe: let Python deal with it
+        return
+    os._exit(status)
 
 
 @click.group(cls=BrdfvizGroup, name=PROG, context_settings={"help_option_names": ["-h", "--help"],
