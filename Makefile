@@ -25,14 +25,16 @@ demo: $(VENV)/.installed
 # into numba's shared cache. Then the rest on one pytest-xdist worker per core (TEST_JOBS=1:
 # serially), which load those kernels from the cache instead of each compiling them again;
 # each test file stays on one worker (--dist loadfile), so a file's module fixtures are built
-# once. Both steps always run; make fails if either does.
+# once, and the files start in the order of the collection (--no-loadscope-reorder), where
+# tests/conftest.py puts the longest first, so that both workers finish at about the same time.
+# Both steps always run; make fails if either does.
 TEST_JOBS ?= auto
 DEMO_TEST := tests/test_demo.py
 
 test: $(VENV)/.installed-test
 	status=0; \
 	$(BIN)/python -m pytest $(DEMO_TEST) || status=$$?; \
-	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --ignore=$(DEMO_TEST) || status=$$?; \
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder --ignore=$(DEMO_TEST) || status=$$?; \
 	exit $$status
 
 venv: $(VENV)/.created
@@ -67,12 +69,25 @@ $(VENV)/.system-test: $(VENV)/.system
 	$(call apt_install,$(TEST_PACKAGES))
 	touch $@
 
+# pip compiles every module it installs to bytecode, one file after another (about 40 of the
+# 70 s of installing the test extras here). Instead: install without compiling, then compile
+# in one process per core (compileall -j 0), leaving out the packages' own test suites, which
+# nothing imports. The bytecode is written now because Python may be told not to write it when
+# it imports (PYTHONDONTWRITEBYTECODE), and then every process would compile from source.
+# A file that does not compile (pip skips those silently) is no reason to stop: say so, go on.
+PIP_INSTALL := $(BIN)/python -m pip install --no-compile
+COMPILE     := $(BIN)/python -m compileall -q -j 0 -x '/site-packages/.+/tests?/' \
+               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+               >/dev/null || echo "make: some installed modules did not compile to bytecode" >&2
+
 $(VENV)/.installed: $(VENV)/.system pyproject.toml
-	$(BIN)/python -m pip install -e .
+	$(PIP_INSTALL) -e .
+	$(COMPILE)
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml
-	$(BIN)/python -m pip install -e '.[test]'
+	$(PIP_INSTALL) -e '.[test]'
+	$(COMPILE)
 	touch $@ $(VENV)/.installed
 
 clean:
