@@ -26,7 +26,8 @@ Parts (all by default, in this order):
   numba is already imported) is chosen well below it: the table shows what the budget costs
   in numpy time against numba's start-up.
 - ``compile``: ``brdfviz demo`` with an empty numba cache and then with the cache it filled,
-  each in a fresh process that records numba's compile events: the number of compiled
+  each in a fresh process that records numba's compile events (the demo's parts run one
+  after another in that process, not in one spawned process per core): the number of compiled
   variants (signatures of the dispatchers after the demo), compile time per kernel, cache
   hits, and both wall times. Skipped by ``--quick`` (the cold demo compiles for minutes).
 - ``peers``: the issue's rows that have a peer, each measured in this process in turns with
@@ -406,6 +407,11 @@ def dump():
                "wall_s": time.perf_counter() - T0}, open(os.environ["BENCH_STARTUP_OUT"], "w"))
 T0 = time.perf_counter()
 atexit.register(dump)
+if os.environ.get("BENCH_STARTUP_ONE_PROCESS"):
+    # the demo's parts in this process, one after another: compile events of spawned
+    # processes would not reach this listener
+    import brdfviz.demo
+    brdfviz.demo.default_jobs = lambda: 1
 from brdfviz_cli.main import cli
 sys.argv = ["brdfviz", *sys.argv[1:]]
 cli.main(sys.argv[1:], prog_name="brdfviz", standalone_mode=False)
@@ -442,8 +448,11 @@ def part_compile(args, env, result, tmp):
     print("\n## compile budget: brdfviz demo, empty numba cache, then the cache it filled")
     la0 = say_load("before")
     cache = tempfile.mkdtemp(prefix="numba-demo-", dir=tmp)
-    cold = compile_stats(["demo", "--out", os.path.join(tmp, "demo-cold")], child_env(cache), tmp)
-    warm = compile_stats(["demo", "--out", os.path.join(tmp, "demo-warm")], child_env(cache), tmp)
+    one = {"BENCH_STARTUP_ONE_PROCESS": "1"}    # its parts one after another (see _RECORD)
+    cold = compile_stats(["demo", "--out", os.path.join(tmp, "demo-cold")],
+                         child_env(cache, **one), tmp)
+    warm = compile_stats(["demo", "--out", os.path.join(tmp, "demo-warm")],
+                         child_env(cache, **one), tmp)
     plain = wall([BRDFVIZ, "demo", "--out", os.path.join(tmp, "demo-plain")], child_env(cache))
     la1 = say_load("after")
     print(f"  cold: {fmt_s(cold['wall_s'])}, {cold['variants']} compiled variants in "

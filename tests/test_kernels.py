@@ -179,7 +179,7 @@ def test_parallel_path(case):
     from brdfviz.kernels import brdf as kb
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
     out = np.empty((len(big_wi), model.channels))
-    kernel = kb.kernel_of(m, True, True, choice, form)
+    kernel = kb.kernel_of(m, True, choice, form)
     assert kernel(big_wi, big_wo, False, out, colours, scalars) == 0
     assert np.array_equal(out, model.f(big_wi, big_wo, backend="numba"))
     big_wo[PARALLEL_ROWS + 1, 1] = np.nan
@@ -394,8 +394,7 @@ def test_one_variant_for_every_launch():
     from brdfviz.kernels import brdf as kb
     model = model_of("ggx-schlick-diffuse")
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
-    assert kb.kernel_of(m, False, True, choice, form) is kb.kernel_of(m, True, True, choice, form)
-    assert all(len(key) == 4 for key in kb.KERNELS)
+    assert all(len(key) == 4 for key in kb.KERNELS)     # (three, model, choice, form)
     wi, wo = direction_pairs()
     threads, chunk = numba.get_num_threads(), numba.get_parallel_chunksize()
     out = np.empty((len(wi), 3))

@@ -59,7 +59,7 @@ rng = np.random.default_rng(7)
 wi, wo = (directions(n, rng).astype(np.float32) for _ in range(2))
 out = np.empty((n, 3), np.float32)
 _, (model, choice, form, colours, scalars) = m._kernel(wi.dtype)
-kernel = kb.kernel_of(model, True, True, choice, form)
+kernel = kb.kernel_of(model, True, choice, form)
 top = numba.config.NUMBA_NUM_THREADS
 def run(threads, chunk):
     def call():

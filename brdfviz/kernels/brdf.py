@@ -248,11 +248,11 @@ def launch_choice(rows):
     return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
 
 
-def kernel_of(model, parallel=True, three=True, choice=0, form=0):
+def kernel_of(model, three=True, choice=0, form=0):
     """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
     with these options (the module docstring says why they are compile-time constants). It runs
-    on numba's current thread count (``numba.set_num_threads``); ``parallel`` is kept for
-    callers and ignored: one variant serves every launch."""
+    on numba's current thread count (``numba.set_num_threads``): one variant serves every
+    launch."""
     return _variant(bool(three), model, choice, form)
 
 
@@ -260,7 +260,7 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = kernel_of(model, True, out.shape[1] == 3, choice, form)
+    kernel = kernel_of(model, out.shape[1] == 3, choice, form)
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
     chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than its context manager)
