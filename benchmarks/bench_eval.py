@@ -30,6 +30,8 @@ TARGET = ("cook-torrance ggx schlick", "float32", 2.5e8, 10.0)  # evaluations/s,
 #: the GGX peer: Mitsuba 3's roughconductor (GGX, α = 0.3, a conductor's Fresnel term) in its
 #: llvm_ad_rgb variant, against brdfviz's Cook-Torrance GGX with the same α and Fresnel term
 #: and with Schlick's (the TARGET row); the goal is at least Mitsuba's rate (issue #13 item 5)
+#: seconds between two timed turns of the peer rows (worker threads of the call before spin)
+PAUSE = 0.05
 GOLD = dict(eta=(0.2, 0.4, 1.4), k=(3.6, 2.4, 1.8))
 PEER = (("cook-torrance ggx schlick", dict(distribution="ggx", alpha=0.3, fresnel="schlick",
                                            f0=(0.9, 0.6, 0.3))),
@@ -90,7 +92,7 @@ def mitsuba_eval(wi, wo):
 def peer_rates(wi64, wo64, repeat):
     """Evaluations per second of the GGX rows of :data:`PEER` (float32, numba) and of Mitsuba's
     roughconductor on the same pairs, timed in turns (:func:`brdfviz.bench.timing.
-    interleaved_times`); and the largest relative difference of brdfviz's conductor row from
+    interleaved_times`, :data:`PAUSE` apart); and the largest relative difference of brdfviz's conductor row from
     Mitsuba's value divided by cos θi."""
     from brdfviz import make_brdf
     from brdfviz.bench.timing import interleaved_times
@@ -100,7 +102,7 @@ def peer_rates(wi64, wo64, repeat):
     peer = mitsuba_eval(wi, wo)
     if peer is not None:
         fns["mitsuba 3 llvm roughconductor ggx"] = peer
-    times, outs = interleaved_times(fns, repeat=repeat)
+    times, outs = interleaved_times(fns, repeat=repeat, pause=PAUSE)
     rates = {k: len(wi) / t for k, t in times.items()}
     diff = None
     if peer is not None:

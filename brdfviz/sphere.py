@@ -57,6 +57,7 @@ Examples
 
 import math
 import numbers
+import threading
 from contextlib import contextmanager
 
 import numpy as np
@@ -74,6 +75,24 @@ __all__ = ["render_sphere", "render_light_sweep", "light_direction", "sweep_irra
            "intersect_numpy"]
 
 CHUNK_RAYS = 1 << 19        # rays traced and shaded at a time (bounds memory: ~200 B per ray)
+#: each thread's scratch arrays of the numba passes (:func:`_scratch`)
+_SCRATCH = threading.local()
+
+
+def _scratch(name, shape, dtype=np.float64):
+    """An uninitialized array of ``shape`` for a numba pass of this thread, cut from a buffer
+    that it keeps from frame to frame (and grows when a frame needs more). A 512² frame with
+    three lights needs ~70 MB of scratch; allocated afresh for each frame, that memory went
+    back to the system in between and its page faults on first touch took half of the frame
+    (25-30 ms against 13-14 ms with the memory kept, bench_sphere.py, issue #13). The cost:
+    up to ~200 B per ray of a chunk (:data:`CHUNK_RAYS`) stays allocated per rendering
+    thread."""
+    n, dtype = math.prod(shape), np.dtype(dtype)
+    pool = _SCRATCH.__dict__
+    buf = pool.get((name, dtype))
+    if buf is None or buf.size < n:
+        buf = pool[name, dtype] = np.empty(max(n, 1), dtype)
+    return buf[:n].reshape(shape)
 
 
 # -- camera rays ----------------------------------------------------------------------------
@@ -316,7 +335,7 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
     radii = np.array([s.radius for s in scene.spheres], dtype=np.float64)
     args = (np.asarray(cam.eye, dtype=np.float64), np.asarray(cam.basis, dtype=np.float64),
             cam.type == "perspective", *plane_coordinates(cam, k, rows), centers, radii)
-    t, idx = np.empty(n_rays), np.empty(n_rays, dtype=np.int64)
+    t, idx = _scratch("t", (n_rays,)), _scratch("idx", (n_rays,), np.int64)
     count = np.empty((len(centers), len(rows)), dtype=np.int64)
     launch = launch_choice(n_rays)
     with _threads(launch):
@@ -328,13 +347,13 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
         anisotropic = not all(p.brdf.isotropic for p in plans)
         up = np.asarray(cam.basis[1] if anisotropic else np.zeros(3), dtype=np.float64)
         table, intensity = plans[0].light_table()
-        ray, wo = np.empty(n_hits, dtype=np.int64), np.empty((n_hits, 3))
-        wi, e = np.empty((len(table), n_hits, 3)), np.empty((len(table), n_hits, c))
+        ray, wo = _scratch("ray", (n_hits,), np.int64), _scratch("wo", (n_hits, 3))
+        wi, e = _scratch("wi", (len(table), n_hits, 3)), _scratch("e", (len(table), n_hits, c))
         with _threads(launch):
             shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi,
                                e)
         radiance = np.zeros((n_rays, c))
-        fc = np.empty((len(table), n_hits, c))
+        fc = _scratch("fc", (len(table), n_hits, c))
         for m, plan in enumerate(plans):
             lo, hi = int(first[m, 0]), int(first[m, 0] + count[m].sum())
             ambient = np.zeros(c) if plan.ambient_term is None else \

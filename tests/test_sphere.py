@@ -432,3 +432,50 @@ def test_fused_pass_lights_only_ambient():
                         {"m": {"model": "lambert", "reflectance": 0.5}}, ambient=0.4)
     image = render_sphere(scene, backend="numba")
     assert set(np.unique(image).tolist()) == {0.0, np.float32(0.2)}
+
+
+def test_scratch_kept_between_frames_changes_no_image():
+    """The numba passes reuse each thread's scratch arrays from frame to frame: a frame after
+    a larger one (more lights, more pixels) and frames rendered on two threads at once are the
+    same as each rendered first in a fresh thread."""
+    import threading
+
+    import brdfviz.sphere
+
+    def scene(width, lights):
+        return scene_from_dict({
+            "camera": {"fov_deg": 32.5, "width": width, "height": width * 3 // 4},
+            "materials": {"m": {"model": "cook-torrance", "alpha": 0.25, "reflectance": 0.2}},
+            "objects": [{"type": "sphere", "material": "m"}],
+            "lights": lights, "ambient": {"color": 0.05}})
+
+    big, small = scene(64, EVERY_LIGHT), scene(40, EVERY_LIGHT[:1])
+
+    def fresh(s):           # in a new thread: its scratch starts empty
+        out = []
+        t = threading.Thread(target=lambda: out.append(render_sphere(s, backend="numba")))
+        t.start()
+        t.join()
+        return out[0]
+
+    want_big, want_small = fresh(big), fresh(small)
+    assert (want_small > 0).mean() > 0.3
+    render_sphere(big, backend="numba")
+    assert np.array_equal(render_sphere(small, backend="numba"), want_small)
+    assert any(name == "wi" for name, _ in brdfviz.sphere._SCRATCH.__dict__)   # it was kept
+    results = {}
+
+    def run(name, s):
+        for _ in range(3):
+            results[name] = render_sphere(s, backend="numba")
+
+    threads = [threading.Thread(target=run, args=(n, s)) for n, s in (("big", big),
+                                                                      ("small", small))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert np.array_equal(results["big"], want_big)
+    assert np.array_equal(results["small"], want_small)
+    np.testing.assert_allclose(want_big, render_sphere(big, backend="numpy"), rtol=1e-6,
+                               atol=1e-7)

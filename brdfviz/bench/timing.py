@@ -55,12 +55,14 @@ def _loops(fn, min_seconds):
     return max(1, int(np.ceil(min_seconds / once))), out
 
 
-def interleaved_times(fns, repeat=5, min_seconds=2e-3):
+def interleaved_times(fns, repeat=5, min_seconds=2e-3, pause=0.0):
     """Median seconds per call of each of ``fns`` ({key: callable}), measured in rounds.
 
     Each callable is called once untimed (the warm-up), then ``repeat`` rounds time every
     callable once in turn, so that a change of the machine's load during the measurement
-    slows every setting alike instead of the ones measured at that moment.
+    slows every setting alike instead of the ones measured at that moment. ``pause`` seconds
+    of sleep come before each timed turn: the worker threads of numba and of Dr.Jit (Mitsuba 3)
+    spin for a while after a parallel call and take the cores from the next one.
 
     Returns
     -------
@@ -79,6 +81,8 @@ def interleaved_times(fns, repeat=5, min_seconds=2e-3):
     samples = {key: [] for key in fns}
     for _ in range(max(1, int(repeat))):
         for key, fn in fns.items():
+            if pause:
+                time.sleep(pause)
             t0 = time.perf_counter()
             for _ in range(loops[key]):
                 fn()
