@@ -38,7 +38,7 @@ import tempfile
 import time
 
 import numpy as np
-from _common import call_times
+from _common import call_times, in_turn_ms
 
 FOV_DEG = 32.5
 EYE = (0.0, 0.0, 5.0)
@@ -68,24 +68,6 @@ def scene(size, kind="directional"):
         "objects": [{"type": "sphere", "material": "m"}],
         "materials": {"m": MATERIAL},
         "lights": [light(kind)]}, "bench")
-
-
-def interleaved_ms(fns, frames, clock=time.perf_counter):
-    """Median ms per frame of each function, timed in turn frame by frame (so a change in
-    the machine's load hits all alike), after two warm-up rounds; ``clock`` may be
-    ``time.process_time`` (CPU time of the whole process, VTK's llvmpipe threads included:
-    on a busy machine it leaves out the waits for a core, which round wall times up to the
-    scheduler's time slices; meaningful with one thread on each side)."""
-    for _ in range(2):
-        for fn in fns:
-            fn()
-    times = [[] for _ in fns]
-    for _ in range(frames):
-        for fn, t in zip(fns, times):
-            t0 = clock()
-            fn()
-            t.append(clock() - t0)
-    return [1e3 * float(np.median(t)) for t in times]
 
 
 def ours(mesh, size, kind):
@@ -242,10 +224,10 @@ def main(argv=None):
         mesh = uv_sphere(uv_sphere_segments(n))
         rs, first_o, img_o = ours(mesh, args.size, kind)
         frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads, kind)
-        ms_phong, ms_vtk, ms_gouraud, ms_flat = interleaved_ms(
+        ms_phong, ms_vtk, ms_gouraud, ms_flat = in_turn_ms(
             [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
              lambda: rs.render("flat")], args.frames,
-            time.process_time if args.clock == "cpu" else time.perf_counter)
+            clock=time.process_time if args.clock == "cpu" else time.perf_counter)
         close()
         parts = {}
         rs.render("phong", timings=parts)

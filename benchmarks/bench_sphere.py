@@ -44,6 +44,7 @@ import platform
 import time
 
 import numpy as np
+from _common import in_turn_ms
 
 PAUSE = 0.05    # seconds between two timed calls of in_turn_ms
 
@@ -58,25 +59,6 @@ def median_ms(fn, repeat):
         fn()
         times.append(time.perf_counter() - t)
     return (1e3 * float(np.median(times)), 1e3 * float(np.min(times))), out
-
-
-def in_turn_ms(fns, repeat, pause=PAUSE):
-    """Median ms of each function, called in turn (so that a change of the machine's load hits
-    all alike) after two warm-up rounds, each call ``pause`` seconds after the one before:
-    Dr.Jit's and numba's worker threads spin for a while after a call, and back to back the
-    call after Mitsuba's took 23-26 ms for a frame that takes 14-16 ms after a pause or in a
-    block of its own (and Mitsuba's 17-19 ms either way; load 1.25)."""
-    for _ in range(2):
-        for fn in fns:
-            fn()
-    times = [[] for _ in fns]
-    for _ in range(repeat):
-        for fn, t in zip(fns, times):
-            time.sleep(pause)
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-    return [1e3 * float(np.median(t)) for t in times]
 
 
 def three_light_scene(size):
@@ -219,7 +201,7 @@ def main(argv=None):
     peer = None if args.no_mitsuba else mitsuba_render(args.size)
     if peer is not None:                     # ours and Mitsuba's in turn: the same load
         t_numba, t_mi = ((t, float("nan")) for t in in_turn_ms(
-            [lambda: render_sphere(scene), peer], args.repeat))
+            [lambda: render_sphere(scene), peer], args.repeat, pause=PAUSE))
         img_numba = render_sphere(scene)
     else:
         t_numba, img_numba = median_ms(lambda: render_sphere(scene), args.repeat)

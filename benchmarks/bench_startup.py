@@ -66,6 +66,8 @@ import sys
 import tempfile
 import time
 
+from _common import in_turn_ms
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.dirname(sys.executable)
@@ -507,7 +509,7 @@ def _stamp_time(d, first, last):
 # The rows measured against a peer in this process, with the other benchmarks' own functions:
 # the workload of bench_eval (its models, brdfviz.bench.precision's directions), the mesh,
 # camera, material and VTK set-up of bench_raster, the three-light scene of bench_sphere, and
-# bench_raster.interleaved_ms, which times functions in turns (a change of load hits all).
+# in_turn_ms, which times functions in turns (a change of load hits all).
 
 def _benchmarks():
     if HERE not in sys.path:
@@ -581,7 +583,7 @@ def rows_ggx(n, frames):
     for load_name, busy in (("as found", False), ("other core busy", True)):
         with _BusyCore() if busy else contextlib.nullcontext():
             la = load()
-            ms = bench_raster.interleaved_ms(list(fns.values()), frames)
+            ms = in_turn_ms(list(fns.values()), frames)
         out[load_name] = {"load": la, **{k: n / (t / 1e3) for k, t in zip(fns, ms)}}
     return {"label": f"{label} {dtype}", "n": n, "alpha": params["alpha"], **out}
 
@@ -617,7 +619,7 @@ def rows_raster(size, triangles, frames):
             rs = RasterScene(sc, meshes=[(mesh, sc.materials["m"])], check_inside=False)
             fns.append(lambda rs=rs: rs.render("phong"))
         la = load()
-        ms = bench_raster.interleaved_ms(fns, frames)
+        ms = in_turn_ms(fns, frames)
         close()
         out.append({"triangles": len(mesh.faces), "load": la, "vtk_ms": ms[0], "gl": gl,
                     **{f"{k}_ms": t for k, t in zip(lights, ms[1:])}})
@@ -652,7 +654,7 @@ def rows_sphere(size, frames):
             dr.sync_thread()
         fns["Mitsuba 3 llvm direct, 1 spp"] = peer
     la = load()
-    times = bench_raster.interleaved_ms(list(fns.values()), frames)
+    times = in_turn_ms(list(fns.values()), frames, pause=bench_sphere.PAUSE)
     return {"size": size, "load": la, **{f"{k} ms": t for k, t in zip(fns, times)}}
 
 
