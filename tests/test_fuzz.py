@@ -377,6 +377,10 @@ def test_mutated_files_are_an_error_or_finite(valid_files, tmp_path_factory, nam
 # -- from outside: signals ----------------------------------------------------------------------
 
 CLI = "from brdfviz_cli.main import cli; cli()"
+#: the command line as started from an interactive shell: SIGINT taken, even when this test
+#: runs under a parent that ignores it (a job started with & from a script), whose SIG_IGN
+#: the child would inherit and the command line keeps on purpose (as under nohup)
+CLI_SIGINT = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); " + CLI
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
@@ -384,7 +388,7 @@ def test_signal_during_a_table_write_leaves_nothing(tmp_path, signum):
     """A long NPZ write (chunks spilled to temporary files, then zipped) stopped by a signal:
     one line, exit 2, no traceback, no file of any kind left in the directory."""
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
-    proc = subprocess.Popen([sys.executable, "-c", CLI, "gonio", "lambert", "--grid",
+    proc = subprocess.Popen([sys.executable, "-c", CLI_SIGINT, "gonio", "lambert", "--grid",
                              "anisotropic", "--step-deg", "3", "--noise", "0.01", "--seed", "1",
                              "--truth", "--force", "--out", str(tmp_path / "t.npz")],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE,
