@@ -58,7 +58,6 @@ Examples
 import math
 import numbers
 import threading
-from contextlib import contextmanager
 
 import numpy as np
 
@@ -303,30 +302,12 @@ def _numpy_chunk(scene, k, rows, plan_sets, backend):
     return out
 
 
-@contextmanager
-def _threads(launch):
-    """Run a parallel pass as the BRDF kernels run theirs, with ``launch`` of
-    :func:`brdfviz.kernels.brdf.launch_choice` (made once per chunk: it reads /proc, ~0.1 ms):
-    on as many threads as there are free cores, rows taken in dynamic chunks, so that a
-    thread whose core another process holds neither decides the time of the pass nor costs
-    the other thread its time slices."""
-    from numba import get_num_threads, parallel_chunksize, set_num_threads
-
-    before = get_num_threads()
-    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
-    try:
-        with parallel_chunksize(launch["chunk"]):
-            yield
-    finally:
-        set_num_threads(before)
-
-
 def _fused_chunk(scene, k, rows, plan_sets, backend):
     """As :func:`_numpy_chunk` in numba: one pass for rays and nearest hits, one per plan
     set for the hits' frames, wo and lights (sphere by sphere, so each sphere's hits are one
     slice), then per sphere the BRDF kernel per light and one sum of the lights into the
     rays' radiance (:mod:`brdfviz.kernels.sphere`)."""
-    from .kernels.brdf import launch_choice
+    from .kernels.brdf import launch_choice, launched
     from .kernels.sphere import hits_kernel, shade_setup_kernel, sum_kernel
 
     cam, c = scene.camera, scene.channels
@@ -338,7 +319,7 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
     t, idx = _scratch("t", (n_rays,)), _scratch("idx", (n_rays,), np.int64)
     count = np.empty((len(centers), len(rows)), dtype=np.int64)
     launch = launch_choice(n_rays)
-    with _threads(launch):
+    with launched(launch):
         hits_kernel(*args, t, idx, count)
     first = (np.cumsum(count.ravel()) - count.ravel()).reshape(count.shape)
     n_hits = int(count.sum())
@@ -349,7 +330,7 @@ def _fused_chunk(scene, k, rows, plan_sets, backend):
         table, intensity = plans[0].light_table()
         ray, wo = _scratch("ray", (n_hits,), np.int64), _scratch("wo", (n_hits, 3))
         wi, e = _scratch("wi", (len(table), n_hits, 3)), _scratch("e", (len(table), n_hits, c))
-        with _threads(launch):
+        with launched(launch):
             shade_setup_kernel(*args, t, idx, first.copy(), up, table, intensity, ray, wo, wi,
                                e)
         radiance = np.zeros((n_rays, c))

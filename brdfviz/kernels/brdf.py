@@ -69,6 +69,7 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 
 import math
 import os
+from contextlib import contextmanager
 from functools import partial
 from time import monotonic
 
@@ -261,11 +262,20 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
     kernel = kernel_of(model, out.shape[1] == 3, choice, form)
+    with launched(launch):
+        return kernel(wi, wo, cosine, out, colours, scalars)
+
+
+@contextmanager
+def launched(launch):
+    """Within: the parallel kernels of this thread run as ``launch`` of :func:`launch_choice`
+    says (its thread count and chunk size); both are restored after. Every parallel pass that
+    takes its threads from :func:`launch_choice` runs inside this."""
     before = get_num_threads()
     set_num_threads(launch["threads"])     # numba's thread count is per calling thread
-    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than its context manager)
+    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than numba's context manager)
     try:
-        return kernel(wi, wo, cosine, out, colours, scalars)
+        yield
     finally:
         set_parallel_chunksize(chunk)
         set_num_threads(before)
