@@ -380,7 +380,9 @@ def to_half_diff(wi, wo):
     y = cos_p * wi[..., 1] - sin_p * wi[..., 0]
     dx = hz * x - sin_h * wi[..., 2]                                # rot_y(-θh)
     dz = sin_h * x + hz * wi[..., 2]
-    return (np.arctan2(sin_h, hz), np.arctan2(hy, hx),
+    # φh = 0 wherever the rotation took h as the pole, also where |h_xy|² underflows to 0
+    # while h_x or h_y does not (atan2 of those would turn d by φh, undoing nothing)
+    return (np.arctan2(sin_h, hz), np.where(off_pole, np.arctan2(hy, hx), 0.0),
             np.arctan2(np.sqrt(dx * dx + y * y), dz), np.arctan2(y, dx))
 
 

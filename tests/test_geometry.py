@@ -327,6 +327,17 @@ class TestHalfDiff:
         np.testing.assert_allclose(fast_i, wi, atol=1e-15)
         np.testing.assert_allclose(fast_o, wo, atol=1e-15)
 
+    def test_round_trip_with_a_half_vector_whose_tangent_part_underflows(self):
+        # hypothesis found it: h_y ~ 1e-277, so |h_xy|² is 0 and the rotation takes h as the
+        # pole, while atan2(h_y, h_x) gave φh = π/2 and the way back turned wi by 90°
+        wi = g.spherical_to_cartesian(1.0, np.pi)
+        wo = g.spherical_to_cartesian(1.0, 3.851812357581089e-277)
+        theta_h, phi_h, _, _ = g.to_half_diff(wi, wo)
+        assert theta_h == 0.0 and phi_h == 0.0
+        back_i, back_o = g.from_half_diff(*g.to_half_diff(wi, wo))
+        np.testing.assert_allclose(back_i, wi, atol=1e-12)
+        np.testing.assert_allclose(back_o, wo, atol=1e-12)
+
     @settings(max_examples=200, deadline=None)
     @given(st.floats(0, np.pi / 2), st.floats(-np.pi, np.pi), st.floats(0, np.pi / 2), st.floats(-np.pi, np.pi))
     def test_round_trip_property(self, ti, pi_, to, po):
