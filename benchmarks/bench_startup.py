@@ -1,7 +1,8 @@
 """Start-up, first runs and compile budget: what a user waits for before the first answer.
 
     python benchmarks/bench_startup.py [--quick] [--only PART[,PART]] [--repeat R]
-                                       [--cold-repeat R] [--clone demo,test] [--json FILE]
+                                       [--cold-repeat R] [--commands WORD[,WORD]]
+                                       [--clone demo,test] [--json FILE]
 
 Parts (all by default, in this order):
 
@@ -15,7 +16,9 @@ Parts (all by default, in this order):
   pair with ``eval``, the default ``sphere``, a 3D ``lobe`` PNG and the default ``raster``.
   *Warm*: the median of ``repeat`` runs after one untimed run, with numba's cache filled;
   *cold*: ``cold-repeat`` runs each with a fresh, empty ``NUMBA_CACHE_DIR``. The commands
-  are timed in turns, so a change of load hits them alike. With ``--only commands`` and not
+  are timed in turns, so a change of load hits them alike. ``--commands eval,numpy`` times
+  only the commands whose names hold one of the words, with the two peers (a short run for one
+  row: ``--quick --only commands --commands eval,numpy``). With ``--only commands`` and not
   ``--quick``, also: which kernels the cold runs compile and how long each takes.
 - ``crossover``: the numpy references against the numba kernels, per call, against the number
   of direction pairs N: warm (kernel loaded, median of repeated calls) and with numba's
@@ -201,6 +204,17 @@ def part_imports(args, env, result, tmp):
 
 
 # -- commands -------------------------------------------------------------------------------
+PEERS = ("python -c pass", "brdfviz --help")
+
+
+def chosen_commands(words):
+    """The names of :data:`COMMANDS` to time: all, or the peers and those whose name holds
+    one of ``words``."""
+    if not words:
+        return tuple(COMMANDS)
+    return tuple(n for n in COMMANDS if n in PEERS or any(w in n for w in words))
+
+
 def part_commands(args, env, result, tmp):
     print("\n## commands (fresh processes, start to exit)")
     la0 = say_load("before")
@@ -208,22 +222,23 @@ def part_commands(args, env, result, tmp):
     out = os.path.join(tmp, "out")
     os.makedirs(out, exist_ok=True)
     wenv = child_env(warm_cache)
-    for name in COMMANDS:                          # fills the warm cache, writes bytecode
+    names = chosen_commands(args.commands)
+    for name in names:                             # fills the warm cache, writes bytecode
         wall(argv_of(name, out), wenv)
-    warm = {n: [] for n in COMMANDS}
+    warm = {n: [] for n in names}
     for _ in range(args.repeat):
-        for n in COMMANDS:
+        for n in names:
             warm[n].append(wall(argv_of(n, out), wenv))
-    cold = {n: [] for n in COLD}
+    cold = {n: [] for n in COLD if n in names}
     for k in range(args.cold_repeat):
-        for n in COLD:
+        for n in cold:
             d = tempfile.mkdtemp(prefix="numba-cold-", dir=tmp)
             cold[n].append(wall(argv_of(n, out), child_env(d)))
             shutil.rmtree(d, ignore_errors=True)
     la1 = say_load("after")
     help_s, pass_s = med(warm["brdfviz --help"]), med(warm["python -c pass"])
     rows = []
-    for n in COMMANDS:
+    for n in names:
         w = med(warm[n])
         c = f"{med(cold[n]):.2f} s" if n in cold else ""
         rows.append((n, f"{w:.3f} s", f"{w / help_s:.2f}", f"{w / pass_s:.2f}", c))
@@ -235,7 +250,7 @@ def part_commands(args, env, result, tmp):
         print("\n  what the cold runs compile (one more cold run each, with compile events "
               "recorded, so these are not timings of the command):")
         result["commands"]["compiled"] = {}
-        for n in COLD:
+        for n in cold:
             d = tempfile.mkdtemp(prefix="numba-cold-", dir=tmp)
             stats = compile_stats(argv_of(n, out)[1:], child_env(d), tmp)
             shutil.rmtree(d, ignore_errors=True)
@@ -712,6 +727,7 @@ def part_rows(result):
         rows.append((key, *BEFORE[key][:1], now, BEFORE[key][1]))
     if cmd:
         c, w = cmd["cold_median_s"], cmd["warm_median_s"]
+    if cmd and all(n in c for n in COLD):
         rows.append(("first run, empty cache: raster / sphere / eval",
                      BEFORE["first run, empty cache: raster / sphere / eval"][0],
                      f"{c['raster --out r.png']:.1f} / {c['sphere --out s.png']:.1f} / "
@@ -725,13 +741,17 @@ def part_rows(result):
                      f"{comp['cold']['variants']} variants", "<= 60 s"))
     if cmd:
         h, p = w["brdfviz --help"], w["python -c pass"]
-        e = w["eval (one pair)"]
-        rows.append(("warm eval / brdfviz --help", "1.3 s, 7.8x",
-                     f"{e:.2f} s, {e / h:.2f}x (--help {h:.2f} s, python {p:.2f} s)", "<= 2x"))
+        if "eval (one pair)" in w:
+            e = w["eval (one pair)"]
+            rows.append(("warm eval / brdfviz --help", "1.3 s, 7.8x",
+                         f"{e:.2f} s, {e / h:.2f}x (--help {h:.2f} s, python {p:.2f} s)",
+                         "<= 2x"))
         for key, name, goal in (("warm sphere --out s.png", "sphere --out s.png", 1.0),
                                 ("warm lobe 3D PNG", "lobe 3D PNG", 1.5)):
-            rows.append((key, BEFORE[key][0], f"{w[name]:.2f} s ({w[name] / h:.1f}x --help, "
-                                              f"{w[name] / p:.1f}x python)", f"<= {goal} s"))
+            if name in w:
+                rows.append((key, BEFORE[key][0], f"{w[name]:.2f} s ({w[name] / h:.1f}x "
+                                                  f"--help, {w[name] / p:.1f}x python)",
+                             f"<= {goal} s"))
     if peers:
         g = peers["ggx"]
         for name, before, goal in (("as found", "quiet: 287 M/s vs 453 M/s (0.63x)", ">= 1.0x"),
@@ -770,6 +790,9 @@ def main():
     ap.add_argument("--repeat", type=int, help="warm runs per command (default 7, quick 3)")
     ap.add_argument("--cold-repeat", type=int,
                     help="runs with an empty numba cache per command (default 2, quick 1)")
+    ap.add_argument("--commands", metavar="WORD[,WORD]",
+                    help="time only the commands whose names hold one of the words (and the "
+                         "peers python -c pass and brdfviz --help), e.g. eval,numpy")
     ap.add_argument("--clone", default="", help="also time make demo and/or make test in a "
                     "fresh clone: demo, test or demo,test")
     ap.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
@@ -778,6 +801,10 @@ def main():
     for p in args.only or ():
         if p not in PARTS:
             ap.error(f"--only {p}: not one of {', '.join(PARTS)}")
+    args.commands = tuple(w for w in (args.commands or "").split(",") if w)
+    for w in args.commands:
+        if not [n for n in chosen_commands((w,)) if n not in PEERS]:
+            ap.error(f"--commands {w}: no command's name holds it; names: {', '.join(COMMANDS)}")
     args.repeat = args.repeat or (3 if args.quick else 7)
     args.cold_repeat = args.cold_repeat or (1 if args.quick else 2)
     clone = tuple(t for t in args.clone.split(",") if t)

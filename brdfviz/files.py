@@ -11,7 +11,6 @@ import contextlib
 import json
 import math
 import os
-import tempfile
 import tokenize
 import warnings
 from pathlib import Path
@@ -120,6 +119,7 @@ def atomic_output(path, mode="wb"):
     path = os.fspath(path)
     check_writable(path)
     directory = os.path.dirname(os.path.abspath(path))
+    import tempfile     # here: a command that writes nothing does not import it (random, shutil)
     try:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.",
                                    suffix=".part")
@@ -155,6 +155,7 @@ def atomic_path(path, suffix=""):
     path = os.fspath(path)
     check_writable(path)
     directory = os.path.dirname(os.path.abspath(path))
+    import tempfile     # here, as in atomic_output
     try:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.",
                                    suffix=suffix or ".part")

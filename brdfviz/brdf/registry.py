@@ -2,23 +2,79 @@
 parameters (:func:`make_brdf`) or from a spec dict, whose structure :func:`check_spec` checks
 once for every reader (material files, scenes, campaigns, ``-p`` flags).
 
-The models register themselves when :mod:`brdfviz.brdf` imports them.
+The models register themselves when their module is imported, and their modules are imported
+on first use: looking a name up imports the modules of :data:`MODULES` in order until one has
+registered it, so that a command that builds one model imports only what it needs (``brdfviz
+eval cook-torrance`` neither the tables nor the principled model); listing the names imports
+them all. The names are written once, as each class's ``name``.
+
+>>> "cook-torrance" in BRDF_MODELS, BRDF_MODELS["lambert"].__name__
+(True, 'Lambert')
 """
 
 import difflib
+import importlib
+from collections.abc import Mapping
 
 from ..errors import ParameterError
 from ..params import ParameterValueError, unknown_parameter
 from ..tomlcheck import Place
 from .base import BRDF, document_parameters
 
-BRDF_MODELS = {}
+#: the modules of :mod:`brdfviz.brdf` that define models, in the order ``brdfviz models`` lists
+#: them (and the demo's table of models)
+MODULES = ("lambert", "phong", "normalized", "microfacet", "oren_nayar", "ward", "sum",
+           "tabulated", "principled")
+
+
+class Registry(Mapping):
+    """name -> model class, in the order of :data:`MODULES` (models registered from elsewhere
+    follow, in the order they were registered). A lookup imports the model modules in order
+    until the name is found, iterating imports them all."""
+
+    def __init__(self):
+        self._classes = {}
+        self._loaded = 0            # MODULES[:_loaded] are imported
+
+    def _load_next(self):
+        i = self._loaded
+        importlib.import_module(f"{__package__}.{MODULES[i]}")
+        self._loaded = max(self._loaded, i + 1)
+
+    def __getitem__(self, name):
+        while name not in self._classes and self._loaded < len(MODULES):
+            self._load_next()
+        return self._classes[name]
+
+    def __contains__(self, name):
+        try:
+            self[name]
+        except (KeyError, TypeError):
+            return False
+        return True
+
+    def __iter__(self):
+        while self._loaded < len(MODULES):
+            self._load_next()
+        place = {f"{__package__}.{m}": i for i, m in enumerate(MODULES)}
+        order = sorted(enumerate(self._classes.values()),
+                       key=lambda ic: (place.get(ic[1].__module__, len(MODULES)), ic[0]))
+        return iter([cls.name for _, cls in order])
+
+    def __len__(self):
+        return sum(1 for _ in self)
+
+    def __repr__(self):
+        return f"{type(self).__name__}({', '.join(self)})"
+
+
+BRDF_MODELS = Registry()
 
 
 def register(cls):
     """Class decorator: make a model available to :func:`make_brdf` under ``cls.name``, its
     docstring completed with the table of its parameters."""
-    BRDF_MODELS[cls.name] = cls
+    BRDF_MODELS._classes[cls.name] = cls
     cls.__doc__ = document_parameters(cls)
     return cls
 
@@ -82,16 +138,16 @@ def check_spec(spec, where="material", *, what="a material", origins=None):
 mean 'reflectance'?); parameters are reflectance
     """
     at, origins = _place(where), origins or {}
-    models = ", ".join(BRDF_MODELS)
     if not isinstance(spec, dict):
         text = f"{spec!r} must be a table (model = ... and its parameters)"
         raise at.error(f"={text}") if at.key else at.error_class(f"{at}: {text}")
     model = spec.get("model")
     if model is None:
         raise at["model"].error(f" is missing; {what} needs a 'model' key naming one of "
-                                f"{models}")
+                                f"{', '.join(BRDF_MODELS)}")
     if not isinstance(model, str):
-        raise at["model"].error(f"={model!r} must be a string naming one of {models}")
+        raise at["model"].error(f"={model!r} must be a string naming one of "
+                                f"{', '.join(BRDF_MODELS)}")
     try:
         cls = model_class(model)
     except ParameterError as e:

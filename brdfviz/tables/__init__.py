@@ -65,13 +65,13 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..files import atomic_output
-from .csv import CsvSink, read_csv
 from .grid import MERL_DIMS
-from .merl import MerlWriter, check_merl_table, read_merl, stored_of, to_stored
-from .npz import NpzSink, read_npz
 from .table import (GRIDS, MAX_CHANNELS, MAX_ROWS, MAX_VALUE, Table, TableSpec, check_size,
                     check_values)
+
+# The formats (.csv, .merl, .npz, and the atomic files of ..files) are imported by the functions
+# that read and write them: what asks only for FORMATS or the Table (a material's suffix check,
+# a table's angle ranges) does not import json, zipfile and tempfile.
 
 __all__ = ["FORMATS", "GRIDS", "MAX_CHANNELS", "MAX_ROWS", "MAX_VALUE", "MERL_DIMS", "Table",
            "TableSpec", "open_sink", "read_table", "table_format", "write_table"]
@@ -95,20 +95,27 @@ def read_table(path):
     :class:`~brdfviz.tables.Table`; a malformed file is an :class:`InputError` naming it."""
     fmt = table_format(path)
     if fmt == "merl":
+        from .merl import read_merl
         return read_merl(path)
     path = os.fspath(path)
     if not os.path.exists(path):
         raise InputError(f"table file {path} does not exist")
     if os.path.isdir(path):
         raise InputError(f"table file {path} is a directory; give a {', '.join(FORMATS)} file")
-    return (read_csv if fmt == "csv" else read_npz)(path)
+    if fmt == "csv":
+        from .csv import read_csv
+        return read_csv(path)
+    from .npz import read_npz
+    return read_npz(path)
 
 
 class _MerlSink:
     def __init__(self, fh, spec, path):
+        from .merl import MerlWriter
         self.writer = MerlWriter(fh)
 
     def write(self, start, wi, wo, value, valid, truth=None, stored=None):
+        from .merl import to_stored
         self.writer.write(start, to_stored(value, valid) if stored is None else stored)
 
     def close(self):
@@ -139,6 +146,10 @@ def open_sink(path, spec):
     valid, truth=None, stored=None)`` for consecutive chunks of rows. A table beyond the size
     limits is refused before anything is written; a chunk whose f_r is not finite or beyond
     :data:`MAX_VALUE` is an error (and no file is left)."""
+    from ..files import atomic_output
+    from .csv import CsvSink
+    from .merl import check_merl_table
+    from .npz import NpzSink
     fmt = table_format(path, "--out")
     check_size(f"cannot write {os.fspath(path)}: the table", spec.n, spec.channels)
     if fmt == "merl":
@@ -161,6 +172,7 @@ def open_sink(path, spec):
 def write_table(table, path, *, chunk=1 << 17):
     """Write ``table`` to ``path``; the suffix picks the format (``.binary`` MERL, ``.csv``,
     ``.npz``). Atomic: a failure leaves no file (and an old file in place)."""
+    from .merl import stored_of
     table_format(path, "output table")
     if table.stored is not None and stored_of(table) is not table.stored:
         # the values changed since the table was read: its MERL numbers no longer apply
