@@ -11,8 +11,8 @@ Parts (all by default, in this order):
   a fresh process: the median cumulative import time and the modules that cost most.
 - ``commands``: the wall time of each command as a user runs it (a fresh process from start
   to exit, output to /dev/null): ``python -c pass`` and ``brdfviz --help`` (the peers;
-  also the imports of numpy and of pyvista's plotting, the floors of ``eval`` and of a 3D
-  picture), one
+  also the imports of numpy, as numpy starts and with the one OpenBLAS thread of ``eval``,
+  its floor, and of pyvista's plotting, the floor of a 3D picture), one
   pair with ``eval``, the default ``sphere``, a 3D ``lobe`` PNG and the default ``raster``.
   *Warm*: the median of ``repeat`` runs after one untimed run, with numba's cache filled;
   *cold*: ``cold-repeat`` runs each with a fresh, empty ``NUMBA_CACHE_DIR``. The commands
@@ -83,6 +83,10 @@ COMMANDS = {
     "python -c pass": ([sys.executable, "-c", "pass"], False),
     "brdfviz --help": (["--help"], True),
     "python -c 'import numpy'": ([sys.executable, "-c", "import numpy"], False),
+    # eval starts OpenBLAS with one thread (brdfviz_cli.eval.EvalCommand): its floor
+    "python -c 'import numpy', 1 BLAS thread": (
+        [sys.executable, "-c", "import os; os.environ['OPENBLAS_NUM_THREADS'] = '1'; "
+                               "import numpy"], False),
     "python -c 'import pyvista.plotting'": ([sys.executable, "-c", "import pyvista.plotting"],
                                             False),
     "eval (one pair)": (["eval", "cook-torrance", "-p", "alpha=0.3", "-p", "fresnel=schlick",
