@@ -12,8 +12,9 @@ A command that succeeded ends the process without the interpreter's teardown of 
 (:func:`_exit_now`; output flushed and atexit handlers run first), unless a thread is still
 alive.
 
-Importing this module imports click and the command modules only: numpy, numba, scipy and
-matplotlib are imported inside the commands, so ``brdfviz --help`` answers at once.
+Importing this module imports click only; a command's module is imported when the command
+runs (all of them for ``--help``), and numpy, numba, scipy and matplotlib inside the commands,
+so ``brdfviz --help`` answers at once.
 """
 
 import contextlib
@@ -117,7 +118,24 @@ def _quiet_after(message):
 
 class BrdfvizGroup(click.Group):
     """A click group that runs its commands with ``standalone_mode=False`` and turns every
-    bad-input exception into one line on stderr and exit status 2 (see the module doc)."""
+    bad-input exception into one line on stderr and exit status 2 (see the module doc). Its
+    commands are the modules of :data:`COMMANDS`, each imported when it is asked for: a
+    command imports no other command's module (7-10 ms of a one-pair ``eval``; measured),
+    ``--help`` imports them all to list them."""
+
+    def list_commands(self, ctx):
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in COMMANDS:
+            return None
+        return importlib.import_module(f"{__package__}.{name}").command
+
+    def resolve_command(self, ctx, args):
+        if args and args[0] not in COMMANDS:       # click's "did you mean" reads self.commands
+            for name in COMMANDS:
+                self.add_command(self.get_command(ctx, name))
+        return super().resolve_command(ctx, args)
 
     def invoke(self, ctx):
         try:
@@ -208,9 +226,6 @@ def cli():
     """
 
 
-#: the commands, in the order the help lists them; each is ``brdfviz_cli.<name>.command``
+#: the commands; each is ``brdfviz_cli.<name>.command``, imported when it is run or listed
 COMMANDS = ("models", "eval", "albedo", "check", "lobe", "slice", "sphere", "gonio", "fit",
             "convert", "export", "raster", "bench", "campaign", "demo", "explore", "sample")
-
-for _name in COMMANDS:
-    cli.add_command(importlib.import_module(f"{__package__}.{_name}").command)

@@ -1,6 +1,6 @@
 """What a command imports: a one-pair analytic ``brdfviz eval`` loads numpy, the one model
 asked for and what evaluating it needs, nothing heavier (numba, colour-science, scipy, the table
-formats, tempfile), and starts numpy's OpenBLAS with one thread; the lazy registry still lists
+formats, tempfile, the other commands' modules), and starts numpy's OpenBLAS with one thread; the lazy registry still lists
 exactly the models the sources define, in their order. Each check runs in a fresh process, as a
 user's command does."""
 
@@ -32,6 +32,7 @@ heavy = json.loads(sys.argv[1])
 import os
 print(json.dumps({"loaded": [m for m in heavy if m in sys.modules],
                   "models": sorted(m for m in sys.modules if m.startswith("brdfviz.brdf.")),
+                  "cli": sorted(m for m in sys.modules if m.startswith("brdfviz_cli.")),
                   "blas": os.environ.get("OPENBLAS_NUM_THREADS"),
                   "tasks": len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task")
                            else None,
@@ -61,6 +62,9 @@ class TestOnePairEval:
     def test_imports_only_the_model_and_numpy(self, model, params, module):
         got = eval_pair(model, *params, "--wi", "30,0", "--wo", "30,180")
         assert got["loaded"] == []
+        # no other command's module (brdfviz_cli.main imports a command when it runs)
+        assert got["cli"] == ["brdfviz_cli.eval", "brdfviz_cli.main", "brdfviz_cli.options",
+                              "brdfviz_cli.output"]
         assert f"brdfviz.brdf.{module}" in got["models"]
         # the registry imports the model modules in order up to the one asked for
         from brdfviz.brdf.registry import MODULES
