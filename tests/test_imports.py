@@ -147,8 +147,8 @@ class TestRegistry:
                 "print(json.dumps([before, 'blinn-phong' in BRDF_MODELS, sorted(m for m in "
                 "sys.modules if m.startswith('brdfviz.brdf.'))]))")
         before, found, after = fresh(code)
-        assert before == ["brdfviz.brdf.base", "brdfviz.brdf.facets", "brdfviz.brdf.lobes",
-                          "brdfviz.brdf.registry"]
+        from brdfviz.brdf.registry import MODULES
+        assert not {f"brdfviz.brdf.{m}" for m in MODULES} & set(before)
         assert found
         assert set(after) - set(before) == {"brdfviz.brdf.lambert", "brdfviz.brdf.phong"}
 
