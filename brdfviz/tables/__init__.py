@@ -69,9 +69,9 @@ from .grid import MERL_DIMS
 from .table import (GRIDS, MAX_CHANNELS, MAX_ROWS, MAX_VALUE, Table, TableSpec, check_size,
                     check_values)
 
-# The formats (.csv, .merl, .npz, and the atomic files of ..files) are imported by the functions
-# that read and write them: what asks only for FORMATS or the Table (a material's suffix check,
-# a table's angle ranges) does not import json, zipfile and tempfile.
+# The format modules (csv, merl, npz) and the atomic files of ..files are imported by the
+# functions that read and write them: what asks only for FORMATS or the Table (a material's
+# suffix check, a table's angle ranges) does not import json, zipfile and tempfile.
 
 __all__ = ["FORMATS", "GRIDS", "MAX_CHANNELS", "MAX_ROWS", "MAX_VALUE", "MERL_DIMS", "Table",
            "TableSpec", "open_sink", "read_table", "table_format", "write_table"]
