@@ -24,16 +24,18 @@ from the left (dy < 0) or the right (dy > 0); the rounded crossing is then corre
 pixel or two with the exact edge function, so the span is exactly the covered pixels. Along a
 span the depth key (affine in screen space) is interpolated incrementally and tested against
 the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
-bands processed in parallel (``prange``): each band is written by one thread only.
+bands, each written by one thread only.
 
 Threads: the heavy kernels (scan conversion; collecting the covered pixels together with
-their fragments; the Gouraud / flat image pass; the Gouraud / flat points) are parallel
-``prange`` loops; the light passes (vertices, setup, counting pixels, scatter) run on the
-calling thread, since on a shared machine every parallel region can cost a scheduling delay
-of its own.
-:class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS`` pixels
-on one thread. (A ``prange`` loop body compiles to faster code than the same plain loop here,
-even on one thread, so the heavy kernels have no serial twin.)
+their fragments; the Gouraud / flat image pass; the Gouraud / flat points) are serial numba
+functions of a range of rows (or points) that release the GIL, run over bands of rows by
+:func:`in_bands` on numba's thread count; the light passes (vertices, setup, counting pixels,
+scatter) run on the calling thread, since on a shared machine every parallel region can cost
+a scheduling delay of its own. They are not ``parallel=True``: numba's parallel lowering
+(outlining the ``prange`` body into a gufunc, then compiling it) took two thirds of their
+compile time, which a first ``brdfviz raster`` paid in full, and the serial bodies run as
+fast (issue #13). :class:`brdfviz.raster.RasterScene` renders images of fewer than
+``PARALLEL_PIXELS`` pixels on one thread.
 
 After rasterization, :func:`resolve_kernel` turns each covered pixel into a fragment: the
 perspective-correct barycentric coordinates b_k = λ_k w_k / Σ λ_m w_m with w = 1/W (λ the
@@ -53,10 +55,11 @@ Microsoft. Direct3D 11 rasterization rules ("top-left rule").
 import hashlib
 import math
 import pathlib
+import threading
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..errors import ParameterError
 from ..kernels import brdf as kb
@@ -95,6 +98,38 @@ SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel b
 PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
 
 
+def in_bands(kernel, n, *args, tasks=None):
+    """Run ``kernel(lo, hi, *args)`` over range(n) cut into ``tasks`` contiguous bands (default
+    :data:`BANDS_PER_THREAD` per thread), on ``numba.get_num_threads()`` threads: the calling
+    one and threads started for the call, each taking the next band until none is left (so a
+    thread slowed by a busy core takes fewer). One thread runs the kernel once over all of
+    range(n). ``kernel`` is a numba function compiled with ``nogil=True``; the bands must
+    write disjoint parts of the outputs. An exception of a band is raised here."""
+    import numba
+    threads = min(numba.get_num_threads(), n)
+    if threads <= 1:
+        kernel(0, n, *args)
+        return
+    tasks = min(n, tasks or BANDS_PER_THREAD * threads)
+    bands = iter(range(tasks))     # next() on it is atomic: each band is taken once
+    errors = []
+
+    def work():
+        try:
+            for b in bands:
+                kernel(b * n // tasks, (b + 1) * n // tasks, *args)
+        except BaseException as error:     # re-raised on the calling thread
+            errors.append(error)
+    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
+    for h in helpers:
+        h.start()
+    work()
+    for h in helpers:
+        h.join()
+    if errors:
+        raise errors[0]
+
+
 @jit(inline="always")
 def _edge(xa, ya, xb, yb, px, py):
     return (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
@@ -111,7 +146,7 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
     """Per triangle: orientation (ox, oy, oz: vertices wound with positive area), culling, the
     pixel rows and columns it may cover (bounds: row0, row1, col0, col1; row0 > row1 = not
     drawn) and the depth plane (z at vertex 0, dz/dx, dz/dy)."""
-    for t in prange(sx.shape[0]):
+    for t in range(sx.shape[0]):
         x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
         y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
         z0, z1, z2 = depth[t, 0], depth[t, 1], depth[t, 2]
@@ -244,14 +279,19 @@ def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts):
             _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count)
 
 
-@jit(parallel=True)
+@jit
+def _raster_bands(lo, hi, ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
+    for band in range(lo, hi):
+        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts)
+
+
 def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
     """Scan-convert every triangle into the z-buffer ``zbuf`` (H, W) float64 (inf = empty)
     and the triangle buffer ``ibuf`` (H, W) int32 (-1 = empty); ``counts`` (H, W) int64, if
     not empty (0, 0), counts the triangles covering each pixel (depth test or not). The
-    buffers are cleared first. Bands of rows in parallel."""
-    for band in prange(n_bands):
-        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts)
+    buffers are cleared first. ``n_bands`` bands of rows, each a task of :func:`in_bands`."""
+    in_bands(_raster_bands, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands,
+             tasks=n_bands)
 
 
 # -- fragments: perspective-correct barycentrics in the original face -----------------------
@@ -292,15 +332,21 @@ def _resolved(i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face):
     return _in_face(t, w0 / s, w1 / s, w2 / s, n_faces, bary, clipped_face)
 
 
-@jit(parallel=True)
+@jit
+def _resolve_rows(lo, hi, pixels, tri, sx, sy, inv_w, n_faces, bary, clipped_face, width,
+                  out_face, out):
+    for f in range(lo, hi):
+        p = pixels[f]
+        out_face[f], out[f, 0], out[f, 1], out[f, 2] = _resolved(
+            p // width, p % width, tri[f], sx, sy, inv_w, n_faces, bary, clipped_face)
+
+
 def resolve_kernel(pixels, tri, sx, sy, inv_w, n_faces, bary, clipped_face, width, out_face, out):
     """The original face (``out_face``) and the perspective-correct barycentrics in it
     (``out``, (F, 3)) of the fragments at flat pixel indices ``pixels`` covered by the
     rasterized triangles ``tri`` (:func:`_resolved`)."""
-    for f in prange(pixels.shape[0]):
-        p = pixels[f]
-        out_face[f], out[f, 0], out[f, 1], out[f, 2] = _resolved(
-            p // width, p % width, tri[f], sx, sy, inv_w, n_faces, bary, clipped_face)
+    in_bands(_resolve_rows, pixels.shape[0], pixels, tri, sx, sy, inv_w, n_faces, bary,
+             clipped_face, width, out_face, out)
 
 
 def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=None,
@@ -358,7 +404,7 @@ def collect_kernel(ibuf, row_start, pixels, tri):
     """The covered pixels of ``ibuf`` (H, W) in row-major order: flat indices and triangles
     (``row_start`` (H + 1,) from :func:`covered_per_row`'s prefix sum)."""
     width = ibuf.shape[1]
-    for i in prange(ibuf.shape[0]):
+    for i in range(ibuf.shape[0]):
         k = row_start[i]
         for j in range(width):
             if ibuf[i, j] >= 0:
@@ -369,7 +415,7 @@ def collect_kernel(ibuf, row_start, pixels, tri):
 
 @jit
 def covered_per_row(ibuf, out):
-    for i in prange(ibuf.shape[0]):
+    for i in range(ibuf.shape[0]):
         c = 0
         for j in range(ibuf.shape[1]):
             c += ibuf[i, j] >= 0
@@ -473,7 +519,7 @@ def project_kernel(v, eye, right, up, forward, hx, hy, perspective, planes, widt
     outcode ``code`` (bit p set when outside plane p of ``planes`` (P, 5), c·(h, 1) < 0), and
     where W > 0 the snapped screen position, depth key and inv_w (``sxy`` (V, 4))."""
     half_w, half_h = width / 2, height / 2
-    for i in prange(v.shape[0]):
+    for i in range(v.shape[0]):
         dx, dy, dz = v[i, 0] - eye[0], v[i, 1] - eye[1], v[i, 2] - eye[2]
         xc = dx * right[0] + dy * right[1] + dz * right[2]
         yc = dx * up[0] + dy * up[1] + dz * up[2]
@@ -502,7 +548,7 @@ def classify_kernel(code, sxy, faces, clip_mask, sx, sy, depth, inv_w, status):
     """Per face, from its vertices' outcodes: 0 = all outside one plane (dropped), 1 = inside
     every clip plane (screen coordinates gathered), 2 = crosses a clip plane (bits
     ``clip_mask``; to be clipped). Faces not 1 get zero coordinates (zero area)."""
-    for f in prange(faces.shape[0]):
+    for f in range(faces.shape[0]):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         st = 1
         if code[a] & code[b] & code[c]:
@@ -587,22 +633,12 @@ def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
                 out_wo, out_wi, out_e)
 
 
-@jit(parallel=True)
-def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices,
-                    normals, eye, back, up, perspective, table, intensity, pixels, tri, out_wo,
-                    out_wi, out_e):
-    """The covered pixels of the triangle buffer ``ibuf`` (H, W) in row-major order (flat
-    indices ``pixels``, triangles ``tri``; ``row_start`` (H + 1,) from
-    :func:`covered_per_row`'s prefix sum, as :func:`collect_kernel`) and their fragments: the
-    perspective-correct barycentrics (as :func:`resolve_kernel`), the interpolated point and
-    renormalized normal (the face normal where the interpolated one vanishes), wo (toward
-    ``eye``, or ``back`` = -forward for an orthographic camera) in the tangent frame
-    :func:`brdfviz.kernels.lights.frame` (``out_wo`` (F, 3)), and every light of ``table``
-    (:meth:`brdfviz.shading.ShadingPlan.light_table`) there: wi in that frame (``out_wi``
-    (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Rows
-    in parallel."""
+@jit
+def _fragment_rows(lo, hi, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                   vertices, normals, eye, back, up, perspective, table, intensity, pixels, tri,
+                   out_wo, out_wi, out_e):
     width = ibuf.shape[1]
-    for i in prange(ibuf.shape[0]):
+    for i in range(lo, hi):
         f = row_start[i]
         for j in range(width):
             if ibuf[i, j] >= 0:
@@ -614,10 +650,28 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
                 f += 1
 
 
+def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices,
+                    normals, eye, back, up, perspective, table, intensity, pixels, tri, out_wo,
+                    out_wi, out_e):
+    """The covered pixels of the triangle buffer ``ibuf`` (H, W) in row-major order (flat
+    indices ``pixels``, triangles ``tri``; ``row_start`` (H + 1,) from
+    :func:`covered_per_row`'s prefix sum, as :func:`collect_kernel`) and their fragments: the
+    perspective-correct barycentrics (as :func:`resolve_kernel`), the interpolated point and
+    renormalized normal (the face normal where the interpolated one vanishes), wo (toward
+    ``eye``, or ``back`` = -forward for an orthographic camera) in the tangent frame
+    :func:`brdfviz.kernels.lights.frame` (``out_wo`` (F, 3)), and every light of ``table``
+    (:meth:`brdfviz.shading.ShadingPlan.light_table`) there: wi in that frame (``out_wi``
+    (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Rows in
+    bands (:func:`in_bands`)."""
+    in_bands(_fragment_rows, ibuf.shape[0], ibuf, row_start, sx, sy, inv_w, n_faces, bary,
+             clipped_face, faces, vertices, normals, eye, back, up, perspective, table,
+             intensity, pixels, tri, out_wo, out_wi, out_e)
+
+
 @jit
 def scatter_kernel(image, pixels, values):
     """image[pixels[f]] = values[f] (float64 to the image's float32)."""
-    for f in prange(pixels.shape[0]):
+    for f in range(pixels.shape[0]):
         for c in range(values.shape[1]):
             image[pixels[f], c] = values[f, c]
 
@@ -628,7 +682,7 @@ def add_scatter_kernel(image, pixels, fc, e, base):
     for (F, C) fc and e (F, C) or one (1, C) row for all; float32 image (H W, C)."""
     step = 0 if e.shape[0] == 1 else 1
     first = base.shape[0] > 0
-    for f in prange(pixels.shape[0]):
+    for f in range(pixels.shape[0]):
         r = f * step
         p = pixels[f]
         for c in range(fc.shape[1]):
@@ -636,15 +690,11 @@ def add_scatter_kernel(image, pixels, fc, e, base):
             image[p, c] = (base[c] + v) if first else (image[p, c] + v)
 
 
-@jit(parallel=True)
-def first_light_image_kernel(ibuf, row_start, fc, e, base, image):
-    """The whole image (H W, C) float32 in one pass over the triangle buffer ``ibuf``
-    (H, W): base + fc[f] e[f] at the f-th covered pixel in row-major order (``row_start`` as
-    :func:`fragment_kernel`; the same sum as :func:`add_scatter_kernel`'s first light), 0
-    where no triangle is drawn. Rows in parallel."""
+@jit
+def _first_light_rows(lo, hi, ibuf, row_start, fc, e, base, image):
     width = ibuf.shape[1]
     step = 0 if e.shape[0] == 1 else 1
-    for i in prange(ibuf.shape[0]):
+    for i in range(lo, hi):
         f = row_start[i]
         for j in range(width):
             p = i * width + j
@@ -658,25 +708,33 @@ def first_light_image_kernel(ibuf, row_start, fc, e, base, image):
                     image[p, c] = 0.0
 
 
-@jit(parallel=True)
-def interpolate_kernel(values, faces, face, b, out):
-    """out[f] = Σ_k b[f, k] values[faces[face[f], k]]: per-vertex values (V, C) at fragments."""
-    for f in prange(face.shape[0]):
+def first_light_image_kernel(ibuf, row_start, fc, e, base, image):
+    """The whole image (H W, C) float32 in one pass over the triangle buffer ``ibuf``
+    (H, W): base + fc[f] e[f] at the f-th covered pixel in row-major order (``row_start`` as
+    :func:`fragment_kernel`; the same sum as :func:`add_scatter_kernel`'s first light), 0
+    where no triangle is drawn. Rows in bands (:func:`in_bands`)."""
+    in_bands(_first_light_rows, ibuf.shape[0], ibuf, row_start, fc, e, base, image)
+
+
+@jit
+def _interpolate_rows(lo, hi, values, faces, face, b, out):
+    for f in range(lo, hi):
         i0, i1, i2 = faces[face[f], 0], faces[face[f], 1], faces[face[f], 2]
         for c in range(values.shape[1]):
             out[f, c] = b[f, 0] * values[i0, c] + b[f, 1] * values[i1, c] + b[f, 2] * values[i2, c]
 
 
+def interpolate_kernel(values, faces, face, b, out):
+    """out[f] = Σ_k b[f, k] values[faces[face[f], k]]: per-vertex values (V, C) at fragments."""
+    in_bands(_interpolate_rows, face.shape[0], values, faces, face, b, out)
+
+
 # -- Gouraud and flat: one pass over the triangle buffer writes the whole image --------------
 
-@jit(parallel=True)
-def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
-    """The Gouraud image (H W, C) float32 from the triangle buffer ``ibuf`` (H, W): at each
-    drawn pixel Σ_k b_k colour[faces[face, k]] (the per-vertex colours (V, C) interpolated with
-    :func:`resolve_kernel`'s barycentrics, as :func:`interpolate_kernel`), 0 elsewhere. Rows
-    in parallel: resolve, interpolate and write in one pass."""
+@jit
+def _gouraud_rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
     width = ibuf.shape[1]
-    for i in prange(ibuf.shape[0]):
+    for i in range(lo, hi):
         for j in range(width):
             p, t = i * width + j, ibuf[i, j]
             if t < 0:
@@ -689,12 +747,19 @@ def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces
                 image[p, c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
 
 
-@jit(parallel=True)
-def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image):
-    """The flat image (H W, C) float32: the colour (F, C) of the original face of the triangle
-    drawn at each pixel (``ibuf`` (H, W)), 0 where none is."""
+def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
+    """The Gouraud image (H W, C) float32 from the triangle buffer ``ibuf`` (H, W): at each
+    drawn pixel Σ_k b_k colour[faces[face, k]] (the per-vertex colours (V, C) interpolated with
+    :func:`resolve_kernel`'s barycentrics, as :func:`interpolate_kernel`), 0 elsewhere. Rows
+    in bands (:func:`in_bands`): resolve, interpolate and write in one pass."""
+    in_bands(_gouraud_rows, ibuf.shape[0], ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
+             faces, colour, image)
+
+
+@jit
+def _flat_rows(lo, hi, ibuf, n_faces, clipped_face, colour, image):
     width = ibuf.shape[1]
-    for i in prange(ibuf.shape[0]):
+    for i in range(lo, hi):
         for j in range(width):
             p, t = i * width + j, ibuf[i, j]
             if t < 0:
@@ -706,19 +771,17 @@ def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image):
                 image[p, c] = colour[fc, c]
 
 
+def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image):
+    """The flat image (H W, C) float32: the colour (F, C) of the original face of the triangle
+    drawn at each pixel (``ibuf`` (H, W)), 0 where none is. Rows in bands (:func:`in_bands`)."""
+    in_bands(_flat_rows, ibuf.shape[0], ibuf, n_faces, clipped_face, colour, image)
 
-@jit(parallel=True)
-def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, intensity, out_wo,
-                 out_wi, out_e, ok):
-    """Per point: the vertices with their normals (Gouraud; ``faces`` of shape (0, 3)) or
-    the faces' centroids (a + b + c) / 3 with their normals (b - a) x (c - a) (flat): wo and
-    the lights in the tangent frame of the unit normal (``out_wo``, ``out_wi``, ``out_e``) as
-    :func:`fragment_kernel` does for fragments. ``ok`` is False where the normal vanishes
-    (then n = (0, 0, 1)). Returns the number of those."""
+
+@jit
+def _point_rows(lo, hi, vertices, normals, faces, eye, back, up, perspective, table, intensity,
+                out_wo, out_wi, out_e, ok):
     by_face = faces.shape[0] > 0
-    n_points = faces.shape[0] if by_face else vertices.shape[0]
-    bad = 0
-    for f in prange(n_points):
+    for f in range(lo, hi):
         if by_face:
             a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
             px = (vertices[a, 0] + vertices[b, 0] + vertices[c, 0]) / 3.0
@@ -735,18 +798,27 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, in
             nx, ny, nz = mx * inv, my * inv, mz * inv
         else:
             nx, ny, nz = 0.0, 0.0, 1.0
-            bad += 1
         _directions(f, px, py, pz, nx, ny, nz, eye, back, up, perspective, table, intensity,
                     out_wo, out_wi, out_e)
-    return bad
+
+
+def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, intensity, out_wo,
+                 out_wi, out_e, ok):
+    """Per point: the vertices with their normals (Gouraud; ``faces`` of shape (0, 3)) or
+    the faces' centroids (a + b + c) / 3 with their normals (b - a) x (c - a) (flat): wo and
+    the lights in the tangent frame of the unit normal (``out_wo``, ``out_wi``, ``out_e``) as
+    :func:`fragment_kernel` does for fragments. ``ok`` is False where the normal vanishes
+    (then n = (0, 0, 1)). Returns the number of those."""
+    in_bands(_point_rows, faces.shape[0] if faces.shape[0] > 0 else vertices.shape[0],
+             vertices, normals, faces, eye, back, up, perspective, table, intensity, out_wo,
+             out_wi, out_e, ok)
+    return int(ok.size - np.count_nonzero(ok))
 
 
 # -- per pixel, fused: fragments, lights, BRDF and the image in one pass ----------------------
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
-#: rows of the image per task of the fused kernel (each task allocates its row scratch once)
-FUSED_ROWS = 8
 #: images of fewer pixels take the staged per-pixel path: the fused kernel is one more compiled
 #: function per BRDF (~10 s on this machine against ~8 s for the staged kernels it replaces,
 #: most of which other commands compile too), and saves ~1-3 ms a frame there
@@ -871,53 +943,55 @@ def _fused(model, choice, form, three):
     # cache (a dispatcher there, a row function, would give a new key in every process)
     digest = BRDF_DIGEST
 
-    @jit(parallel=True)
-    def kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, eye,
-               back, up, perspective, table, intensity, base, colours, scalars, image):
+    @jit
+    def rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+             eye, back, up, perspective, table, intensity, base, colours, scalars, image):
         if digest == "":            # never true; it keeps the digest in the closure
             return
-        height, width = ibuf.shape
+        width = ibuf.shape[1]
         C = 3 if three else image.shape[1]
         T = base.dtype.type
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
-        for task in prange((height + FUSED_ROWS - 1) // FUSED_ROWS):
-            g = np.empty((SCRATCH_ROWS, width))
-            pix = np.empty(width, dtype=np.int64)
-            fc = np.empty(C * width)
-            e = np.empty((C, width))
-            acc = np.empty((C, width), dtype=np.float32)
-            for i in range(task * FUSED_ROWS, min(task * FUSED_ROWS + FUSED_ROWS, height)):
-                n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                                 vertices, normals, eye, back, up, perspective, g, pix)
-                for k in range(table.shape[0]):
-                    light_row(k, n, table, intensity, g, e)
-                    for f in range(n):      # f_cos, the one loop compiled per BRDF
-                        ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
-                        ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
-                        if model == LAMBERT:
-                            lambert_row(fc, f, C, iz, oz, True, colours, T)
-                        elif model == PHONG:
-                            phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
-                                      colours, s0, s1, tiny, T)
-                        elif model == COOK_TORRANCE:
-                            cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
-                                              True, colours, s0, s1, tiny, T)
-                        elif model == OREN_NAYAR:
-                            oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                           s0, s1, tiny, T)
-                        elif model == WARD:
-                            ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
-                                     tiny, T)
-                        else:
-                            principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                           scalars, tiny, T)
-                    add_row(k == 0, n, fc, e, base, acc)
-                if table.shape[0] == 0:
-                    for c in range(C):
-                        for f in range(n):
-                            acc[c, f] = base[c]
-                write_row(i, n, pix, acc, image)
+        g = np.empty((SCRATCH_ROWS, width))     # the band's row scratch
+        pix = np.empty(width, dtype=np.int64)
+        fc = np.empty(C * width)
+        e = np.empty((C, width))
+        acc = np.empty((C, width), dtype=np.float32)
+        for i in range(lo, hi):
+            n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                             vertices, normals, eye, back, up, perspective, g, pix)
+            for k in range(table.shape[0]):
+                light_row(k, n, table, intensity, g, e)
+                for f in range(n):      # f_cos, the one loop compiled per BRDF
+                    ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
+                    ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
+                    if model == LAMBERT:
+                        lambert_row(fc, f, C, iz, oz, True, colours, T)
+                    elif model == PHONG:
+                        phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
+                                  colours, s0, s1, tiny, T)
+                    elif model == COOK_TORRANCE:
+                        cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
+                                          True, colours, s0, s1, tiny, T)
+                    elif model == OREN_NAYAR:
+                        oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                       s0, s1, tiny, T)
+                    elif model == WARD:
+                        ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
+                                 tiny, T)
+                    else:
+                        principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                       scalars, tiny, T)
+                add_row(k == 0, n, fc, e, base, acc)
+            if table.shape[0] == 0:
+                for c in range(C):
+                    for f in range(n):
+                        acc[c, f] = base[c]
+            write_row(i, n, pix, acc, image)
+
+    def kernel(ibuf, *args):
+        in_bands(rows, ibuf.shape[0], ibuf, *args)
     return kernel
 
 
@@ -934,8 +1008,8 @@ def fused_kernel(model, choice, form, three):
     image (H W, C), 0 where nothing is drawn — what :func:`fragment_kernel`,
     :func:`brdfviz.kernels.brdf.evaluate` per light and :func:`first_light_image_kernel` /
     :func:`add_scatter_kernel` compute, the same arithmetic in the same order (so the same
-    image bit for bit), in one pass with no per-fragment arrays. Tasks of ``FUSED_ROWS``
-    rows in parallel; per row :func:`fragment_row`, then per light :func:`light_row`, the
+    image bit for bit), in one pass with no per-fragment arrays. Bands of rows
+    (:func:`in_bands`), each with its row scratch allocated once; per row :func:`fragment_row`, then per light :func:`light_row`, the
     BRDF's row function over the row's fragments and :func:`add_row`, and :func:`write_row`.
     :func:`light_row` is called, one compiled function shared by every variant; the others
     are inlined into each."""
