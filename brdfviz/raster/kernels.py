@@ -26,16 +26,22 @@ span the depth key (affine in screen space) is interpolated incrementally and te
 the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
 bands, each written by one thread only.
 
-Threads: the heavy kernels (scan conversion; collecting the covered pixels together with
-their fragments; the Gouraud / flat image pass; the Gouraud / flat points) are serial numba
-functions of a range of rows (or points) that release the GIL, run over bands of rows by
-:func:`in_bands` on numba's thread count; the light passes (vertices, setup, counting pixels,
-scatter) run on the calling thread, since on a shared machine every parallel region can cost
-a scheduling delay of its own. They are not ``parallel=True``: numba's parallel lowering
-(outlining the ``prange`` body into a gufunc, then compiling it) took two thirds of their
-compile time, which a first ``brdfviz raster`` paid in full, and the serial bodies run as
-fast (issue #13). :class:`brdfviz.raster.RasterScene` renders images of fewer than
-``PARALLEL_PIXELS`` pixels on one thread.
+Threads: the heavy kernels (scan conversion; the Gouraud / flat image pass; the Gouraud / flat
+points; resolving and interpolating fragments; the first light's image pass) are serial numba
+functions of a range of rows (or points) that release the GIL, run over bands by
+:func:`in_bands` on numba's thread count: not ``parallel=True``, since numba's parallel
+lowering (outlining the ``prange`` body into a gufunc and compiling that) took two thirds of
+their compile time, which a first ``brdfviz raster`` paid in full, and their serial bodies
+run as fast (issue #13). The per-fragment passes that evaluate lights (:func:`fragment_kernel`
+and the fused kernels) are the exception: their ``prange`` bodies run about 1.6x faster than
+the same serial loop (35 against 58 ms for the default scene's 1024² fragments on one thread,
+measured; numba marks a gufunc's array arguments ``noalias``, which lets LLVM keep their
+loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a parallel
+variant and smaller ones a serial one, which is what a first ``brdfviz raster`` (256²)
+compiles. The light passes (vertices, setup, counting pixels, scatter) run on the calling
+thread, since on a shared machine every parallel region can cost a scheduling delay of its
+own. :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS``
+pixels on one thread.
 
 After rasterization, :func:`resolve_kernel` turns each covered pixel into a fragment: the
 perspective-correct barycentric coordinates b_k = λ_k w_k / Σ λ_m w_m with w = 1/W (λ the
@@ -59,7 +65,7 @@ import threading
 from functools import partial
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..errors import ParameterError
 from ..kernels import brdf as kb
@@ -633,21 +639,41 @@ def _fragment(f, i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
                 out_wo, out_wi, out_e)
 
 
-@jit
-def _fragment_rows(lo, hi, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                   vertices, normals, eye, back, up, perspective, table, intensity, pixels, tri,
-                   out_wo, out_wi, out_e):
+@jit(inline="always")
+def _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                  vertices, normals, eye, back, up, perspective, table, intensity, pixels, tri,
+                  out_wo, out_wi, out_e):
+    """The covered pixels of row i and their fragments (:func:`fragment_kernel`)."""
     width = ibuf.shape[1]
-    for i in range(lo, hi):
-        f = row_start[i]
-        for j in range(width):
-            if ibuf[i, j] >= 0:
-                pixels[f] = i * width + j
-                tri[f] = ibuf[i, j]
-                _fragment(f, i, j, tri[f], sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                          vertices, normals, eye, back, up, perspective, table, intensity,
-                          out_wo, out_wi, out_e)
-                f += 1
+    f = row_start[i]
+    for j in range(width):
+        if ibuf[i, j] >= 0:
+            pixels[f] = i * width + j
+            tri[f] = ibuf[i, j]
+            _fragment(f, i, j, tri[f], sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                      vertices, normals, eye, back, up, perspective, table, intensity, out_wo,
+                      out_wi, out_e)
+            f += 1
+
+
+@jit
+def _fragment_serial(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                     vertices, normals, eye, back, up, perspective, table, intensity, pixels,
+                     tri, out_wo, out_wi, out_e):
+    for i in range(ibuf.shape[0]):
+        _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                      vertices, normals, eye, back, up, perspective, table, intensity, pixels,
+                      tri, out_wo, out_wi, out_e)
+
+
+@jit(parallel=True)
+def _fragment_parallel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                       vertices, normals, eye, back, up, perspective, table, intensity, pixels,
+                       tri, out_wo, out_wi, out_e):
+    for i in prange(ibuf.shape[0]):
+        _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                      vertices, normals, eye, back, up, perspective, table, intensity, pixels,
+                      tri, out_wo, out_wi, out_e)
 
 
 def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices,
@@ -661,11 +687,12 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
     ``eye``, or ``back`` = -forward for an orthographic camera) in the tangent frame
     :func:`brdfviz.kernels.lights.frame` (``out_wo`` (F, 3)), and every light of ``table``
     (:meth:`brdfviz.shading.ShadingPlan.light_table`) there: wi in that frame (``out_wi``
-    (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Rows in
-    bands (:func:`in_bands`)."""
-    in_bands(_fragment_rows, ibuf.shape[0], ibuf, row_start, sx, sy, inv_w, n_faces, bary,
-             clipped_face, faces, vertices, normals, eye, back, up, perspective, table,
-             intensity, pixels, tri, out_wo, out_wi, out_e)
+    (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Buffers
+    of fewer than :data:`PARALLEL_PIXELS` pixels on the calling thread (a serial variant:
+    see the module docstring), larger ones rows in parallel."""
+    kernel = _fragment_serial if ibuf.size < PARALLEL_PIXELS else _fragment_parallel
+    kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+           eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
 
 
 @jit
@@ -823,6 +850,8 @@ BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
 #: function per BRDF (~10 s on this machine against ~8 s for the staged kernels it replaces,
 #: most of which other commands compile too), and saves ~1-3 ms a frame there
 FUSED_PIXELS = PARALLEL_PIXELS
+#: rows of the image per task of the fused kernel (each task allocates its row scratch once)
+FUSED_ROWS = 8
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and
 # its squared length before normalizing), the tangent frame, wo and wi in it, a light's
 # angular factor and d²
@@ -943,55 +972,53 @@ def _fused(model, choice, form, three):
     # cache (a dispatcher there, a row function, would give a new key in every process)
     digest = BRDF_DIGEST
 
-    @jit
-    def rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-             eye, back, up, perspective, table, intensity, base, colours, scalars, image):
+    @jit(parallel=True)
+    def kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, eye,
+               back, up, perspective, table, intensity, base, colours, scalars, image):
         if digest == "":            # never true; it keeps the digest in the closure
             return
-        width = ibuf.shape[1]
+        height, width = ibuf.shape
         C = 3 if three else image.shape[1]
         T = base.dtype.type
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
-        g = np.empty((SCRATCH_ROWS, width))     # the band's row scratch
-        pix = np.empty(width, dtype=np.int64)
-        fc = np.empty(C * width)
-        e = np.empty((C, width))
-        acc = np.empty((C, width), dtype=np.float32)
-        for i in range(lo, hi):
-            n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                             vertices, normals, eye, back, up, perspective, g, pix)
-            for k in range(table.shape[0]):
-                light_row(k, n, table, intensity, g, e)
-                for f in range(n):      # f_cos, the one loop compiled per BRDF
-                    ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
-                    ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
-                    if model == LAMBERT:
-                        lambert_row(fc, f, C, iz, oz, True, colours, T)
-                    elif model == PHONG:
-                        phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
-                                  colours, s0, s1, tiny, T)
-                    elif model == COOK_TORRANCE:
-                        cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
-                                          True, colours, s0, s1, tiny, T)
-                    elif model == OREN_NAYAR:
-                        oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                       s0, s1, tiny, T)
-                    elif model == WARD:
-                        ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
-                                 tiny, T)
-                    else:
-                        principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                       scalars, tiny, T)
-                add_row(k == 0, n, fc, e, base, acc)
-            if table.shape[0] == 0:
-                for c in range(C):
-                    for f in range(n):
-                        acc[c, f] = base[c]
-            write_row(i, n, pix, acc, image)
-
-    def kernel(ibuf, *args):
-        in_bands(rows, ibuf.shape[0], ibuf, *args)
+        for task in prange((height + FUSED_ROWS - 1) // FUSED_ROWS):
+            g = np.empty((SCRATCH_ROWS, width))
+            pix = np.empty(width, dtype=np.int64)
+            fc = np.empty(C * width)
+            e = np.empty((C, width))
+            acc = np.empty((C, width), dtype=np.float32)
+            for i in range(task * FUSED_ROWS, min(task * FUSED_ROWS + FUSED_ROWS, height)):
+                n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                                 vertices, normals, eye, back, up, perspective, g, pix)
+                for k in range(table.shape[0]):
+                    light_row(k, n, table, intensity, g, e)
+                    for f in range(n):      # f_cos, the one loop compiled per BRDF
+                        ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
+                        ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
+                        if model == LAMBERT:
+                            lambert_row(fc, f, C, iz, oz, True, colours, T)
+                        elif model == PHONG:
+                            phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
+                                      colours, s0, s1, tiny, T)
+                        elif model == COOK_TORRANCE:
+                            cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
+                                              True, colours, s0, s1, tiny, T)
+                        elif model == OREN_NAYAR:
+                            oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                           s0, s1, tiny, T)
+                        elif model == WARD:
+                            ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
+                                     tiny, T)
+                        else:
+                            principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                           scalars, tiny, T)
+                    add_row(k == 0, n, fc, e, base, acc)
+                if table.shape[0] == 0:
+                    for c in range(C):
+                        for f in range(n):
+                            acc[c, f] = base[c]
+                write_row(i, n, pix, acc, image)
     return kernel
 
 
@@ -1008,8 +1035,8 @@ def fused_kernel(model, choice, form, three):
     image (H W, C), 0 where nothing is drawn — what :func:`fragment_kernel`,
     :func:`brdfviz.kernels.brdf.evaluate` per light and :func:`first_light_image_kernel` /
     :func:`add_scatter_kernel` compute, the same arithmetic in the same order (so the same
-    image bit for bit), in one pass with no per-fragment arrays. Bands of rows
-    (:func:`in_bands`), each with its row scratch allocated once; per row :func:`fragment_row`, then per light :func:`light_row`, the
+    image bit for bit), in one pass with no per-fragment arrays. Tasks of ``FUSED_ROWS``
+    rows in parallel (``prange``: see the module docstring); per row :func:`fragment_row`, then per light :func:`light_row`, the
     BRDF's row function over the row's fragments and :func:`add_row`, and :func:`write_row`.
     :func:`light_row` is called, one compiled function shared by every variant; the others
     are inlined into each."""
