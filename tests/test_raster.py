@@ -242,3 +242,81 @@ def test_vertex_stage_numba_equals_numpy(kind, rng):
     assert a["n_faces"] == b["n_faces"] == 500 and len(a["clipped_face"]) > 0
     for key in ("sx", "sy", "depth", "inv_w", "clipped_face", "bary"):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+class TestInBands:
+    """kernels.in_bands: every index of range(n) in exactly one band, on several threads,
+    and a band's error raised on the calling thread."""
+
+    @staticmethod
+    def _marker():
+        import numba
+
+        @numba.njit(nogil=True)
+        def mark(lo, hi, out, seen):
+            for i in range(lo, hi):
+                out[i] += 1
+            seen[lo] = hi - lo
+
+        return mark
+
+    @pytest.mark.parametrize("threads", [1, 2])
+    @pytest.mark.parametrize("n, tasks", [(0, None), (1, None), (5, 3), (37, None), (37, 37),
+                                          (37, 100), (1000, 7)])
+    def test_every_index_once(self, threads, n, tasks):
+        import numba
+
+        from brdfviz.raster.kernels import in_bands
+        mark = self._marker()
+        out, seen = np.zeros(n, dtype=np.int64), np.zeros(n + 1, dtype=np.int64)
+        before = numba.get_num_threads()
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            in_bands(mark, n, out, seen, tasks=tasks)
+        finally:
+            numba.set_num_threads(before)
+        assert np.all(out == 1)
+        assert seen.sum() == n
+        if numba.config.NUMBA_NUM_THREADS == 1 or threads == 1 or n <= 1:
+            assert seen[0] == n                  # one call over all of range(n)
+        else:
+            from brdfviz.raster.kernels import BANDS_PER_THREAD
+            assert np.count_nonzero(seen) == min(n, tasks or BANDS_PER_THREAD * threads)
+
+    def test_a_band_error_is_raised_here(self):
+        import numba
+
+        from brdfviz.raster.kernels import in_bands
+
+        def kernel(lo, hi):
+            if lo <= 20 < hi:
+                raise ValueError(f"band {lo}-{hi}")
+        before = numba.get_num_threads()
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        try:
+            with pytest.raises(ValueError, match="band"):
+                in_bands(kernel, 40, tasks=8)
+        finally:
+            numba.set_num_threads(before)
+
+
+def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
+    """The fragment pass's serial variant (small images) and its parallel one: the same
+    fragments, wo, wi and irradiance, to the bit, with every kind of light."""
+    import brdfviz.raster.kernels as k
+    from brdfviz.raster import RasterScene
+    from test_lights_kernels import EVERY_LIGHT
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 5]},
+                             "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "lambert"}},
+                             "lights": EVERY_LIGHT})
+    rs = RasterScene(scene, tessellation=12)
+    tris, ibuf = rs._raster()
+    got = {}
+    for name, limit in (("serial", ibuf.size + 1), ("parallel", 0)):
+        monkeypatch.setattr(k, "PARALLEL_PIXELS", limit)
+        got[name] = [a.copy() for a in rs._phong_fragments(tris, ibuf)]
+    assert len(got["serial"][0]) > 500
+    for a, b in zip(got["serial"], got["parallel"]):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        np.testing.assert_array_equal(a.view(np.uint8), b.view(np.uint8))
