@@ -656,6 +656,9 @@ def _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face
             f += 1
 
 
+# two functions with one loop, not one function jitted twice: numba's cache keys a compiled
+# function by its bytecode and signature, not by the parallel flag, so the two would share
+# (and overwrite) each other's cache entries
 @jit
 def _fragment_serial(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
                      vertices, normals, eye, back, up, perspective, table, intensity, pixels,
