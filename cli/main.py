@@ -78,22 +78,42 @@ def _on_signal(signum, frame):
     raise Interrupted(signum)
 
 
+def _on_unraisable(unraisable, *, _next):
+    """``sys.unraisablehook`` while stop signals are caught. Python drops an exception raised
+    in a finaliser (a ``__del__`` or weakref callback; llvmlite runs one for every LLVM object
+    numba lets go while it compiles), so an :class:`Interrupted` raised there would be lost
+    and the command would run on with the stop signals ignored: send the signal again, to be
+    taken in the code the finaliser interrupted. Sent from a timer thread a moment later: a
+    signal raised here would be taken at once, in this hook, where it would be lost too."""
+    import threading
+    if not isinstance(unraisable.exc_value, Interrupted):
+        return _next(unraisable)
+    signum = unraisable.exc_value.args[0]
+    signal.signal(signum, _on_signal)
+    later = threading.Timer(0.01, os.kill, (os.getpid(), signum))
+    later.daemon = True
+    later.start()
+
+
 @contextlib.contextmanager
 def _signals_caught():
     """Within: stop signals raise :class:`Interrupted` (in the main thread, the only one that
-    can take them); the handlers before are restored after (the command may run in-process,
-    under a test runner)."""
+    can take them), also when they land in a finaliser (:func:`_on_unraisable`); the handlers
+    before are restored after (the command may run in-process, under a test runner)."""
     import threading
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     before = {s: signal.getsignal(s) for s in STOP_SIGNALS}
+    hook = sys.unraisablehook
     for s, handler in before.items():
         if handler is not signal.SIG_IGN:          # nohup's SIG_IGN stays
             signal.signal(s, _on_signal)
+    sys.unraisablehook = lambda unraisable: _on_unraisable(unraisable, _next=hook)
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         for s, handler in before.items():
             signal.signal(s, handler if handler is not None else signal.SIG_DFL)
 

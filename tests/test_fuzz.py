@@ -450,6 +450,46 @@ def test_sigterm_during_a_long_command_is_one_line(tmp_path, name):
     assert left == [], left
 
 
+#: a command whose first act lets go of an object whose finaliser takes the SIGTERM (as when
+#: the signal lands while numba compiles: llvmlite finalises every LLVM object it frees), and
+#: that then waits, as a long command would
+FINALISER_SPIN = """
+import os, signal, time
+import click
+from brdfviz_cli.main import cli
+
+class Finaliser:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):       # the handler runs here, inside the finaliser
+            pass
+
+@cli.command("spin")
+def spin():
+    Finaliser()
+    time.sleep(60)
+    click.echo("not stopped")
+
+cli()
+"""
+
+
+def test_a_signal_taken_inside_a_finaliser_still_stops_the_command():
+    """Python drops an exception raised in a ``__del__``; the stop must not be dropped with it
+    (the long commands above, on a first run, sometimes ran on to the end after SIGTERM)."""
+    proc = subprocess.run([sys.executable, "-c", FINALISER_SPIN, "spin"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert proc.stderr.splitlines() == ["brdfviz: error: interrupted by SIGTERM"], proc.stderr
+    assert "not stopped" not in proc.stdout
+
+
+def test_a_command_in_process_leaves_the_unraisable_hook_as_it_found_it():
+    before = sys.unraisablehook
+    ok("models")
+    assert sys.unraisablehook is before
+
+
 def test_strange_but_valid_files_read_right(tmp_path):
     """What is odd but well formed reads as meant: a UTF-8 byte-order mark before a CSV's
     columns, Windows line ends, an OBJ with negative (relative) indices and quads."""
