@@ -41,9 +41,9 @@ def hard_pairs(dtype=np.float64):
 #: first: pytest-xdist gives each worker one file at a time (--dist loadfile) in the order of
 #: the collection (--no-loadscope-reorder), so a long file that started last would keep one
 #: worker busy while the other has nothing left to do
-LONGEST_FILES_FIRST = ("test_explore.py", "test_readme.py", "test_check.py", "test_tables.py",
-                       "test_campaign.py", "test_sampling.py", "test_fit.py", "test_bench.py",
-                       "test_kernels.py", "test_tabulated.py")
+LONGEST_FILES_FIRST = ("test_explore.py", "test_readme.py", "test_sampling.py", "test_kernels.py",
+                       "test_bench.py", "test_campaign.py", "test_tables.py", "test_check.py",
+                       "test_fit.py", "test_tabulated.py")
 
 
 def pytest_collection_modifyitems(items):
