@@ -7,15 +7,16 @@ import subprocess
 import sys
 
 _RUN = """
-import atexit, sys, threading, time
+import atexit, sys, threading
 from brdfviz_cli.main import cli
 atexit.register(lambda: print("atexit ran"))
 class Torn:
     def __del__(self):
         print("torn down")
 kept = Torn()               # the interpreter's teardown would delete it
-if sys.argv[1] == "thread":
-    threading.Thread(target=lambda: (time.sleep(0.3), print("thread done"))).start()
+if sys.argv[1] == "thread":     # alive until the main thread ends, however long the command
+    threading.Thread(target=lambda: (threading.main_thread().join(),
+                                     print("thread done"))).start()
 sys.argv = ["brdfviz", *sys.argv[2:]]
 cli()
 """
