@@ -454,9 +454,9 @@ def test_sigterm_during_a_long_command_is_one_line(tmp_path, name):
 #: the signal lands while numba compiles: llvmlite finalises every LLVM object it frees), and
 #: that then waits, as a long command would
 FINALISER_SPIN = """
-import os, signal, time
+import os, signal, sys, time, types
 import click
-from brdfviz_cli.main import cli
+from brdfviz_cli import main
 
 class Finaliser:
     def __del__(self):
@@ -464,13 +464,17 @@ class Finaliser:
         for _ in range(1000):       # the handler runs here, inside the finaliser
             pass
 
-@cli.command("spin")
+@click.command("spin")
 def spin():
     Finaliser()
     time.sleep(60)
     click.echo("not stopped")
 
-cli()
+# a command of the group as its own are: a module brdfviz_cli.<name> with a `command`
+sys.modules["brdfviz_cli.spin"] = types.SimpleNamespace(command=spin)
+main.COMMANDS += ("spin",)
+main.cli.add_command(spin)
+main.cli()
 """
 
 
