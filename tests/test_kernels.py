@@ -439,3 +439,41 @@ def test_free_cores_counts_out_this_process(monkeypatch):
         raise OSError("no /proc")
     monkeypatch.setattr(kb, "_running_threads", unreadable)
     assert kb.free_cores() == cpus
+
+
+def test_one_compiled_variant_serves_the_phong_family():
+    """The Phong family's lobe and form are run-time arguments: the four models (each
+    checked against its numpy reference) add one compiled variant per dtype, not four."""
+    from brdfviz.kernels import brdf as kb
+    wi, wo = direction_pairs()
+    for dtype in (np.float64, np.float32):
+        before = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
+        for name in ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized"):
+            model = make_brdf(name, n=20) if "normalized" in name else make_brdf(name)
+            a, b = wi.astype(dtype), wo.astype(dtype)
+            np.testing.assert_allclose(model.f(a, b, backend="numba"),
+                                       model.f(a, b, backend="numpy"),
+                                       rtol=1e-12 if dtype is np.float64 else 3e-5, atol=0)
+        after = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
+        phong = [k for k in after if k[1] == kb.PHONG and k[0]]
+        assert phong == [(True, kb.PHONG, 0, 0)]
+        assert sum(after.values()) - sum(before.values()) <= 1
+
+
+def test_no_fresnel_term_is_schlick_with_f0_one():
+    """Cook-Torrance without a Fresnel term runs the Schlick variant with f0 = 1, whose term
+    is exactly 1: bit-equal to a Schlick model built with f0 = 1, and to the numpy reference
+    of the model without the term to 1e-12."""
+    from brdfviz.kernels import brdf as kb
+    none = make_brdf("cook-torrance", alpha_x=0.3, alpha_y=0.1, reflectance=(0.2, 0.3, 0.4))
+    one = make_brdf("cook-torrance", alpha_x=0.3, alpha_y=0.1, reflectance=(0.2, 0.3, 0.4),
+                    fresnel="schlick", f0=1.0)
+    _, (_, _, form, _, _) = none._kernel(np.dtype(np.float64))
+    assert form == kb.SCHLICK
+    wi, wo = direction_pairs()
+    for dtype in (np.float64, np.float32):
+        a, b = wi.astype(dtype), wo.astype(dtype)
+        assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numba"))
+        assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numpy"))
+    np.testing.assert_allclose(none.f(wi, wo, backend="numba"), none.f(wi, wo, backend="numpy"),
+                               rtol=1e-12, atol=0)

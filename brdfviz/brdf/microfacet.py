@@ -117,8 +117,11 @@ class CookTorrance(Anisotropic):
     def _kernel(self, dtype):
         from ..kernels.brdf import COOK_TORRANCE
         p = self._params
+        fresnel, f0 = p["fresnel"], self._color("f0", dtype)
+        if fresnel == "none":   # Schlick's term with f0 = 1 is 1 + 0 (1 - c)^5 = 1 exactly:
+            fresnel, f0 = "schlick", np.ones_like(f0)   # one compiled variant fewer
         return kernel_call(dtype, COOK_TORRANCE,
-                           [self._color("f0", dtype), self._color("eta", dtype),
+                           [f0, self._color("eta", dtype),
                             self._color("k", dtype), self._color_over_pi("reflectance", dtype)],
                            self.alphas, choice=DISTRIBUTIONS.index(p["distribution"]),
-                           form=FRESNELS.index(p["fresnel"]))
+                           form=FRESNELS.index(fresnel))

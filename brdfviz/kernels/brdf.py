@@ -48,9 +48,17 @@ that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-To
 distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
 and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
 with distribution, Fresnel term and C at run time fell from 1.1e8 to 1.1-1.8e7 GGX-Schlick
-float32 pairs/s on one thread; the Phong family's form (lecture or normalized) at run time ran
-the Phong and Blinn models at 0.7-0.76x in float32; a runtime C alone turned Ward's channel
-loop into a vector loop over three lanes (``--asm`` of ``benchmarks/bench_eval.py``).
+float32 pairs/s on one thread (a branch in the row loop, around out-of-line calls, keeps LLVM
+from vectorizing it); a runtime C alone turned Ward's channel loop into a vector loop over
+three lanes (``--asm`` of ``benchmarks/bench_eval.py``) and Lambert's ran at a third of its
+rate. The Phong family's lobe and form are run-time arguments (``lobe``, ``form`` of the
+kernel): ``phong_row`` computes both lobes and both forms and selects, without a branch, so
+the loop stays vectorized; one variant per dtype serves the four models and compiles in
+3-4 s, where four variants took 10-17 s for each dtype, for 0.65-0.75x their throughput on
+one thread (float32 Phong 5.1e7 against 7.9e7 pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7,
+load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept the throughput
+and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
+f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
 The terms that cost more than a call (Beckmann's erf and exp,
 the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
@@ -152,9 +160,9 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(three, model, choice, form):
+def _compile(three, model, distribution, kind):
     @jit(parallel=True)
-    def kernel(wi, wo, cosine, out, colours, scalars):
+    def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
@@ -169,11 +177,11 @@ def _compile(three, model, choice, form):
                 if model == LAMBERT:
                     lambert_row(o, i, C, iz, oz, cosine, colours, T)
                 elif model == PHONG:
-                    phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
+                    phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours,
                               s0, s1, tiny, T)
                 elif model == COOK_TORRANCE:
-                    cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
-                                      colours, s0, s1, tiny, T)
+                    cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz,
+                                      cosine, colours, s0, s1, tiny, T)
                 elif model == OREN_NAYAR:
                     oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
                                    tiny, T)
@@ -187,11 +195,15 @@ def _compile(three, model, choice, form):
     return kernel
 
 
-#: (three, model, choice, form) -> its compiled variant, made on first use
+#: (three, model, distribution, Fresnel term) -> its compiled variant, made on first use
 KERNELS = {}
 
 
-def _variant(*key):
+def _variant(three, model, choice, form):
+    """The compiled kernel for these options: Cook-Torrance's distribution and Fresnel term
+    are compile-time constants, the Phong family's lobe and form run-time arguments (the
+    kernel's ``lobe`` and ``form``, which the other models ignore)."""
+    key = (three, model, *((choice, form) if model == COOK_TORRANCE else (0, 0)))
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
     return KERNELS[key]
@@ -250,20 +262,20 @@ def launch_choice(rows):
 
 
 def kernel_of(model, three=True, choice=0, form=0):
-    """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
-    with these options (the module docstring says why they are compile-time constants). It runs
-    on numba's current thread count (``numba.set_num_threads``): one variant serves every
-    launch."""
-    return _variant(bool(three), model, choice, form)
+    """``kernel(wi, wo, cosine, out, colours, scalars)``: the compiled variant of ``model``
+    with these options (the module docstring says which are compile-time constants), the
+    others bound. It runs on numba's current thread count (``numba.set_num_threads``): one
+    variant serves every launch."""
+    return partial(_variant(bool(three), model, choice, form), lobe=choice, form=form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = kernel_of(model, out.shape[1] == 3, choice, form)
+    kernel = _variant(out.shape[1] == 3, model, choice, form)
     with launched(launch):
-        return kernel(wi, wo, cosine, out, colours, scalars)
+        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
 
 
 @contextmanager
@@ -308,20 +320,20 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
     """Lecture form (phong.Lecture): f_cos = (k_d max(cos θi, 0) + k_s lobe) masked, and
     f = f_cos / max(cos θi, tiny) (BRDF._numpy). Normalized (normalized.Normalized):
     f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos."""
-    if lobe == HALF:
-        x = half_vector(ix, iy, iz, ox, oy, oz, T)[2]      # cos_theta(half_vector(wi, wo))
-    else:
-        x = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
-    y = norm * clamped_pow(x, exponent, T)
-    if form == LECTURE:
-        up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
-        cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
-        for c in range(C):
-            put(o, i, C, c, (colours[0, c] * cos_i + colours[1, c] * y) * up / d)
-    else:
-        w = masked_cosine(iz, oz, cosine, T)
-        for c in range(C):
-            put(o, i, C, c, (colours[0, c] + colours[1, c] * y) * w)
+    # Both lobes and both forms are computed and one of each selected, without branches: with
+    # lobe and form constants (the raster's fused kernel) LLVM drops the other, and with lobe
+    # and form at run time (evaluate) the row loop stays one loop it vectorizes.
+    half = half_vector(ix, iy, iz, ox, oy, oz, T)[2]         # cos_theta(half_vector(wi, wo))
+    mirror = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
+    y = norm * clamped_pow(half if lobe == HALF else mirror, exponent, T)
+    lecture = form == LECTURE
+    up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
+    cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
+    w = masked_cosine(iz, oz, cosine, T)
+    for c in range(C):
+        kd, ks = colours[0, c], colours[1, c]
+        f_lecture, f_normalized = (kd * cos_i + ks * y) * up / d, (kd + ks * y) * w
+        put(o, i, C, c, f_lecture if lecture else f_normalized)
 
 
 # ---- Cook-Torrance ---------------------------------------------------------------------
