@@ -477,3 +477,37 @@ def test_no_fresnel_term_is_schlick_with_f0_one():
         assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numpy"))
     np.testing.assert_allclose(none.f(wi, wo, backend="numba"), none.f(wi, wo, backend="numpy"),
                                rtol=1e-12, atol=0)
+
+
+def test_conductor_fresnel_real_form_agrees_with_the_complex_form():
+    """The kernels' conductor term (real arithmetic, no complex numbers) against
+    facets.fresnel_conductor's complex form, from grazing (c = 1e-300) to normal incidence, for
+    η in [1e-3, 10] and k in [0, 20] (k = 0 included): float64 to 2e-12 (the worst pairs have
+    η near 1 and k near 0, where F ~ 1e-9 is a difference of nearly equal numbers in either
+    form), 4e-15 for k >= 1; float32 within 1e-6 for k >= 1; finite everywhere."""
+    from numba import njit
+    from brdfviz.brdf.facets import fresnel_conductor
+    from brdfviz.kernels.brdf import fresnel_conductor as twin
+
+    @njit
+    def rows(c, eta, k, T):
+        out = np.empty(len(c), c.dtype)
+        for i in range(len(c)):
+            out[i] = twin(c[i], eta[i], k[i], T)
+        return out
+
+    rng = np.random.default_rng(3)
+    c = np.concatenate([rng.uniform(0, 1, 20000), np.geomspace(1e-300, 1, 500),
+                        1 - np.geomspace(1e-17, 0.5, 500), [1.0]])
+    eta = np.exp(rng.uniform(np.log(1e-3), np.log(10), len(c)))
+    k = np.where(rng.uniform(size=len(c)) < 0.1, 0, rng.uniform(0, 20, len(c)))
+    k[:2000] = np.exp(rng.uniform(-10, 0, 2000))
+    for dtype, rtol, rtol_k1 in ((np.float64, 2e-12, 4e-15), (np.float32, None, 1e-6)):
+        a, b, d = (x.astype(dtype) for x in (c, eta, k))
+        got = rows(a, b, d, dtype)
+        ref = fresnel_conductor(*(x.astype(np.float64) for x in (a, b, d)))
+        assert np.isfinite(got).all()
+        rel = np.abs(got - ref) / ref
+        if rtol is not None:
+            assert rel.max() <= rtol
+        assert rel[d >= 1].max() <= rtol_k1

@@ -404,39 +404,26 @@ def fresnel_dielectric(c, eta, T):
     return T(0.5) * a * a * (T(1) + b * b) if g2 > T(0) else T(1)
 
 
-@jit
-def cdiv(ar, ai, br, bi, T):
-    """Complex (ar + i ai)/(br + i bi) by Smith's method, in numpy's order (it multiplies by the
-    reciprocal of the scaled denominator); the two cases are one formula with swapped parts."""
-    big = abs(br) >= abs(bi)
-    p, q = (br if big else bi), (bi if big else br)
-    u, v = (ar if big else ai), (ai if big else ar)
-    rat = q / p
-    scl = T(1) / (p + q * rat)
-    im = (v - u * rat) * scl
-    return (u + v * rat) * scl, (im if big else -im)
-
-
-@jit
-def csqrt(x, y, tiny, T):
-    """Principal complex square root in glibc's csqrt order (numpy's np.sqrt for complex):
-    sqrt((|z| + |x|)/2) and the other part from 2 Re Im = y, without cancellation."""
-    t = math.sqrt(T(0.5) * (math.hypot(x, y) + abs(x)))
-    u = T(0.5) * (y / max(t, tiny))   # tiny: sqrt(0) = 0 (t = 0 only there)
-    return (t if x > T(0) else abs(u)), (u if x > T(0) else math.copysign(t, y))
-
-
-@jit
-def fresnel_conductor(c, eta, k, tiny, T):
-    """facets.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
-    sin²θt = (1 - c²)/n², cos θt = sqrt(1 - sin²θt), F = (|r∥|² + |r⊥|²)/2."""
-    nr, ni = eta * eta - k * k, eta * k + k * eta                 # n²
-    sr, si = cdiv(T(1) - c * c, T(0), nr, ni, T)                  # sin²θt
-    tr, ti = csqrt(T(1) - sr, T(0) - si, tiny, T)                 # cos θt
-    pr, pi = cdiv(eta * c - tr, k * c - ti, eta * c + tr, k * c + ti, T)   # r∥
-    mr, mi = eta * tr - k * ti, eta * ti + k * tr                 # n cos θt
-    qr, qi = cdiv(c - mr, T(0) - mi, c + mr, T(0) + mi, T)       # r⊥
-    return (sq(math.hypot(pr, pi)) + sq(math.hypot(qr, qi))) / T(2)
+@jit(inline="always")
+def fresnel_conductor(c, eta, k, T):
+    """facets.fresnel_conductor in real arithmetic (Born & Wolf 1999, Sec. 14.4.1; pbrt-v3's
+    FrConductor, Pharr et al. 2016, Sec. 8.2.1): with t = η² - k² - sin²θ and
+    s = |n² - sin²θ| = sqrt(t² + 4η²k²), the root n cos θt = a + ib has a² = (s + t)/2 and
+    b² = (s - t)/2, each taken in the form without cancellation, (2η²k²)/(s ∓ t), where t's
+    sign cancels it. Then |r⊥|² = ((a - c)² + b²) / ((a + c)² + b²) and |r∥|² = |r⊥|²
+    ((ac - sin²θ)² + c²b²) / ((ac + sin²θ)² + c²b²). No complex numbers and no branch: LLVM
+    vectorizes it, inlined, where the complex form's out-of-line calls kept the row loop
+    scalar (issue #13); it agrees with the complex form to rounding (tests/test_kernels.py)."""
+    sin2 = T(1) - c * c
+    t = eta * eta - k * k - sin2
+    e2k2 = T(2) * (eta * k) * (eta * k)
+    s = math.sqrt(t * t + T(2) * e2k2)
+    a2 = T(0.5) * (s + t) if t >= T(0) else e2k2 / (s - t)
+    b2 = T(0.5) * (s - t) if t <= T(0) else e2k2 / (s + t)
+    a = math.sqrt(a2)
+    r_perp = (sq(a - c) + b2) / (sq(a + c) + b2)
+    r_parl = r_perp * (sq(a * c - sin2) + c * c * b2) / (sq(a * c + sin2) + c * c * b2)
+    return T(0.5) * (r_perp + r_parl)
 
 
 @jit(inline="always")
@@ -447,7 +434,7 @@ def fresnel(kind, cos_d, colours, c, tiny, T):
     if kind == DIELECTRIC:
         return fresnel_dielectric(cos_d, colours[1, c], T)
     if kind == CONDUCTOR:
-        return fresnel_conductor(cos_d, colours[1, c], colours[2, c], tiny, T)
+        return fresnel_conductor(cos_d, colours[1, c], colours[2, c], T)
     return T(1)
 
 
