@@ -60,14 +60,14 @@ load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept t
 and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
 f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
 The terms that cost more than a call (Beckmann's erf and exp,
-the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
+the dielectric Fresnel term) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
 every option inlined took 2.5x the compile time of the same with these out of line.
-The conductor variant is therefore not vectorized across rows (LLVM's remarks: the calls, and
-a channel loop too large to unroll, so the row loop is not innermost): writing its three
-channels out, inlining the conductor term and squaring moduli instead of math.hypot vectorized
-it (float32 GGX 3.5e7 instead of 1.05e7 pairs/s) but took 55 s to compile instead of 7 s (and
-25 s for Schlick's and the dielectric term with their channels written out too; issue #13).
+The conductor term was out of line too, in complex arithmetic (Smith's division and a complex
+square root), and its variant ran unvectorized at 4e6 pairs/s; inlining that form vectorized
+it but took 55 s to compile. Its real-arithmetic form (``fresnel_conductor``: two square roots,
+no branch) is inlined: float32 GGX conductor 1.0e8 pairs/s on one thread, compiled in 4-7 s
+(issue #13).
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -359,7 +359,7 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
 @jit
 def g1_over_cos_beckmann(c, s, tiny, T):
     """Beckmann's G1/cos θ of s = α(φ) sin θ. Out of line, as d_beckmann and the dielectric
-    and conductor Fresnel terms: erf and exp cost more than the call, and numba's
+    Fresnel term: erf and exp cost more than the call, and numba's
     inline="always" retypes an inlined body at every call site, so each inlined copy costs
     compile time."""
     a = c / max(s, tiny)
