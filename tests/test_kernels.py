@@ -382,7 +382,8 @@ def test_launch_choice():
     assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
     big = kb.launch_choice(PARALLEL_ROWS)
     assert big["parallel"] is True
-    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
+    # against the reading launch_choice took (a fresh one may differ on a busy machine)
+    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb._reading[1])
     assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
     assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)
 
