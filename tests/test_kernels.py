@@ -382,7 +382,8 @@ def test_launch_choice():
     assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
     big = kb.launch_choice(PARALLEL_ROWS)
     assert big["parallel"] is True
-    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb.free_cores())
+    # against the reading launch_choice took (a fresh one may differ on a busy machine)
+    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb._reading[1])
     assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
     assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)
 
@@ -439,3 +440,75 @@ def test_free_cores_counts_out_this_process(monkeypatch):
         raise OSError("no /proc")
     monkeypatch.setattr(kb, "_running_threads", unreadable)
     assert kb.free_cores() == cpus
+
+
+def test_one_compiled_variant_serves_the_phong_family():
+    """The Phong family's lobe and form are run-time arguments: the four models (each
+    checked against its numpy reference) add one compiled variant per dtype, not four."""
+    from brdfviz.kernels import brdf as kb
+    wi, wo = direction_pairs()
+    for dtype in (np.float64, np.float32):
+        before = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
+        for name in ("phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized"):
+            model = make_brdf(name, n=20) if "normalized" in name else make_brdf(name)
+            a, b = wi.astype(dtype), wo.astype(dtype)
+            np.testing.assert_allclose(model.f(a, b, backend="numba"),
+                                       model.f(a, b, backend="numpy"),
+                                       rtol=1e-12 if dtype is np.float64 else 3e-5, atol=0)
+        after = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
+        phong = [k for k in after if k[1] == kb.PHONG and k[0]]
+        assert phong == [(True, kb.PHONG, 0, 0)]
+        assert sum(after.values()) - sum(before.values()) <= 1
+
+
+def test_no_fresnel_term_is_schlick_with_f0_one():
+    """Cook-Torrance without a Fresnel term runs the Schlick variant with f0 = 1, whose term
+    is exactly 1: bit-equal to a Schlick model built with f0 = 1, and to the numpy reference
+    of the model without the term to 1e-12."""
+    from brdfviz.kernels import brdf as kb
+    none = make_brdf("cook-torrance", alpha_x=0.3, alpha_y=0.1, reflectance=(0.2, 0.3, 0.4))
+    one = make_brdf("cook-torrance", alpha_x=0.3, alpha_y=0.1, reflectance=(0.2, 0.3, 0.4),
+                    fresnel="schlick", f0=1.0)
+    _, (_, _, form, _, _) = none._kernel(np.dtype(np.float64))
+    assert form == kb.SCHLICK
+    wi, wo = direction_pairs()
+    for dtype in (np.float64, np.float32):
+        a, b = wi.astype(dtype), wo.astype(dtype)
+        assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numba"))
+        assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numpy"))
+    np.testing.assert_allclose(none.f(wi, wo, backend="numba"), none.f(wi, wo, backend="numpy"),
+                               rtol=1e-12, atol=0)
+
+
+def test_conductor_fresnel_real_form_agrees_with_the_complex_form():
+    """The kernels' conductor term (real arithmetic, no complex numbers) against
+    facets.fresnel_conductor's complex form, from grazing (c = 1e-300) to normal incidence, for
+    η in [1e-3, 10] and k in [0, 20] (k = 0 included): float64 to 2e-12 (the worst pairs have
+    η near 1 and k near 0, where F ~ 1e-9 is a difference of nearly equal numbers in either
+    form), 4e-15 for k >= 1; float32 within 1e-6 for k >= 1; finite everywhere."""
+    from numba import njit
+    from brdfviz.brdf.facets import fresnel_conductor
+    from brdfviz.kernels.brdf import fresnel_conductor as twin
+
+    @njit
+    def rows(c, eta, k, T):
+        out = np.empty(len(c), c.dtype)
+        for i in range(len(c)):
+            out[i] = twin(c[i], eta[i], k[i], T)
+        return out
+
+    rng = np.random.default_rng(3)
+    c = np.concatenate([rng.uniform(0, 1, 20000), np.geomspace(1e-300, 1, 500),
+                        1 - np.geomspace(1e-17, 0.5, 500), [1.0]])
+    eta = np.exp(rng.uniform(np.log(1e-3), np.log(10), len(c)))
+    k = np.where(rng.uniform(size=len(c)) < 0.1, 0, rng.uniform(0, 20, len(c)))
+    k[:2000] = np.exp(rng.uniform(-10, 0, 2000))
+    for dtype, rtol, rtol_k1 in ((np.float64, 2e-12, 4e-15), (np.float32, None, 1e-6)):
+        a, b, d = (x.astype(dtype) for x in (c, eta, k))
+        got = rows(a, b, d, dtype)
+        ref = fresnel_conductor(*(x.astype(np.float64) for x in (a, b, d)))
+        assert np.isfinite(got).all()
+        rel = np.abs(got - ref) / ref
+        if rtol is not None:
+            assert rel.max() <= rtol
+        assert rel[d >= 1].max() <= rtol_k1

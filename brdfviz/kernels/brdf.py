@@ -48,18 +48,26 @@ that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-To
 distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
 and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
 with distribution, Fresnel term and C at run time fell from 1.1e8 to 1.1-1.8e7 GGX-Schlick
-float32 pairs/s on one thread; the Phong family's form (lecture or normalized) at run time ran
-the Phong and Blinn models at 0.7-0.76x in float32; a runtime C alone turned Ward's channel
-loop into a vector loop over three lanes (``--asm`` of ``benchmarks/bench_eval.py``).
+float32 pairs/s on one thread (a branch in the row loop, around out-of-line calls, keeps LLVM
+from vectorizing it); a runtime C alone turned Ward's channel loop into a vector loop over
+three lanes (``--asm`` of ``benchmarks/bench_eval.py``) and Lambert's ran at a third of its
+rate. The Phong family's lobe and form are run-time arguments (``lobe``, ``form`` of the
+kernel): ``phong_row`` computes both lobes and both forms and selects, without a branch, so
+the loop stays vectorized; one variant per dtype serves the four models and compiles in
+3-4 s, where four variants took 10-17 s for each dtype, for 0.65-0.75x their throughput on
+one thread (float32 Phong 5.1e7 against 7.9e7 pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7,
+load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept the throughput
+and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
+f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
 The terms that cost more than a call (Beckmann's erf and exp,
-the dielectric and conductor Fresnel terms) are out of line (``@jit`` without ``inline``):
+the dielectric Fresnel term) are out of line (``@jit`` without ``inline``):
 numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
 every option inlined took 2.5x the compile time of the same with these out of line.
-The conductor variant is therefore not vectorized across rows (LLVM's remarks: the calls, and
-a channel loop too large to unroll, so the row loop is not innermost): writing its three
-channels out, inlining the conductor term and squaring moduli instead of math.hypot vectorized
-it (float32 GGX 3.5e7 instead of 1.05e7 pairs/s) but took 55 s to compile instead of 7 s (and
-25 s for Schlick's and the dielectric term with their channels written out too; issue #13).
+The conductor term was out of line too, in complex arithmetic (Smith's division and a complex
+square root), and its variant ran unvectorized at 4e6 pairs/s; inlining that form vectorized
+it but took 55 s to compile. Its real-arithmetic form (``fresnel_conductor``: two square roots,
+no branch) is inlined: float32 GGX conductor 1.0e8 pairs/s on one thread, compiled in 4-7 s
+(issue #13).
 
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
@@ -152,9 +160,9 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(three, model, choice, form):
+def _compile(three, model, distribution, kind):
     @jit(parallel=True)
-    def kernel(wi, wo, cosine, out, colours, scalars):
+    def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
@@ -169,11 +177,11 @@ def _compile(three, model, choice, form):
                 if model == LAMBERT:
                     lambert_row(o, i, C, iz, oz, cosine, colours, T)
                 elif model == PHONG:
-                    phong_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine, colours,
+                    phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours,
                               s0, s1, tiny, T)
                 elif model == COOK_TORRANCE:
-                    cook_torrance_row(o, i, C, choice, form, ix, iy, iz, ox, oy, oz, cosine,
-                                      colours, s0, s1, tiny, T)
+                    cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz,
+                                      cosine, colours, s0, s1, tiny, T)
                 elif model == OREN_NAYAR:
                     oren_nayar_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
                                    tiny, T)
@@ -187,11 +195,15 @@ def _compile(three, model, choice, form):
     return kernel
 
 
-#: (three, model, choice, form) -> its compiled variant, made on first use
+#: (three, model, distribution, Fresnel term) -> its compiled variant, made on first use
 KERNELS = {}
 
 
-def _variant(*key):
+def _variant(three, model, choice, form):
+    """The compiled kernel for these options: Cook-Torrance's distribution and Fresnel term
+    are compile-time constants, the Phong family's lobe and form run-time arguments (the
+    kernel's ``lobe`` and ``form``, which the other models ignore)."""
+    key = (three, model, *((choice, form) if model == COOK_TORRANCE else (0, 0)))
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
     return KERNELS[key]
@@ -250,20 +262,20 @@ def launch_choice(rows):
 
 
 def kernel_of(model, three=True, choice=0, form=0):
-    """The compiled variant ``kernel(wi, wo, cosine, out, colours, scalars)`` of ``model``
-    with these options (the module docstring says why they are compile-time constants). It runs
-    on numba's current thread count (``numba.set_num_threads``): one variant serves every
-    launch."""
-    return _variant(bool(three), model, choice, form)
+    """``kernel(wi, wo, cosine, out, colours, scalars)``: the compiled variant of ``model``
+    with these options (the module docstring says which are compile-time constants), the
+    others bound. It runs on numba's current thread count (``numba.set_num_threads``): one
+    variant serves every launch."""
+    return partial(_variant(bool(three), model, choice, form), lobe=choice, form=form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = kernel_of(model, out.shape[1] == 3, choice, form)
+    kernel = _variant(out.shape[1] == 3, model, choice, form)
     with launched(launch):
-        return kernel(wi, wo, cosine, out, colours, scalars)
+        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
 
 
 @contextmanager
@@ -308,20 +320,20 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
     """Lecture form (phong.Lecture): f_cos = (k_d max(cos θi, 0) + k_s lobe) masked, and
     f = f_cos / max(cos θi, tiny) (BRDF._numpy). Normalized (normalized.Normalized):
     f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos."""
-    if lobe == HALF:
-        x = half_vector(ix, iy, iz, ox, oy, oz, T)[2]      # cos_theta(half_vector(wi, wo))
-    else:
-        x = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
-    y = norm * clamped_pow(x, exponent, T)
-    if form == LECTURE:
-        up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
-        cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
-        for c in range(C):
-            put(o, i, C, c, (colours[0, c] * cos_i + colours[1, c] * y) * up / d)
-    else:
-        w = masked_cosine(iz, oz, cosine, T)
-        for c in range(C):
-            put(o, i, C, c, (colours[0, c] + colours[1, c] * y) * w)
+    # Both lobes and both forms are computed and one of each selected, without branches: with
+    # lobe and form constants (the raster's fused kernel) LLVM drops the other, and with lobe
+    # and form at run time (evaluate) the row loop stays one loop it vectorizes.
+    half = half_vector(ix, iy, iz, ox, oy, oz, T)[2]         # cos_theta(half_vector(wi, wo))
+    mirror = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
+    y = norm * clamped_pow(half if lobe == HALF else mirror, exponent, T)
+    lecture = form == LECTURE
+    up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
+    cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
+    w = masked_cosine(iz, oz, cosine, T)
+    for c in range(C):
+        kd, ks = colours[0, c], colours[1, c]
+        f_lecture, f_normalized = (kd * cos_i + ks * y) * up / d, (kd + ks * y) * w
+        put(o, i, C, c, f_lecture if lecture else f_normalized)
 
 
 # ---- Cook-Torrance ---------------------------------------------------------------------
@@ -347,7 +359,7 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
 @jit
 def g1_over_cos_beckmann(c, s, tiny, T):
     """Beckmann's G1/cos θ of s = α(φ) sin θ. Out of line, as d_beckmann and the dielectric
-    and conductor Fresnel terms: erf and exp cost more than the call, and numba's
+    Fresnel term: erf and exp cost more than the call, and numba's
     inline="always" retypes an inlined body at every call site, so each inlined copy costs
     compile time."""
     a = c / max(s, tiny)
@@ -392,39 +404,26 @@ def fresnel_dielectric(c, eta, T):
     return T(0.5) * a * a * (T(1) + b * b) if g2 > T(0) else T(1)
 
 
-@jit
-def cdiv(ar, ai, br, bi, T):
-    """Complex (ar + i ai)/(br + i bi) by Smith's method, in numpy's order (it multiplies by the
-    reciprocal of the scaled denominator); the two cases are one formula with swapped parts."""
-    big = abs(br) >= abs(bi)
-    p, q = (br if big else bi), (bi if big else br)
-    u, v = (ar if big else ai), (ai if big else ar)
-    rat = q / p
-    scl = T(1) / (p + q * rat)
-    im = (v - u * rat) * scl
-    return (u + v * rat) * scl, (im if big else -im)
-
-
-@jit
-def csqrt(x, y, tiny, T):
-    """Principal complex square root in glibc's csqrt order (numpy's np.sqrt for complex):
-    sqrt((|z| + |x|)/2) and the other part from 2 Re Im = y, without cancellation."""
-    t = math.sqrt(T(0.5) * (math.hypot(x, y) + abs(x)))
-    u = T(0.5) * (y / max(t, tiny))   # tiny: sqrt(0) = 0 (t = 0 only there)
-    return (t if x > T(0) else abs(u)), (u if x > T(0) else math.copysign(t, y))
-
-
-@jit
-def fresnel_conductor(c, eta, k, tiny, T):
-    """facets.fresnel_conductor (PBR 4th ed. FrComplex) in real arithmetic: n = η + ik,
-    sin²θt = (1 - c²)/n², cos θt = sqrt(1 - sin²θt), F = (|r∥|² + |r⊥|²)/2."""
-    nr, ni = eta * eta - k * k, eta * k + k * eta                 # n²
-    sr, si = cdiv(T(1) - c * c, T(0), nr, ni, T)                  # sin²θt
-    tr, ti = csqrt(T(1) - sr, T(0) - si, tiny, T)                 # cos θt
-    pr, pi = cdiv(eta * c - tr, k * c - ti, eta * c + tr, k * c + ti, T)   # r∥
-    mr, mi = eta * tr - k * ti, eta * ti + k * tr                 # n cos θt
-    qr, qi = cdiv(c - mr, T(0) - mi, c + mr, T(0) + mi, T)       # r⊥
-    return (sq(math.hypot(pr, pi)) + sq(math.hypot(qr, qi))) / T(2)
+@jit(inline="always")
+def fresnel_conductor(c, eta, k, T):
+    """facets.fresnel_conductor in real arithmetic (Born & Wolf 1999, Sec. 14.4.1; pbrt-v3's
+    FrConductor, Pharr et al. 2016, Sec. 8.2.1): with t = η² - k² - sin²θ and
+    s = |n² - sin²θ| = sqrt(t² + 4η²k²), the root n cos θt = a + ib has a² = (s + t)/2 and
+    b² = (s - t)/2, each taken in the form without cancellation, (2η²k²)/(s ∓ t), where t's
+    sign cancels it. Then |r⊥|² = ((a - c)² + b²) / ((a + c)² + b²) and |r∥|² = |r⊥|²
+    ((ac - sin²θ)² + c²b²) / ((ac + sin²θ)² + c²b²). No complex numbers and no branch: LLVM
+    vectorizes it, inlined, where the complex form's out-of-line calls kept the row loop
+    scalar (issue #13); it agrees with the complex form to rounding (tests/test_kernels.py)."""
+    sin2 = T(1) - c * c
+    t = eta * eta - k * k - sin2
+    e2k2 = T(2) * (eta * k) * (eta * k)
+    s = math.sqrt(t * t + T(2) * e2k2)
+    a2 = T(0.5) * (s + t) if t >= T(0) else e2k2 / (s - t)
+    b2 = T(0.5) * (s - t) if t <= T(0) else e2k2 / (s + t)
+    a = math.sqrt(a2)
+    r_perp = (sq(a - c) + b2) / (sq(a + c) + b2)
+    r_parl = r_perp * (sq(a * c - sin2) + c * c * b2) / (sq(a * c + sin2) + c * c * b2)
+    return T(0.5) * (r_perp + r_parl)
 
 
 @jit(inline="always")
@@ -435,7 +434,7 @@ def fresnel(kind, cos_d, colours, c, tiny, T):
     if kind == DIELECTRIC:
         return fresnel_dielectric(cos_d, colours[1, c], T)
     if kind == CONDUCTOR:
-        return fresnel_conductor(cos_d, colours[1, c], colours[2, c], tiny, T)
+        return fresnel_conductor(cos_d, colours[1, c], colours[2, c], T)
     return T(1)
 
 
