@@ -48,13 +48,19 @@ MATERIAL = {"model": "phong", "kd": [0.5, 0.3, 0.2], "ks": 0.4, "p": 40}
 
 LIGHT_DISTANCE = 5.0
 SPOT_CONE_DEG = 30.0
+# the point and spot lights' intensity over the directional light's irradiance: (distance to the
+# nearest surface point)², so that all three light the sphere about alike. VTK's lights get the
+# same ratio: with VTK's intensity 1 and 1/d², its 8-bit screenshot rounded the dim band by the
+# terminator to black, and the coverage check counted 8.5 % of the pixels as drawn by only one
+# renderer (0.2-0.4 % for the directional light)
+NEAR2 = (LIGHT_DISTANCE - 1.0) ** 2
 
 
 def light(kind):
     """The benchmark's light of type ``kind`` as a scene-file table."""
     if kind == "directional":
         return {"type": "directional", "direction": (-LIGHT_TOWARD).tolist(), "irradiance": 2.5}
-    at = {"position": (LIGHT_DISTANCE * LIGHT_TOWARD).tolist(), "intensity": 2.5 * 16}
+    at = {"position": (LIGHT_DISTANCE * LIGHT_TOWARD).tolist(), "intensity": 2.5 * NEAR2}
     if kind == "point":
         return {"type": "point", **at}
     return {"type": "spot", **at, "direction": (-LIGHT_TOWARD).tolist(),
@@ -157,7 +163,7 @@ def vtk_plotter(mesh, size, threads, kind="directional"):
         lamp = pv.Light(position=tuple(LIGHT_DISTANCE * LIGHT_TOWARD), focal_point=(0, 0, 0),
                         light_type="scene light", positional=True,
                         cone_angle=SPOT_CONE_DEG if kind == "spot" else 90, exponent=1,
-                        attenuation_values=(0, 0, 1))
+                        attenuation_values=(0, 0, 1), intensity=NEAR2)
     pl.add_light(lamp)
     pl.camera.position = EYE
     pl.camera.focal_point = (0, 0, 0)
