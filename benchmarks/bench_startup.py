@@ -97,6 +97,7 @@ COMMANDS = {
     "raster --out r.png": (["raster", "--out", "{out}/r.png"], True),
 }
 COLD = ("eval (one pair)", "sphere --out s.png", "lobe 3D PNG", "raster --out r.png")
+LIGHT_KINDS = ("directional", "point", "spot")    # the raster peer rows, one per light type
 IMPORTS = ("brdfviz", "brdfviz_cli.main", "numba", "colour", "pyvista", "matplotlib.pyplot")
 
 #: the issue's table at 00416d0 on this machine: row -> (before, goal)
@@ -608,40 +609,25 @@ def rows_ggx(n, frames):
 
 
 def rows_raster(size, triangles, frames):
-    """Per-pixel raster frames (bench_raster's mesh, camera and material) with one
-    directional, point or spot light, against bench_raster's VTK/llvmpipe frame of the same
-    mesh (VTK's cost does not depend on the light type): ms per frame and the ratio."""
-    import dataclasses
-
+    """Per-pixel raster frames of bench_raster's scene (mesh, camera, material, lights) with
+    one directional, point or spot light, each timed in turn with VTK/llvmpipe drawing the
+    same mesh under the same light (VTK's frame time depends on the light type): ms per
+    frame, ours and VTK's, for each light type."""
     import numpy as np
     _, bench_raster, _ = _benchmarks()
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    from brdfviz.lights import make_light
-    from brdfviz.raster import RasterScene
     from brdfviz.raster.mesh import uv_sphere, uv_sphere_segments
-    toward = bench_raster.LIGHT_TOWARD
-    position = (5 * toward).tolist()              # 5 units away, toward the centre
-    e = 2.5                                       # bench_raster's irradiance at the centre
-    lights = {"directional": make_light("directional", direction=(-toward).tolist(),
-                                        irradiance=e),
-              "point": make_light("point", position=position, intensity=e * 25),
-              "spot": make_light("spot", position=position, direction=(-toward).tolist(),
-                                 intensity=e * 25, cone_deg=30)}
-    base = bench_raster.scene(size)
     out = []
     for count in triangles:
         mesh = uv_sphere(uv_sphere_segments(count))
-        frame_v, _, _, gl, close = bench_raster.vtk(mesh, size, 2)
-        fns = [frame_v]
-        for light in lights.values():
-            sc = dataclasses.replace(base, lights=(light,))
-            rs = RasterScene(sc, meshes=[(mesh, sc.materials["m"])], check_inside=False)
-            fns.append(lambda rs=rs: rs.render("phong"))
-        la = load()
-        ms = in_turn_ms(fns, frames)
-        close()
-        out.append({"triangles": len(mesh.faces), "load": la, "vtk_ms": ms[0], "gl": gl,
-                    **{f"{k}_ms": t for k, t in zip(lights, ms[1:])}})
+        row = {"triangles": len(mesh.faces), "load": load()}
+        for kind in LIGHT_KINDS:
+            rs, _, _ = bench_raster.ours(mesh, size, kind)
+            frame_v, _, _, row["gl"], close = bench_raster.vtk(mesh, size, 2, kind)
+            row[f"{kind}_ms"], row[f"{kind}_vtk_ms"] = in_turn_ms(
+                [lambda rs=rs: rs.render("phong"), frame_v], frames)
+            close()
+        out.append(row)
     return {"size": size, "rows": out, "np": np.__version__}
 
 
@@ -695,13 +681,12 @@ def part_peers(args, env, result, tmp):
                  "ours / Mitsuba"), rows))
     size = 256 if args.quick else 1024
     ras = rows_raster(size, (2000,) if args.quick else (2000, 20000, 200000), frames)
-    rows = [(str(r["triangles"]), f"{r['load']:.2f}", f"{r['vtk_ms']:.1f}",
-             *(f"{r[k + '_ms']:.1f} ({r[k + '_ms'] / r['vtk_ms']:.2f}x)"
-               for k in ("directional", "point", "spot"))) for r in ras["rows"]]
+    rows = [(str(r["triangles"]), f"{r['load']:.2f}",
+             *(f"{r[k + '_ms']:.1f} / {r[k + '_vtk_ms']:.1f} ({r[k + '_ms'] / r[k + '_vtk_ms']:.2f}x)"
+               for k in LIGHT_KINDS)) for r in ras["rows"]]
     print(f"  per-pixel raster {size}², ms per frame (ours / VTK), median of {frames}; "
           f"VTK: {ras['rows'][0]['gl']}")
-    print(table(("triangles", "load", "VTK", "ours directional", "ours point", "ours spot"),
-                rows))
+    print(table(("triangles", "load", *(f"{k}: ours / VTK" for k in LIGHT_KINDS)), rows))
     sph = rows_sphere(256 if args.quick else 512, frames)
     ours = sph["ours ms"]
     peer = sph.get("Mitsuba 3 llvm direct, 1 spp ms")
@@ -770,10 +755,10 @@ def part_rows(result):
         for r in peers["raster"]["rows"]:
             rows.append((f"per-pixel raster {peers['raster']['size']}², {r['triangles']} tri., "
                          f"point light vs VTK", "79.8 vs 44 ms (1.81x) at 19.6k",
-                         f"{r['point_ms']:.1f} vs {r['vtk_ms']:.1f} ms "
-                         f"({r['point_ms'] / r['vtk_ms']:.2f}x; directional "
-                         f"{r['directional_ms'] / r['vtk_ms']:.2f}x, spot "
-                         f"{r['spot_ms'] / r['vtk_ms']:.2f}x)", "<= 0.5x"))
+                         f"{r['point_ms']:.1f} vs {r['point_vtk_ms']:.1f} ms "
+                         f"({r['point_ms'] / r['point_vtk_ms']:.2f}x; directional "
+                         f"{r['directional_ms'] / r['directional_vtk_ms']:.2f}x, spot "
+                         f"{r['spot_ms'] / r['spot_vtk_ms']:.2f}x)", "<= 0.5x"))
         s = peers["sphere"]
         peer = s.get("Mitsuba 3 llvm direct, 1 spp ms")
         rows.append((f"analytic sphere {s['size']}² vs Mitsuba 3 direct 1 spp", "86 vs 20 ms (4.6x)",
