@@ -206,13 +206,65 @@ SPECTRAL = [
 
 @pytest.mark.parametrize("name, params", SPECTRAL, ids=[s[0] for s in SPECTRAL])
 def test_spectral_channels(name, params):
-    """Other channel counts than 3 take the kernels' generic channel loop."""
+    """Other channel counts than 3 run the three-channel kernel three channels at a time
+    (kernels.brdf.in_threes): equal to the numpy reference, and each channel bit-equal to the
+    same colour evaluated among three channels."""
     model = make_brdf(name, **params)
     assert model.channels == 5
     wi, wo = direction_pairs(n=200)
     for f in kernels_of(model):
         np.testing.assert_allclose(f(wi, wo), f(wi, wo, backend="numpy"), rtol=1e-12,
                                    atol=np.finfo(np.float64).tiny)
+    # channels 2 to 4, across both groups (the second padded), against an RGB model of theirs
+    rgb = make_brdf(name, **{k: v[2:] if np.ndim(v) else v for k, v in params.items()})
+    for f, g in zip(kernels_of(model), kernels_of(rgb)):
+        assert np.array_equal(f(wi, wo)[..., 2:], g(wi, wo))
+
+
+@pytest.mark.parametrize("channels", [2, 4, 7])
+def test_any_channel_count(channels):
+    """Two, four and seven channels (a single value is broadcast to three) through in_threes, float64 and float32, on the
+    calling thread and on numba's threads: the numpy reference's values, and a NaN is counted
+    once however many groups of three there are."""
+    from brdfviz.kernels import brdf as kb
+    colour = np.linspace(0.1, 0.7, channels)
+    model = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=colour,
+                      reflectance=colour / 3)
+    assert model.channels == channels
+    wi, wo = direction_pairs()
+    np.testing.assert_allclose(model.f(wi, wo, backend="numba"),
+                               model.f(wi, wo, backend="numpy"), rtol=1e-12,
+                               atol=np.finfo(np.float64).tiny)
+    for dtype in (np.float64, np.float32):       # channel j: the grey model of colour j, bits
+        a, b = wi.astype(dtype), wo.astype(dtype)
+        got = model.f_cos(a, b, backend="numba")
+        for j, x in enumerate(colour):
+            grey = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=(x,) * 3,
+                             reflectance=(x / 3,) * 3)
+            assert np.array_equal(got[:, j], grey.f_cos(a, b, backend="numba")[:, 0])
+    reps = -(-PARALLEL_ROWS // len(wi)) + 1
+    big_wi, big_wo = np.tile(wi, (reps, 1)), np.tile(wo, (reps, 1))
+    assert np.array_equal(model.f(big_wi, big_wo, backend="numba"),
+                          np.tile(model.f(wi, wo, backend="numba"), (reps, 1)))
+    kernel, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
+    big_wo[5, 0] = np.nan
+    out = np.empty((len(big_wi), channels))
+    assert kernel(big_wi, big_wo, False, out, m, choice, form, colours, scalars) == 1
+    assert kb.kernel_of(m, False, choice, form)(big_wi, big_wo, False, out, colours,
+                                                scalars) == 1
+
+
+def test_the_kernel_refuses_other_channel_counts():
+    """The compiled kernel writes three channels per row: called directly with another out
+    or colour shape it raises instead of writing past its rows."""
+    from brdfviz.kernels import brdf as kb
+    wi, wo = direction_pairs(n=10)
+    colours = np.full((1, 3), 0.2)
+    kernel = kb.kernel_of(kb.LAMBERT)
+    with pytest.raises(ValueError, match="3 channels"):
+        kernel(wi, wo, False, np.empty((len(wi), 5)), colours, (0.0, 0.0))
+    with pytest.raises(ValueError, match="3 channels"):
+        kernel(wi, wo, False, np.empty((len(wi), 3)), np.full((1, 2), 0.2), (0.0, 0.0))
 
 
 COS = st.one_of(st.floats(-1, 1), st.sampled_from([0.0, -0.0, 5e-324, 1e-300, -1e-17, 1.0, -1.0]))
@@ -395,7 +447,7 @@ def test_one_variant_for_every_launch():
     from brdfviz.kernels import brdf as kb
     model = model_of("ggx-schlick-diffuse")
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
-    assert all(len(key) == 4 for key in kb.KERNELS)     # (three, model, choice, form)
+    assert all(len(key) == 3 for key in kb.KERNELS)     # (model, choice, form): C is 3
     wi, wo = direction_pairs()
     threads, chunk = numba.get_num_threads(), numba.get_parallel_chunksize()
     out = np.empty((len(wi), 3))
@@ -456,8 +508,7 @@ def test_one_compiled_variant_serves_the_phong_family():
                                        model.f(a, b, backend="numpy"),
                                        rtol=1e-12 if dtype is np.float64 else 3e-5, atol=0)
         after = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
-        phong = [k for k in after if k[1] == kb.PHONG and k[0]]
-        assert phong == [(True, kb.PHONG, 0, 0)]
+        assert [k for k in after if k[0] == kb.PHONG] == [(kb.PHONG, 0, 0)]
         assert sum(after.values()) - sum(before.values()) <= 1
 
 

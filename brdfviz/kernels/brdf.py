@@ -43,9 +43,11 @@ BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A lau
 parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
 only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
 reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
-Also compiled per variant: for C = 3 channels, a constant
-that lets LLVM unroll the channel loop, or for any C; per model; and for Cook-Torrance per
-distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
+Every variant computes C = 3 channels, a constant that lets LLVM unroll the channel loop;
+other channel counts (spectral bands, one grey channel) run the same variant three channels
+at a time (:func:`in_threes`), where a variant of its own per model for any C had cost 4-27 s
+of compiling each, mostly in the tests (issue #13). Also compiled per variant: per model, and
+for Cook-Torrance per distribution and Fresnel term. They are closure constants, so numba's branch pruning removes the code of every other model
 and option. Options at run time were measured and cost throughput (issue #13): Cook-Torrance
 with distribution, Fresnel term and C at run time fell from 1.1e8 to 1.1-1.8e7 GGX-Schlick
 float32 pairs/s on one thread (a branch in the row loop, around out-of-line calls, keeps LLVM
@@ -77,6 +79,7 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 
 import math
 import os
+import threading
 from contextlib import contextmanager
 from functools import partial
 from time import monotonic
@@ -104,6 +107,7 @@ GGX, BECKMANN = 0, 1                               # COOK_TORRANCE choice: micro
 NONE, SCHLICK, DIELECTRIC, CONDUCTOR = 0, 1, 2, 3  # COOK_TORRANCE form: microfacet.FRESNELS
 TWO_SQRT_PI = 2 * math.sqrt(math.pi)
 CLEARCOAT_ROUGHNESS = 0.25   # PRINCIPLED: α of the clearcoat's Smith G (principled.CLEARCOAT_ROUGHNESS)
+BANDS_PER_THREAD = 4         # bands per thread of in_bands: a thread on a busy core takes fewer
 
 
 # ---- rows, directions and the horizon --------------------------------------------------
@@ -160,14 +164,16 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(three, model, distribution, kind):
+def _compile(model, distribution, kind):
     @jit(parallel=True)
     def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
-        C = 3 if three else out.shape[1]
+        C = 3                   # a constant: LLVM unrolls the channel loop (module docstring)
+        if out.shape[1] != C or colours.shape[1] != C:
+            raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
         bad = 0
         for blk in prange((n + BLOCK - 1) // BLOCK):
             lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
@@ -195,18 +201,37 @@ def _compile(three, model, distribution, kind):
     return kernel
 
 
-#: (three, model, distribution, Fresnel term) -> its compiled variant, made on first use
+#: (model, distribution, Fresnel term) -> its compiled variant, made on first use
 KERNELS = {}
 
 
-def _variant(three, model, choice, form):
+def _variant(model, choice, form):
     """The compiled kernel for these options: Cook-Torrance's distribution and Fresnel term
     are compile-time constants, the Phong family's lobe and form run-time arguments (the
     kernel's ``lobe`` and ``form``, which the other models ignore)."""
-    key = (three, model, *((choice, form) if model == COOK_TORRANCE else (0, 0)))
+    key = (model, *((choice, form) if model == COOK_TORRANCE else (0, 0)))
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
     return KERNELS[key]
+
+
+def in_threes(kernel, wi, wo, cosine, out, colours, scalars, lobe, form):
+    """Run the three-channel ``kernel`` on any channel count C of ``out`` (N, C) and
+    ``colours`` (K, C): channels 3j..3j+2 at a time into a scratch (N, 3) array (the last
+    group padded with copies of its last colour), then copied into ``out``. Each channel's
+    arithmetic depends only on its own colours, so the values are those of one kernel
+    compiled for C channels, bit for bit; the per-row terms are computed ceil(C/3) times
+    (issue #13: the generic-C variants were 6-12 compiled variants, 9-27 s each)."""
+    C = out.shape[1]
+    if C == 3:
+        return kernel(wi, wo, cosine, out, colours, scalars, lobe, form)
+    part = np.empty((len(wi), 3), out.dtype)
+    bad = 0
+    for c in range(0, C, 3):
+        group = colours[:, [min(c + j, C - 1) for j in range(3)]]   # a C-contiguous copy
+        bad = kernel(wi, wo, cosine, part, group, scalars, lobe, form)  # same count each time
+        out[:, c:c + 3] = part[:, :C - c]
+    return bad
 
 
 def _running_threads():
@@ -264,18 +289,64 @@ def launch_choice(rows):
 def kernel_of(model, three=True, choice=0, form=0):
     """``kernel(wi, wo, cosine, out, colours, scalars)``: the compiled variant of ``model``
     with these options (the module docstring says which are compile-time constants), the
-    others bound. It runs on numba's current thread count (``numba.set_num_threads``): one
-    variant serves every launch."""
-    return partial(_variant(bool(three), model, choice, form), lobe=choice, form=form)
+    others bound; for three channels (``three``), or any number through :func:`in_threes`.
+    It runs on numba's current thread count (``numba.set_num_threads``): one variant serves
+    every launch."""
+    kernel = _variant(model, choice, form)
+    if three:
+        return partial(kernel, lobe=choice, form=form)
+    return lambda wi, wo, cosine, out, colours, scalars: in_threes(
+        kernel, wi, wo, cosine, out, colours, scalars, choice, form)
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = _variant(out.shape[1] == 3, model, choice, form)
+    kernel = _variant(model, choice, form)
     with launched(launch):
-        return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
+        return in_threes(kernel, wi, wo, cosine, out, colours, scalars, choice, form)
+
+
+def readonly(a):
+    """A read-only view of the array ``a`` (no copy). numba compiles a variant per array
+    type, and whether an array is writeable is part of its type: the kernels that take
+    their inputs through this get one signature whatever their callers pass."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS):
+    """``kernel(lo, hi, *args)`` (a serial ``nogil`` numba function returning a count) over
+    range(n): on the calling thread alone below ``parallel_rows`` rows, else cut into
+    :data:`BANDS_PER_THREAD` bands per thread on as many threads as :func:`launch_choice`
+    gives a call of that size, the calling one and threads started for the call, each taking
+    the next band (so a thread on a busy core takes fewer). Returns the sum of the bands'
+    counts; a band's exception is raised here. The table lookup and the sampling drivers
+    run so: numba's parallel lowering of the same loops compiled 2-6x longer (issue #13)."""
+    threads = 1 if n < parallel_rows else launch_choice(max(n, PARALLEL_ROWS))["threads"]
+    if threads <= 1:
+        return kernel(0, n, *args)
+    tasks = BANDS_PER_THREAD * threads
+    bands = iter(range(tasks))          # next() on it is atomic: each band is taken once
+    counts, errors = [], []
+
+    def work():
+        try:
+            for b in bands:
+                counts.append(kernel(b * n // tasks, (b + 1) * n // tasks, *args))
+        except BaseException as error:  # re-raised on the calling thread
+            errors.append(error)
+    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
+    for h in helpers:
+        h.start()
+    work()
+    for h in helpers:
+        h.join()
+    if errors:
+        raise errors[0]
+    return sum(counts)
 
 
 @contextmanager

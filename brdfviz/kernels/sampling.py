@@ -8,11 +8,14 @@ density pdf (N,) from float64 (N, 3) wi and samples u; :func:`mixture_pdf` ``(wi
 params, probs, pdf)`` the density alone; :func:`table_sample` and :func:`table_pdf` the same for
 a :class:`~brdfviz.brdf.tabulated_sampling.TableDensity`. Sampling computes in float64.
 
-They follow :mod:`brdfviz.kernels.brdf`: rows in blocks of ``BLOCK``, over the blocks with
-``prange`` from ``PARALLEL_ROWS`` rows on (a serial and a parallel closure of each driver,
-compiled the first time it is used; sampling or only the density is a runtime argument, a
+Each driver is one serial ``nogil`` loop over a band of rows, compiled once (the first time it
+is used), run over bands on several threads by :func:`brdfviz.kernels.brdf.in_bands` from
+``PARALLEL_ROWS`` rows on, with its inputs read-only (:func:`~brdfviz.kernels.brdf.readonly`),
+so that one signature serves every caller (issue #13: a ``prange`` and a serial variant of
+each had been compiled, the former 2-6x longer, and a read-only input made another); sampling
+or only the density is a runtime argument, a
 branch per row beside the warps' transcendental functions; ``lobe_sample`` and ``lobe_pdf``
-are out of line, compiled once instead of at each call site), and the microfacet helpers
+are out of line, compiled once instead of at each call site; and the microfacet helpers
 (``half_vector``, ``normal_distribution``, ``g1_over_cos``,
 ``gtr1_distribution``) are that module's. numba's ``cache=True`` only watches the file of the
 cached function, so each kernel here holds the SHA-256 of ``kernels/brdf.py`` as a closure
@@ -20,17 +23,15 @@ constant: numba hashes a closure's constants into the key of its cache, so a cha
 helpers recompiles these kernels too instead of leaving stale machine code behind.
 """
 
-import functools
 import hashlib
 import math
 import pathlib
 
 import numpy as np
-from numba import prange
 
 from . import brdf as kb
-from .brdf import (BECKMANN, BLOCK, GGX, g1_over_cos, gtr1_distribution, half_vector, jit,
-                   load3, normal_distribution)
+from .brdf import (BECKMANN, GGX, g1_over_cos, gtr1_distribution, half_vector, in_bands, jit,
+                   load3, normal_distribution, readonly)
 
 PARALLEL_ROWS = 1 << 12       # sampling costs more per row than evaluating: threads pay sooner
 COSINE, PHONG, BLINN, GGX_VISIBLE, BECKMANN_SLOPES, GTR1 = range(6)   # brdf.lobes kinds
@@ -273,91 +274,94 @@ def table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, n
     return reflect_about(ix, iy, iz, ca * hx - sa * hy, sa * hx + ca * hy, c)
 
 
-# ---- the kernels: a driver for the mixture and one for the table, compiled per variant ----------
+# ---- the kernels: a driver for the mixture and one for the table ---------------------------------
 
-def _mixture_kernel(loop):
+def _mixture_kernel():
     digest = HELPERS_DIGEST         # a closure constant: in the cache key (module docstring)
 
-    @jit(parallel=loop is prange)
-    def kernel(wi, second, kinds, params, probs, wo, pdf, sampling):
-        """Sampling: second = u, fill wo and pdf; else second = wo, fill pdf."""
+    @jit
+    def kernel(first, last, wi, second, kinds, params, probs, wo, pdf, sampling):
+        """Rows first..last - 1. Sampling: second = u, fill wo and pdf; else second = wo,
+        fill pdf."""
         if digest == "":            # never true; it keeps the digest in the closure
-            return
-        a, s, n = wi.reshape(-1), second.reshape(-1), len(wi)
-        for blk in loop((n + BLOCK - 1) // BLOCK):
-            for r in range(blk * BLOCK, min(blk * BLOCK + BLOCK, n)):
-                ix, iy, iz = load3(a, r)
-                if sampling:
-                    u0, u1, u2 = load3(s, r)
-                    if iz > 0:
-                        k = choose(probs, r, u0)
-                        ox, oy, oz = lobe_sample(kinds[k], params[k, 0], params[k, 1],
-                                                 ix, iy, iz, u1, u2)
-                    else:
-                        ox, oy, oz = cosine_hemisphere(u1, u2)
-                    wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+            return 0
+        a, s = wi.reshape(-1), second.reshape(-1)
+        for r in range(first, last):
+            ix, iy, iz = load3(a, r)
+            if sampling:
+                u0, u1, u2 = load3(s, r)
+                if iz > 0:
+                    k = choose(probs, r, u0)
+                    ox, oy, oz = lobe_sample(kinds[k], params[k, 0], params[k, 1],
+                                             ix, iy, iz, u1, u2)
                 else:
-                    ox, oy, oz = load3(s, r)
-                pdf[r] = mixture_density(kinds, params, probs, r, ix, iy, iz, ox, oy, oz)
+                    ox, oy, oz = cosine_hemisphere(u1, u2)
+                wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+            else:
+                ox, oy, oz = load3(s, r)
+            pdf[r] = mixture_density(kinds, params, probs, r, ix, iy, iz, ox, oy, oz)
+        return 0
     return kernel
 
 
-def _table_kernel(loop):
+def _table_kernel():
     digest = HELPERS_DIGEST
 
-    @jit(parallel=loop is prange)
-    def kernel(wi, second, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps, wo, pdf,
-               sampling):
+    @jit
+    def kernel(first, last, wi, second, cos_edges, pmf_t, cdf_t, pmf_p, cdf_p, density, eps,
+               wo, pdf, sampling):
         """As the mixture's driver, for the TableDensity's arrays and defensive share ε."""
         if digest == "":
-            return
-        a, s, n = wi.reshape(-1), second.reshape(-1), len(wi)
+            return 0
+        a, s = wi.reshape(-1), second.reshape(-1)
         nodes, cells = density.shape[0], density.shape[2]
-        for blk in loop((n + BLOCK - 1) // BLOCK):
-            for r in range(blk * BLOCK, min(blk * BLOCK + BLOCK, n)):
-                ix, iy, iz = load3(a, r)
-                if sampling:
-                    u0, u1, u2 = load3(s, r)
-                    if u0 < eps or not iz > 0:
-                        ox, oy, oz = cosine_hemisphere(u1, u2)
-                    else:
-                        ox, oy, oz = table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t,
-                                                     cdf_t, pmf_p, cdf_p, nodes, cells)
-                    wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+        for r in range(first, last):
+            ix, iy, iz = load3(a, r)
+            if sampling:
+                u0, u1, u2 = load3(s, r)
+                if u0 < eps or not iz > 0:
+                    ox, oy, oz = cosine_hemisphere(u1, u2)
                 else:
-                    ox, oy, oz = load3(s, r)
-                pdf[r] = table_density(density, eps, ix, iy, iz, ox, oy, oz)
+                    ox, oy, oz = table_direction(ix, iy, iz, u1, u2, cos_edges, pmf_t,
+                                                 cdf_t, pmf_p, cdf_p, nodes, cells)
+                wo[r, 0], wo[r, 1], wo[r, 2] = ox, oy, oz
+            else:
+                ox, oy, oz = load3(s, r)
+            pdf[r] = table_density(density, eps, ix, iy, iz, ox, oy, oz)
+        return 0
     return kernel
 
 
-@functools.cache
-def _variant(make, parallel):
-    return make(prange if parallel else range)
+_MIXTURE, _TABLE = _mixture_kernel(), _table_kernel()
+#: the ``wo`` of a density-only call, which the drivers do not write (one signature for both)
+_NO_WO = np.empty((0, 3))
 
 
 def mixture_sample(wi, u, kinds, params, probs, wo, pdf):
     """lobes.sample_mixture: fill wo (N, 3) and pdf (N,) (all arrays float64 and C-contiguous,
     kinds int64 (K,), params (K, 2), probs (N, K))."""
-    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, kinds, params, probs, wo, pdf,
-                                                         True)
+    in_bands(_MIXTURE, len(wi), *map(readonly, (wi, u, kinds, params, probs)), wo, pdf, True,
+             parallel_rows=PARALLEL_ROWS)
 
 
 def mixture_pdf(wi, wo, kinds, params, probs, pdf):
     """lobes.pdf_mixture: fill pdf (N,)."""
-    _variant(_mixture_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, kinds, params, probs, wo, pdf,
-                                                         False)
+    in_bands(_MIXTURE, len(wi), *map(readonly, (wi, wo, kinds, params, probs)), _NO_WO, pdf,
+             False, parallel_rows=PARALLEL_ROWS)
 
 
 def _table_args(d):
-    return (d.cos_edges, d.pmf_theta, d.cdf_theta, d.pmf_phi, d.cdf_phi, d.density,
-            float(d.defensive))
+    return (*map(readonly, (d.cos_edges, d.pmf_theta, d.cdf_theta, d.pmf_phi, d.cdf_phi,
+                            d.density)), float(d.defensive))
 
 
 def table_sample(wi, u, d, wo, pdf):
     """tabulated_sampling.sample_numpy with the TableDensity ``d``: fill wo and pdf."""
-    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, u, *_table_args(d), wo, pdf, True)
+    in_bands(_TABLE, len(wi), readonly(wi), readonly(u), *_table_args(d), wo, pdf, True,
+             parallel_rows=PARALLEL_ROWS)
 
 
 def table_pdf(wi, wo, d, pdf):
     """tabulated_sampling.pdf_numpy: fill pdf."""
-    _variant(_table_kernel, len(wi) >= PARALLEL_ROWS)(wi, wo, *_table_args(d), wo, pdf, False)
+    in_bands(_TABLE, len(wi), readonly(wi), readonly(wo), *_table_args(d), _NO_WO, pdf, False,
+             parallel_rows=PARALLEL_ROWS)

@@ -2,17 +2,21 @@
 ``lookup_numpy`` (the same operations in the same order; the tests hold them equal).
 
 The kernel and the helpers it calls live in this one module, since numba's ``cache=True`` only
-watches the file of the cached function.
+watches the file of the cached function. It is one serial ``nogil`` loop over a band of rows,
+run over bands on several threads by :func:`brdfviz.kernels.brdf.in_bands` (the calling thread
+alone below that module's ``PARALLEL_ROWS``), its inputs read-only (``readonly``), so one
+signature serves every caller: a ``prange`` variant had compiled in 4-5 s against the serial
+loop's 1.3 s, both had been compiled, and read-only directions made a third (issue #13).
 """
 
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
+
+from .brdf import in_bands, readonly
 
 HALF_PI = math.pi / 2
-BLOCK = 1024
-PARALLEL_ROWS = 1 << 14
 jit = njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
@@ -54,69 +58,63 @@ def _axis(x, n):
     return i0, i0 + 1, c - i0
 
 
-def _make_kernel(loop):
-    @njit(cache=True, nogil=True, error_model="numpy", parallel=loop is prange)
-    def kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
-        n, C = len(wi), out.shape[1]
-        bad = 0
-        for blk in loop((n + BLOCK - 1) // BLOCK):
-            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
-            acc = np.empty(C)
-            for r in range(lo, hi):
-                ix, iy, iz = float(wi[r, 0]), float(wi[r, 1]), float(wi[r, 2])
-                ox, oy, oz = float(wo[r, 0]), float(wo[r, 1]), float(wo[r, 2])
+@njit(cache=True, nogil=True, error_model="numpy")
+def _band(first, last, wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
+    """Rows first..last - 1 of lookup_kernel."""
+    C = out.shape[1]
+    bad = 0
+    acc = np.empty(C)
+    for r in range(first, last):
+        ix, iy, iz = float(wi[r, 0]), float(wi[r, 1]), float(wi[r, 2])
+        ox, oy, oz = float(wo[r, 0]), float(wo[r, 1]), float(wo[r, 2])
+        for c in range(C):
+            out[r, c] = 0
+        if not (math.isfinite(ix) and math.isfinite(iy) and math.isfinite(iz)
+                and math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oz)):
+            bad += 1    # counted and raised by the caller; a NaN must not reach an index
+            continue
+        if not (iz > 0 and oz > 0):
+            continue
+        u, v, w = _coords(ix, iy, iz, ox, oy, oz)
+        u, v, w = u * nh, v * nd, w * nf
+        scale = iz if cosine else 1.0
+        if not trilinear:
+            idx = min(int(w), nf - 1) + nf * (min(int(v), nd - 1)
+                                              + nd * min(int(u), nh - 1))
+            if valid[idx]:
                 for c in range(C):
-                    out[r, c] = 0
-                if not (math.isfinite(ix) and math.isfinite(iy) and math.isfinite(iz)
-                        and math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oz)):
-                    bad += 1    # counted and raised by the caller; a NaN must not reach an index
-                    continue
-                if not (iz > 0 and oz > 0):
-                    continue
-                u, v, w = _coords(ix, iy, iz, ox, oy, oz)
-                u, v, w = u * nh, v * nd, w * nf
-                scale = iz if cosine else 1.0
-                if not trilinear:
-                    idx = min(int(w), nf - 1) + nf * (min(int(v), nd - 1)
-                                                      + nd * min(int(u), nh - 1))
+                    out[r, c] = values[idx, c] * scale
+            continue
+        i0, i1, fu = _axis(u, nh)
+        j0, j1, fv = _axis(v, nd)
+        wc = w - 0.5
+        k0f = math.floor(wc)
+        fw = wc - k0f
+        k0 = int(k0f) % nf
+        k1 = (k0 + 1) % nf
+        wsum = 0.0
+        for c in range(C):
+            acc[c] = 0.0
+        for a in range(2):
+            ia, wa = (i0, 1 - fu) if a == 0 else (i1, fu)
+            for b in range(2):
+                jb, wb = (j0, 1 - fv) if b == 0 else (j1, fv)
+                for q in range(2):
+                    kq, wq = (k0, 1 - fw) if q == 0 else (k1, fw)
+                    idx = kq + nf * (jb + nd * ia)
                     if valid[idx]:
+                        wt = wa * wb * wq
+                        wsum += wt
                         for c in range(C):
-                            out[r, c] = values[idx, c] * scale
-                    continue
-                i0, i1, fu = _axis(u, nh)
-                j0, j1, fv = _axis(v, nd)
-                wc = w - 0.5
-                k0f = math.floor(wc)
-                fw = wc - k0f
-                k0 = int(k0f) % nf
-                k1 = (k0 + 1) % nf
-                wsum = 0.0
-                for c in range(C):
-                    acc[c] = 0.0
-                for a in range(2):
-                    ia, wa = (i0, 1 - fu) if a == 0 else (i1, fu)
-                    for b in range(2):
-                        jb, wb = (j0, 1 - fv) if b == 0 else (j1, fv)
-                        for q in range(2):
-                            kq, wq = (k0, 1 - fw) if q == 0 else (k1, fw)
-                            idx = kq + nf * (jb + nd * ia)
-                            if valid[idx]:
-                                wt = wa * wb * wq
-                                wsum += wt
-                                for c in range(C):
-                                    acc[c] += wt * values[idx, c]
-                if wsum > 0:
-                    for c in range(C):
-                        out[r, c] = acc[c] / wsum * scale
-        return bad
-    return kernel
-
-
-_KERNELS = {True: _make_kernel(prange), False: _make_kernel(range)}
+                            acc[c] += wt * values[idx, c]
+        if wsum > 0:
+            for c in range(C):
+                out[r, c] = acc[c] / wsum * scale
+    return bad
 
 
 def lookup_kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
     """Fill ``out`` (N, C) with the table's f_r (times cos θi when ``cosine``) at the (N, 3)
     pairs, as ``lookup_numpy`` does; returns the count of rows with a non-finite component."""
-    return _KERNELS[len(wi) >= PARALLEL_ROWS](wi, wo, cosine, out, values, valid, nh, nd, nf,
-                                              trilinear)
+    return in_bands(_band, len(wi), *map(readonly, (wi, wo)), cosine, out,
+                    *map(readonly, (values, valid)), nh, nd, nf, trilinear)
