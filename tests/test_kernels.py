@@ -152,7 +152,7 @@ def test_float32(case):
             assert relative_error(f(ri, ro).astype(np.float64), want) <= bound
 
 
-@pytest.mark.parametrize("case", ["lambert", "ggx", "ggx-schlick-diffuse", "ggx-dielectric",
+@pytest.mark.parametrize("case", ["lambert", "ggx-dielectric",
                                   "phong-normalized-n0", "oren-nayar-0"])
 def test_float32_arithmetic_is_float32(case):
     """Where numpy's float32 pipeline stays in float32 and uses only correctly rounded
@@ -162,6 +162,52 @@ def test_float32_arithmetic_is_float32(case):
     wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
     for f in kernels_of(model):
         assert np.array_equal(f(wi, wo), f(wi, wo, backend="numpy"))
+
+
+def ggx_schlick_float32(model, wi, wo, cosine):
+    """GGX with Schlick's term in float32 as kernels.brdf.ggx_schlick_row_float32 reformulates
+    it (D G1 G1 / 4 = |s|^4 / (π αx αy q² gi go) of the scaled sum s), written in numpy."""
+    f32 = np.float32
+    ax, ay = (f32(a) for a in model.alphas)
+    f0 = model._color("f0", np.dtype(f32))
+    f0 = np.ones_like(f0) if model._params["fresnel"] == "none" else f0   # F = 1 + 0 (1 - c)^5
+    diffuse = model._color_over_pi("reflectance", np.dtype(f32))
+    up = (wi[:, 2] > 0) & (wo[:, 2] > 0)
+    normal = np.array([0, 0, 1], f32)
+    i, o = np.where(up[:, None], wi, normal), np.where(up[:, None], wo, normal)
+    s = i + o
+    s = s * (f32(1) / np.maximum(np.maximum(np.abs(s[:, 0]), np.abs(s[:, 1])), s[:, 2]))[:, None]
+    n2 = s[:, 0] * s[:, 0] + s[:, 1] * s[:, 1] + s[:, 2] * s[:, 2]
+    q = (s[:, 0] * (f32(1) / ax)) ** 2 + (s[:, 1] * (f32(1) / ay)) ** 2 + s[:, 2] * s[:, 2]
+    g = [w[:, 2] + np.sqrt(w[:, 2] * w[:, 2] + ((ax * w[:, 0]) ** 2 + (ay * w[:, 1]) ** 2))
+         for w in (i, o)]
+    spec = n2 * n2 / (f32(np.pi) * ax * ay * q * q * g[0] * g[1])
+    cos_d = np.clip((i[:, 0] * s[:, 0] + i[:, 1] * s[:, 1] + i[:, 2] * s[:, 2]) / np.sqrt(n2),
+                    f32(0), f32(1))
+    m = f32(1) - cos_d
+    fresnel = f0 + (f32(1) - f0) * (m * m * (m * m) * m)[:, None]
+    weight = np.where(up, np.maximum(wi[:, 2], f32(0)) if cosine else f32(1), f32(0))
+    return (fresnel * spec[:, None] + diffuse) * weight[:, None]
+
+
+@pytest.mark.parametrize("case", ["ggx", "ggx-schlick-diffuse", "ggx-aniso-schlick",
+                                  "ggx-alpha1e-5"])
+def test_float32_ggx_schlick_reformulated(case):
+    """float32 GGX with Schlick's term runs a reformulation with fewer divisions and square
+    roots (issue #13): the kernel gives the bits of that formula computed in numpy's float32
+    (so it computes in float32, in that order), and both stay within the case's bound of the
+    float64 reference, which runs the paper's form."""
+    model, bound = model_of(case), CASES[case][2]
+    wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
+    for cosine, f in zip((False, True), kernels_of(model)):
+        with np.errstate(all="ignore"):
+            want = ggx_schlick_float32(model, wi, wo, cosine)
+        got = f(wi, wo)
+        assert got.dtype == np.float32 and np.isfinite(got).all()
+        assert np.array_equal(got, want)
+    ri, ro = (w.astype(np.float32) for w in direction_pairs(hard=False, seed=2))
+    ref = model.f(ri.astype(np.float64), ro.astype(np.float64), backend="numpy")
+    assert relative_error(model.f(ri, ro, backend="numba").astype(np.float64), ref) <= bound
 
 
 @pytest.mark.parametrize("case", ["lambert", "ggx-schlick-diffuse", "ward-aniso"])
@@ -252,6 +298,9 @@ def test_any_channel_count(channels):
     assert kernel(big_wi, big_wo, False, out, m, choice, form, colours, scalars) == 1
     assert kb.kernel_of(m, False, choice, form)(big_wi, big_wo, False, out, colours,
                                                 scalars) == 1
+    # the groups of three are the C-contiguous arrays of an RGB call: no signature of their own
+    variant = kb.KERNELS[(m, choice, form)]
+    assert {sig[4].layout for sig in variant.signatures} == {"C"}
 
 
 def test_the_kernel_refuses_other_channel_counts():
@@ -526,7 +575,10 @@ def test_no_fresnel_term_is_schlick_with_f0_one():
     for dtype in (np.float64, np.float32):
         a, b = wi.astype(dtype), wo.astype(dtype)
         assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numba"))
-        assert np.array_equal(none.f(a, b, backend="numba"), one.f(a, b, backend="numpy"))
+        with np.errstate(all="ignore"):     # float32: the reformulation the kernel runs
+            want = (one.f(a, b, backend="numpy") if dtype is np.float64
+                    else ggx_schlick_float32(one, a, b, False))
+        assert np.array_equal(none.f(a, b, backend="numba"), want)
     np.testing.assert_allclose(none.f(wi, wo, backend="numba"), none.f(wi, wo, backend="numpy"),
                                rtol=1e-12, atol=0)
 

@@ -71,6 +71,13 @@ it but took 55 s to compile. Its real-arithmetic form (``fresnel_conductor``: tw
 no branch) is inlined: float32 GGX conductor 1.0e8 pairs/s on one thread, compiled in 4-7 s
 (issue #13).
 
+In float32, GGX with Schlick's term (the issue's throughput row against Mitsuba) runs
+:func:`ggx_schlick_row_float32`, the same f_r in 3 divisions and 3 square roots per pair
+instead of 11 and 5; float64 and the row functions that other kernels inline
+(``cook_torrance_row``) keep the paper's form, bit for bit. Its float32 error against float64
+is lower than the paper form's (8.4e-7 against 1.07e-6 on 10^6 upper-hemisphere pairs), and a
+test holds it bit-equal to the same formula in numpy's float32.
+
 All kernels live in this one module on purpose: numba's ``cache=True`` only notices changes
 in the file of the cached function, so helpers imported from another module could leave stale
 machine code behind; here a change to any helper recompiles every kernel. The one-line vector
@@ -85,7 +92,8 @@ from functools import partial
 from time import monotonic
 
 import numpy as np
-from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
+from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize, types
+from numba.extending import overload
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
@@ -185,6 +193,9 @@ def _compile(model, distribution, kind):
                 elif model == PHONG:
                     phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours,
                               s0, s1, tiny, T)
+                elif model == COOK_TORRANCE and distribution == GGX and kind == SCHLICK:
+                    ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
+                                    tiny, T)
                 elif model == COOK_TORRANCE:
                     cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz,
                                       cosine, colours, s0, s1, tiny, T)
@@ -228,7 +239,8 @@ def in_threes(kernel, wi, wo, cosine, out, colours, scalars, lobe, form):
     part = np.empty((len(wi), 3), out.dtype)
     bad = 0
     for c in range(0, C, 3):
-        group = colours[:, [min(c + j, C - 1) for j in range(3)]]   # a C-contiguous copy
+        # a C-contiguous copy (fancy indexing gives Fortran order: another compiled variant)
+        group = np.ascontiguousarray(colours[:, [min(c + j, C - 1) for j in range(3)]])
         bad = kernel(wi, wo, cosine, part, group, scalars, lobe, form)  # same count each time
         out[:, c:c + 3] = part[:, :C - c]
     return bad
@@ -525,6 +537,51 @@ def cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz, cosin
     cos_d = min(max(ix * hx + iy * hy + iz * hz, T(0)), T(1))
     for c in range(C):
         put(o, i, C, c, (fresnel(kind, cos_d, colours, c, tiny, T) * spec + colours[3, c]) * w)
+
+
+def ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
+    """cook_torrance_row for GGX and Schlick's term, as :func:`evaluate` runs it: in float64
+    that function itself (the same bits), in float32 :func:`ggx_schlick_row_float32`."""
+    raise NotImplementedError("numba only")
+
+
+@overload(ggx_schlick_row, inline="always")
+def _ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
+    if getattr(T, "instance_type", None) == types.float32:
+        return (lambda o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T:
+                ggx_schlick_row_float32(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax,
+                                        ay, T))
+    return (lambda o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T:
+            cook_torrance_row(o, i, C, GGX, SCHLICK, ix, iy, iz, ox, oy, oz, cosine, colours,
+                              ax, ay, tiny, T))
+
+
+@jit(inline="always")
+def ggx_schlick_row_float32(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, T):
+    """cook_torrance_row's GGX and Schlick in 3 divisions and 3 square roots per pair instead
+    of 11 and 5 (float32's vector loop was bound by them; issue #13). With s = (wi + wo)/m,
+    m its largest component (so |s|² lies in [1, 3] and cannot underflow), h = s/|s|:
+    D(h) = |s|⁴ / (π αx αy q²), q = sx²/αx² + sy²/αy² + sz² (d_ggx's q times |s|²), and
+    G1(w)/cos θ = 2/g, g = cos θ + sqrt(cos²θ + αx² wx² + αy² wy²) (g1_over_cos_ggx with its
+    square root squared away), so D G1(wi) G1(wo) / 4 = |s|⁴ / (π αx αy q² gi go): one
+    division; cos θd = (wi·s) / |s|. Directions below the horizon are replaced by the normal,
+    as there."""
+    w = masked_cosine(iz, oz, cosine, T)
+    up = (iz > T(0)) & (oz > T(0))
+    ix, iy, iz = (ix if up else T(0)), (iy if up else T(0)), (iz if up else T(1))
+    ox, oy, oz = (ox if up else T(0)), (oy if up else T(0)), (oz if up else T(1))
+    sx, sy, sz = ix + ox, iy + oy, iz + oz
+    r = T(1) / max(max(abs(sx), abs(sy)), sz)      # sz > 0: both directions are above
+    sx, sy, sz = sx * r, sy * r, sz * r
+    n2 = sx * sx + sy * sy + sz * sz
+    iax, iay = T(1) / ax, T(1) / ay                  # loop constants: hoisted out of it
+    q = sq(sx * iax) + sq(sy * iay) + sz * sz
+    gi = iz + math.sqrt(iz * iz + (sq(ax * ix) + sq(ay * iy)))
+    go = oz + math.sqrt(oz * oz + (sq(ax * ox) + sq(ay * oy)))
+    spec = n2 * n2 / (T(np.pi) * ax * ay * q * q * gi * go)
+    cos_d = min(max((ix * sx + iy * sy + iz * sz) / math.sqrt(n2), T(0)), T(1))
+    for c in range(C):
+        put(o, i, C, c, (fresnel_schlick(cos_d, colours[0, c], T) * spec + colours[3, c]) * w)
 
 
 # ---- Oren-Nayar (the qualitative model) ------------------------------------------------
