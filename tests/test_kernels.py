@@ -615,3 +615,29 @@ def test_conductor_fresnel_real_form_agrees_with_the_complex_form():
         if rtol is not None:
             assert rel.max() <= rtol
         assert rel[d >= 1].max() <= rtol_k1
+
+
+def test_in_bands_covers_every_row_once():
+    """kernels.brdf.in_bands: the bands cover range(n) exactly once on one and on several
+    threads, their counts add up, and a band's exception reaches the caller."""
+    from brdfviz.kernels import brdf as kb
+    for n, threads, tasks in ((0, 2, None), (1, 2, None), (10, 1, None), (1001, 2, None),
+                              (1001, 3, 7), (5, 4, 100)):
+        seen = np.zeros(n, dtype=int)
+
+        def band(lo, hi):
+            seen[lo:hi] += 1
+            return hi - lo
+        assert kb.in_bands(band, n, threads=threads, tasks=tasks) == n
+        assert (seen == 1).all()
+    assert kb.in_bands(lambda lo, hi: None, 100, threads=2) is None
+
+    def failing(lo, hi):
+        if lo > 0:
+            raise ValueError("band")
+        return 0
+    with pytest.raises(ValueError, match="band"):
+        kb.in_bands(failing, 100, threads=2)
+    calls = []
+    kb.in_bands(lambda lo, hi: calls.append((lo, hi)) or 0, kb.PARALLEL_ROWS - 1)
+    assert calls == [(0, kb.PARALLEL_ROWS - 1)]      # below parallel_rows: one call, this thread

@@ -329,18 +329,24 @@ def readonly(a):
     return view
 
 
-def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS):
-    """``kernel(lo, hi, *args)`` (a serial ``nogil`` numba function returning a count) over
-    range(n): on the calling thread alone below ``parallel_rows`` rows, else cut into
-    :data:`BANDS_PER_THREAD` bands per thread on as many threads as :func:`launch_choice`
-    gives a call of that size, the calling one and threads started for the call, each taking
-    the next band (so a thread on a busy core takes fewer). Returns the sum of the bands'
-    counts; a band's exception is raised here. The table lookup and the sampling drivers
-    run so: numba's parallel lowering of the same loops compiled 2-6x longer (issue #13)."""
-    threads = 1 if n < parallel_rows else launch_choice(max(n, PARALLEL_ROWS))["threads"]
+def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=None):
+    """``kernel(lo, hi, *args)`` (a serial ``nogil`` numba function returning a count, or
+    None) over range(n), cut into ``tasks`` contiguous bands (default
+    :data:`BANDS_PER_THREAD` per thread) on ``threads`` threads: the calling one and threads
+    started for the call, each taking the next band until none is left (so a thread slowed by
+    a busy core takes fewer). By default, the calling thread alone below ``parallel_rows``
+    rows, else as many threads as :func:`launch_choice` gives a call of that size. One thread
+    runs the kernel once over all of range(n). The bands must write disjoint parts of the
+    outputs. Returns the sum of the bands' counts (None for none); a band's exception is
+    raised here. The table lookup and the sampling drivers run so: numba's parallel lowering
+    of the same loops compiled 2-6x longer (issue #13). It is the floor-1 form of the raster's
+    band runner (``raster.kernels.in_bands``), which could call it with ``threads`` given."""
+    if threads is None:
+        threads = 1 if n < parallel_rows else launch_choice(max(n, PARALLEL_ROWS))["threads"]
+    threads = min(threads, n)
     if threads <= 1:
         return kernel(0, n, *args)
-    tasks = BANDS_PER_THREAD * threads
+    tasks = min(n, tasks or BANDS_PER_THREAD * threads)
     bands = iter(range(tasks))          # next() on it is atomic: each band is taken once
     counts, errors = [], []
 
@@ -358,7 +364,7 @@ def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS):
         h.join()
     if errors:
         raise errors[0]
-    return sum(counts)
+    return None if None in counts else sum(counts)
 
 
 @contextmanager
