@@ -641,3 +641,39 @@ def test_in_bands_covers_every_row_once():
     calls = []
     kb.in_bands(lambda lo, hi: calls.append((lo, hi)) or 0, kb.PARALLEL_ROWS - 1)
     assert calls == [(0, kb.PARALLEL_ROWS - 1)]      # below parallel_rows: one call, this thread
+
+
+def test_table_and_sampling_drivers_compile_one_signature():
+    """Read-only and writeable directions, on the calling thread and over bands on two
+    threads, run one compiled signature of the table lookup and of the mixture sampling
+    driver, with the same values."""
+    from brdfviz.kernels import brdf as kb, sampling as ks, tabulated as kt
+    wi, wo = direction_pairs(n=300)
+    frozen = [w.copy() for w in (wi, wo)]
+    for w in frozen:
+        w.flags.writeable = False
+    rng = np.random.default_rng(3)
+    values, valid = rng.random((2 * 3 * 4, 3)), np.ones(2 * 3 * 4, dtype=bool)
+    values.flags.writeable = valid.flags.writeable = False      # as a Tabulated model keeps them
+    outs = []
+    for a, b in ((wi, wo), frozen):
+        out = np.empty((len(a), 3))
+        assert kt.lookup_kernel(a, b, True, out, values, valid, 2, 3, 4, True) == 0
+        outs.append(out)
+    assert np.array_equal(*outs) and outs[0].any()
+    kinds, params = np.array([ks.COSINE, ks.GGX_VISIBLE]), np.array([[0.0, 0.0], [0.3, 0.2]])
+    probs = np.tile([0.3, 0.7], (len(wi), 1))
+    pdfs = []
+    for a, b in ((wi, wo), frozen):
+        pdf = np.empty(len(a))
+        ks.mixture_pdf(a, b, kinds, params, probs, pdf)
+        pdfs.append(pdf)
+    big = np.tile(wi, (-(-ks.PARALLEL_ROWS // len(wi)) + 1, 1))
+    pdf = np.empty(len(big))
+    ks.mixture_pdf(big, np.tile(wo, (len(big) // len(wo), 1)), kinds, params,
+                   np.tile([0.3, 0.7], (len(big), 1)), pdf)
+    assert np.array_equal(pdfs[0], pdfs[1])
+    assert np.array_equal(pdf, np.tile(pdfs[0], len(big) // len(wi)))
+    # (float32 directions, which other tests may pass, would be a signature of their own)
+    assert len([sig for sig in kt._band.signatures if str(sig[2].dtype) == "float64"]) == 1
+    assert len(ks._MIXTURE.signatures) == 1

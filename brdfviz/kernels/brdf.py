@@ -320,13 +320,12 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
         return in_threes(kernel, wi, wo, cosine, out, colours, scalars, choice, form)
 
 
-def readonly(a):
-    """A read-only view of the array ``a`` (no copy). numba compiles a variant per array
-    type, and whether an array is writeable is part of its type: the kernels that take
-    their inputs through this get one signature whatever their callers pass."""
-    view = a.view()
-    view.flags.writeable = False
-    return view
+def writable(a):
+    """``a``, or a copy of it if it is read-only. numba compiles a variant per array type, and
+    whether an array is writeable is part of its type: the kernels that take their per-call
+    inputs through this get one signature whatever their callers pass (making every input a
+    read-only view instead cost about 2 us per array and call here)."""
+    return a if a.flags.writeable else a.copy()
 
 
 def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=None):

@@ -10,7 +10,7 @@ a :class:`~brdfviz.brdf.tabulated_sampling.TableDensity`. Sampling computes in f
 
 Each driver is one serial ``nogil`` loop over a band of rows, compiled once (the first time it
 is used), run over bands on several threads by :func:`brdfviz.kernels.brdf.in_bands` from
-``PARALLEL_ROWS`` rows on, with its inputs read-only (:func:`~brdfviz.kernels.brdf.readonly`),
+``PARALLEL_ROWS`` rows on, with its inputs writeable (:func:`~brdfviz.kernels.brdf.writable`),
 so that one signature serves every caller (issue #13: a ``prange`` and a serial variant of
 each had been compiled, the former 2-6x longer, and a read-only input made another); sampling
 or only the density is a runtime argument, a
@@ -31,7 +31,7 @@ import numpy as np
 
 from . import brdf as kb
 from .brdf import (BECKMANN, GGX, g1_over_cos, gtr1_distribution, half_vector, in_bands, jit,
-                   load3, normal_distribution, readonly)
+                   load3, normal_distribution, writable)
 
 PARALLEL_ROWS = 1 << 12       # sampling costs more per row than evaluating: threads pay sooner
 COSINE, PHONG, BLINN, GGX_VISIBLE, BECKMANN_SLOPES, GTR1 = range(6)   # brdf.lobes kinds
@@ -340,28 +340,28 @@ _NO_WO = np.empty((0, 3))
 def mixture_sample(wi, u, kinds, params, probs, wo, pdf):
     """lobes.sample_mixture: fill wo (N, 3) and pdf (N,) (all arrays float64 and C-contiguous,
     kinds int64 (K,), params (K, 2), probs (N, K))."""
-    in_bands(_MIXTURE, len(wi), *map(readonly, (wi, u, kinds, params, probs)), wo, pdf, True,
+    in_bands(_MIXTURE, len(wi), *map(writable, (wi, u, kinds, params, probs)), wo, pdf, True,
              parallel_rows=PARALLEL_ROWS)
 
 
 def mixture_pdf(wi, wo, kinds, params, probs, pdf):
     """lobes.pdf_mixture: fill pdf (N,)."""
-    in_bands(_MIXTURE, len(wi), *map(readonly, (wi, wo, kinds, params, probs)), _NO_WO, pdf,
+    in_bands(_MIXTURE, len(wi), *map(writable, (wi, wo, kinds, params, probs)), _NO_WO, pdf,
              False, parallel_rows=PARALLEL_ROWS)
 
 
 def _table_args(d):
-    return (*map(readonly, (d.cos_edges, d.pmf_theta, d.cdf_theta, d.pmf_phi, d.cdf_phi,
+    return (*map(writable, (d.cos_edges, d.pmf_theta, d.cdf_theta, d.pmf_phi, d.cdf_phi,
                             d.density)), float(d.defensive))
 
 
 def table_sample(wi, u, d, wo, pdf):
     """tabulated_sampling.sample_numpy with the TableDensity ``d``: fill wo and pdf."""
-    in_bands(_TABLE, len(wi), readonly(wi), readonly(u), *_table_args(d), wo, pdf, True,
+    in_bands(_TABLE, len(wi), writable(wi), writable(u), *_table_args(d), wo, pdf, True,
              parallel_rows=PARALLEL_ROWS)
 
 
 def table_pdf(wi, wo, d, pdf):
     """tabulated_sampling.pdf_numpy: fill pdf."""
-    in_bands(_TABLE, len(wi), readonly(wi), readonly(wo), *_table_args(d), _NO_WO, pdf, False,
+    in_bands(_TABLE, len(wi), writable(wi), writable(wo), *_table_args(d), _NO_WO, pdf, False,
              parallel_rows=PARALLEL_ROWS)

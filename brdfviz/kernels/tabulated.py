@@ -4,9 +4,10 @@
 The kernel and the helpers it calls live in this one module, since numba's ``cache=True`` only
 watches the file of the cached function. It is one serial ``nogil`` loop over a band of rows,
 run over bands on several threads by :func:`brdfviz.kernels.brdf.in_bands` (the calling thread
-alone below that module's ``PARALLEL_ROWS``), its inputs read-only (``readonly``), so one
+alone below that module's ``PARALLEL_ROWS``), its directions writeable (``writable``), so one
 signature serves every caller: a ``prange`` variant had compiled in 4-5 s against the serial
-loop's 1.3 s, both had been compiled, and read-only directions made a third (issue #13).
+loop's 1.3 s, both had been compiled, and read-only directions made a third (issue #13). (The
+table's own arrays are read-only, always.)
 """
 
 import math
@@ -14,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .brdf import in_bands, readonly
+from .brdf import in_bands, writable
 
 HALF_PI = math.pi / 2
 jit = njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -116,5 +117,5 @@ def _band(first, last, wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear
 def lookup_kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
     """Fill ``out`` (N, C) with the table's f_r (times cos θi when ``cosine``) at the (N, 3)
     pairs, as ``lookup_numpy`` does; returns the count of rows with a non-finite component."""
-    return in_bands(_band, len(wi), *map(readonly, (wi, wo)), cosine, out,
-                    *map(readonly, (values, valid)), nh, nd, nf, trilinear)
+    return in_bands(_band, len(wi), writable(wi), writable(wo), cosine, out, values, valid,
+                    nh, nd, nf, trilinear)
