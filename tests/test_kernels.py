@@ -299,7 +299,7 @@ def test_any_channel_count(channels):
     assert kb.kernel_of(m, False, choice, form)(big_wi, big_wo, False, out, colours,
                                                 scalars) == 1
     # the groups of three are the C-contiguous arrays of an RGB call: no signature of their own
-    variant = kb.KERNELS[(m, choice, form)]
+    variant = kb.KERNELS[(m, choice, form, False)]
     assert {sig[4].layout for sig in variant.signatures} == {"C"}
 
 
@@ -496,7 +496,7 @@ def test_one_variant_for_every_launch():
     from brdfviz.kernels import brdf as kb
     model = model_of("ggx-schlick-diffuse")
     _, (m, choice, form, colours, scalars) = model._kernel(np.dtype(np.float64))
-    assert all(len(key) == 3 for key in kb.KERNELS)     # (model, choice, form): C is 3
+    assert all(len(key) == 4 for key in kb.KERNELS)   # (model, choice, form, fast): C is 3
     wi, wo = direction_pairs()
     threads, chunk = numba.get_num_threads(), numba.get_parallel_chunksize()
     out = np.empty((len(wi), 3))
@@ -557,7 +557,7 @@ def test_one_compiled_variant_serves_the_phong_family():
                                        model.f(a, b, backend="numpy"),
                                        rtol=1e-12 if dtype is np.float64 else 3e-5, atol=0)
         after = {k: len(d.signatures) for k, d in kb.KERNELS.items()}
-        assert [k for k in after if k[0] == kb.PHONG] == [(kb.PHONG, 0, 0)]
+        assert [k for k in after if k[0] == kb.PHONG] == [(kb.PHONG, 0, 0, False)]
         assert sum(after.values()) - sum(before.values()) <= 1
 
 

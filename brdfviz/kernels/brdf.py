@@ -73,8 +73,10 @@ no branch) is inlined: float32 GGX conductor 1.0e8 pairs/s on one thread, compil
 
 In float32, GGX with Schlick's term (the issue's throughput row against Mitsuba) runs
 :func:`ggx_schlick_row_float32`, the same f_r in 3 divisions and 3 square roots per pair
-instead of 11 and 5; float64 and the row functions that other kernels inline
-(``cook_torrance_row``) keep the paper's form, bit for bit. Its float32 error against float64
+instead of 11 and 5, as a variant of its own (a closure constant, as the model: an overload
+on the dtype within one variant tripled the float64 variant's compile time); float64 and the
+row functions that other kernels inline (``cook_torrance_row``) keep the paper's form, bit for
+bit. Its float32 error against float64
 is lower than the paper form's (8.4e-7 against 1.07e-6 on 10^6 upper-hemisphere pairs), and a
 test holds it bit-equal to the same formula in numpy's float32.
 
@@ -92,8 +94,7 @@ from functools import partial
 from time import monotonic
 
 import numpy as np
-from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize, types
-from numba.extending import overload
+from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
@@ -172,7 +173,7 @@ def sq(x):
 
 # ---- the kernel: one driver for every model --------------------------------------------
 
-def _compile(model, distribution, kind):
+def _compile(model, distribution, kind, fast):
     @jit(parallel=True)
     def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
@@ -193,9 +194,9 @@ def _compile(model, distribution, kind):
                 elif model == PHONG:
                     phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours,
                               s0, s1, tiny, T)
-                elif model == COOK_TORRANCE and distribution == GGX and kind == SCHLICK:
-                    ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, s0, s1,
-                                    tiny, T)
+                elif model == COOK_TORRANCE and fast:
+                    ggx_schlick_row_float32(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours,
+                                            s0, s1, T)
                 elif model == COOK_TORRANCE:
                     cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz,
                                       cosine, colours, s0, s1, tiny, T)
@@ -212,15 +213,19 @@ def _compile(model, distribution, kind):
     return kernel
 
 
-#: (model, distribution, Fresnel term) -> its compiled variant, made on first use
+#: (model, distribution, Fresnel term, float32 GGX-Schlick) -> its compiled variant, made on
+#: first use
 KERNELS = {}
 
 
-def _variant(model, choice, form):
+def _variant(model, choice, form, dtype):
     """The compiled kernel for these options: Cook-Torrance's distribution and Fresnel term
-    are compile-time constants, the Phong family's lobe and form run-time arguments (the
-    kernel's ``lobe`` and ``form``, which the other models ignore)."""
-    key = (model, *((choice, form) if model == COOK_TORRANCE else (0, 0)))
+    are compile-time constants, and so is float32 GGX with Schlick's term (which runs
+    :func:`ggx_schlick_row_float32`); the Phong family's lobe and form are run-time arguments
+    (the kernel's ``lobe`` and ``form``, which the other models ignore)."""
+    options = (choice, form) if model == COOK_TORRANCE else (0, 0)
+    fast = (model, *options, dtype) == (COOK_TORRANCE, GGX, SCHLICK, np.float32)
+    key = (model, *options, fast)
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
     return KERNELS[key]
@@ -300,22 +305,23 @@ def launch_choice(rows):
 
 def kernel_of(model, three=True, choice=0, form=0):
     """``kernel(wi, wo, cosine, out, colours, scalars)``: the compiled variant of ``model``
-    with these options (the module docstring says which are compile-time constants), the
-    others bound; for three channels (``three``), or any number through :func:`in_threes`.
-    It runs on numba's current thread count (``numba.set_num_threads``): one variant serves
-    every launch."""
-    kernel = _variant(model, choice, form)
-    if three:
-        return partial(kernel, lobe=choice, form=form)
-    return lambda wi, wo, cosine, out, colours, scalars: in_threes(
-        kernel, wi, wo, cosine, out, colours, scalars, choice, form)
+    with these options for ``out``'s dtype (the module docstring says which are compile-time
+    constants), the others bound; for three channels (``three``), or any number through
+    :func:`in_threes`. It runs on numba's current thread count (``numba.set_num_threads``):
+    one variant serves every launch."""
+    def kernel(wi, wo, cosine, out, colours, scalars):
+        variant = _variant(model, choice, form, out.dtype)
+        if three:
+            return variant(wi, wo, cosine, out, colours, scalars, choice, form)
+        return in_threes(variant, wi, wo, cosine, out, colours, scalars, choice, form)
+    return kernel
 
 
 def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     """Fill ``out`` with the model's f_r or f_cos (see the module docstring); ``colours`` is a
     C-contiguous (K, C) array and ``scalars`` a tuple of numbers, all of the directions' dtype."""
     launch = launch_choice(len(wi))
-    kernel = _variant(model, choice, form)
+    kernel = _variant(model, choice, form, out.dtype)
     with launched(launch):
         return in_threes(kernel, wi, wo, cosine, out, colours, scalars, choice, form)
 
@@ -542,23 +548,6 @@ def cook_torrance_row(o, i, C, distribution, kind, ix, iy, iz, ox, oy, oz, cosin
     cos_d = min(max(ix * hx + iy * hy + iz * hz, T(0)), T(1))
     for c in range(C):
         put(o, i, C, c, (fresnel(kind, cos_d, colours, c, tiny, T) * spec + colours[3, c]) * w)
-
-
-def ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
-    """cook_torrance_row for GGX and Schlick's term, as :func:`evaluate` runs it: in float64
-    that function itself (the same bits), in float32 :func:`ggx_schlick_row_float32`."""
-    raise NotImplementedError("numba only")
-
-
-@overload(ggx_schlick_row, inline="always")
-def _ggx_schlick_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
-    if getattr(T, "instance_type", None) == types.float32:
-        return (lambda o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T:
-                ggx_schlick_row_float32(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax,
-                                        ay, T))
-    return (lambda o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T:
-            cook_torrance_row(o, i, C, GGX, SCHLICK, ix, iy, iz, ox, oy, oz, cosine, colours,
-                              ax, ay, tiny, T))
 
 
 @jit(inline="always")
