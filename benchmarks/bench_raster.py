@@ -21,9 +21,10 @@ Ours: ``RasterScene.render("phong")`` to a float32 (H, W, 3) radiance image, eve
 included (projection, clipping, scan conversion, fragments, shading). Neither side's mesh
 upload / tessellation is timed. Each figure is the median of --frames frames after two warm-up
 frames, ours and VTK's timed in turn frame by frame (the machine is shared: a change of load
-then hits both alike); numba's first-call time (cache load, or compilation when the cache is cold) is
-reported apart, and ``--cold`` measures a full compilation in a fresh process with an empty
-numba cache.
+then hits both alike); the raster and shade columns split the timed per-pixel frame whose
+sum of the two is the median (``RasterScene.render``'s ``timings``), one of the frames of the
+total. numba's first-call time (cache load, or compilation when the cache is cold) is reported
+apart, and ``--cold`` measures a full compilation in a fresh process with an empty numba cache.
 
 Also printed: the fraction of pixels that only one of the two renderers covers (a check that
 both draw the same thing), and the load average before and after (the machine is shared).
@@ -144,6 +145,14 @@ def stage_ms(rs, frames):
     return out
 
 
+def median_frame(frames):
+    """The ``timings`` of the frame whose raster + shade is the median of ``frames`` (the
+    timed frames of the total): its two columns come from one frame, not from the medians of
+    each or from a frame timed apart."""
+    totals = [f["raster"] + f["shade"] for f in frames]
+    return frames[int(np.argsort(totals)[(len(totals) - 1) // 2])]
+
+
 def vtk_plotter(mesh, size, threads, kind="directional"):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     os.environ["LP_NUM_THREADS"] = str(threads)
@@ -230,13 +239,16 @@ def main(argv=None):
         mesh = uv_sphere(uv_sphere_segments(n))
         rs, first_o, img_o = ours(mesh, args.size, kind)
         frame_v, first_v, img_v, gl, close = vtk(mesh, args.size, args.threads, kind)
+        frames = []                   # each per-pixel frame's timings (warm-up ones first)
+
+        def phong():
+            frames.append({})
+            rs.render("phong", timings=frames[-1])
         ms_phong, ms_vtk, ms_gouraud, ms_flat = in_turn_ms(
-            [lambda: rs.render("phong"), frame_v, lambda: rs.render("gouraud"),
-             lambda: rs.render("flat")], args.frames,
-            clock=time.process_time if args.clock == "cpu" else time.perf_counter)
+            [phong, frame_v, lambda: rs.render("gouraud"), lambda: rs.render("flat")],
+            args.frames, clock=time.process_time if args.clock == "cpu" else time.perf_counter)
         close()
-        parts = {}
-        rs.render("phong", timings=parts)
+        parts = median_frame(frames[-args.frames:])
         stages = stage_ms(rs, args.frames) if args.stages else None
         cover_o = img_o.max(axis=-1) > 0
         cover_v = img_v[..., :3].max(axis=-1) > 0

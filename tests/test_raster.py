@@ -300,6 +300,18 @@ class TestInBands:
             numba.set_num_threads(before)
 
 
+def several_threads(monkeypatch):
+    """Have a small test image take the paths of images of at least ``PARALLEL_PIXELS``
+    pixels (several threads, the one-pass image writes), with the serial fragment pass
+    standing in for the parallel one: that variant, a compilation of its own that nothing
+    but large images needs, is held equal to the serial one bit for bit by
+    :func:`test_fragment_pass_serial_equals_parallel_bit_for_bit`, the one test that
+    compiles it."""
+    import brdfviz.raster.kernels as k
+    monkeypatch.setattr(k, "PARALLEL_PIXELS", 0)
+    monkeypatch.setattr(k, "_fragment_parallel", k._fragment_serial)
+
+
 def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
     """The fragment pass's serial variant (small images) and its parallel one: the same
     fragments, wo, wi and irradiance, to the bit, with every kind of light."""

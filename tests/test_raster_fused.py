@@ -12,6 +12,7 @@ from brdfviz.raster import RasterScene
 from brdfviz.raster.mesh import icosphere
 from brdfviz.scene_file import scene_from_dict
 from test_lights_kernels import EVERY_LIGHT
+from test_raster import several_threads
 
 MODELS = {
     "lambert": {"model": "lambert", "reflectance": [0.6, 0.3, 0.1]},
@@ -59,8 +60,7 @@ def _bits(a):
 @pytest.mark.parametrize("parallel", [False, True])
 def test_fused_equals_the_staged_path_bit_for_bit(name, camera, parallel, monkeypatch):
     if parallel:                                 # several threads and the one-pass writes
-        import brdfviz.raster.kernels
-        monkeypatch.setattr(brdfviz.raster.kernels, "PARALLEL_PIXELS", 0)
+        several_threads(monkeypatch)
     rs = RasterScene(_scene(MODELS[name], EVERY_LIGHT, camera), tessellation=14)
     fused, staged = _both(rs)
     assert (fused > 0).mean() > 0.3

@@ -14,6 +14,7 @@ from brdfviz.scene import default_scene_path
 from brdfviz.scene_file import load_scene, scene_from_dict
 from brdfviz.sphere import render_sphere
 from test_lights_kernels import EVERY_LIGHT
+from test_raster import several_threads
 
 
 def _scene(material, lights, *, camera=None, ambient=None, objects=None):
@@ -34,8 +35,7 @@ LIGHTS = EVERY_LIGHT
 @pytest.mark.parametrize("parallel", [False, True])
 def test_fused_per_pixel_path_equals_shading_plan(material, parallel, monkeypatch):
     if parallel:                                        # several threads on a small image
-        import brdfviz.raster.kernels
-        monkeypatch.setattr(brdfviz.raster.kernels, "PARALLEL_PIXELS", 0)
+        several_threads(monkeypatch)
     scene = _scene(material, LIGHTS, ambient=0.05)
     rs = RasterScene(scene, tessellation=20)
     fast = rs.render("phong")
@@ -57,8 +57,7 @@ def test_fused_vertex_and_face_paths_equal_shading_plan(material, strategy, para
     # the renderer's one-pass Gouraud / flat images against shade_gouraud / shade_flat
     # (ShadingPlan.shade at the vertices / centroids), two objects (one colour table)
     if parallel:
-        import brdfviz.raster.kernels
-        monkeypatch.setattr(brdfviz.raster.kernels, "PARALLEL_PIXELS", 0)
+        several_threads(monkeypatch)
     objects = [{"type": "sphere", "material": "m"},
                {"type": "sphere", "center": [1.2, 0.3, 0.5], "radius": 0.4, "material": "m"}]
     rs = RasterScene(_scene(material, LIGHTS, ambient=0.05, objects=objects), tessellation=20)
