@@ -244,6 +244,54 @@ def test_vertex_stage_numba_equals_numpy(kind, rng):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+@pytest.mark.parametrize("cull", [True, False])
+def test_setup_numpy_equals_the_kernel(cull, rng):
+    """setup_numpy against setup_kernel: both windings, zero-area triangles (a repeated
+    vertex, collinear vertices), triangles beyond every edge of the image and across it."""
+    from brdfviz.raster.kernels import setup_kernel, setup_numpy
+    x = np.round(rng.uniform(-40, 100, (400, 3)) * 256) / 256
+    y = np.round(rng.uniform(-40, 90, (400, 3)) * 256) / 256
+    z = rng.uniform(-1, 0, (400, 3))
+    x[:20, 1], y[:20, 1] = x[:20, 0], y[:20, 0]                 # a repeated vertex
+    x[20:40, 2], y[20:40, 2] = 2 * x[20:40, 1] - x[20:40, 0], 2 * y[20:40, 1] - y[20:40, 0]
+    out = {}
+    for name, setup in (("kernel", setup_kernel), ("numpy", setup_numpy)):
+        arrays = [np.full((400, 3), np.nan) for _ in range(3)] + \
+            [np.zeros((400, 4), dtype=np.int64), np.full((400, 3), np.nan)]
+        setup(x, y, z, 64, 48, cull, *arrays)
+        out[name] = arrays
+    bounds = out["kernel"][3]
+    np.testing.assert_array_equal(out["numpy"][3][:, :2], bounds[:, :2])
+    drawn = bounds[:, 0] <= bounds[:, 1]
+    assert 50 < drawn.sum() < 400 and not drawn[:40].any()
+    assert (bounds[drawn, 2] > bounds[drawn, 3]).any()          # rows, but columns off-image
+    for a, b in zip(out["kernel"], out["numpy"]):
+        np.testing.assert_array_equal(a[drawn].view(np.uint8), b[drawn].view(np.uint8))
+
+
+def test_first_small_frame_takes_the_numpy_twins(monkeypatch):
+    """A RasterScene's first frame of a small image runs the vertex stage and the setup in
+    numpy, the frames after it in numba: the same picture to the bit."""
+    import brdfviz.raster.kernels as k
+    import brdfviz.raster.transform as t
+    from brdfviz.raster import RasterScene
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 2.2]},
+                             "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "lambert"}},
+                             "lights": [{"type": "point", "position": [-2, 2, 3],
+                                         "intensity": 20}]})
+    rs = RasterScene(scene, tessellation=24)
+    calls = []
+    for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel")):
+        monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
+                            calls.append(_n) or _f(*a))
+    first = rs.render("phong")
+    assert calls == [] and (first > 0).mean() > 0.3
+    second = rs.render("phong")
+    assert calls == ["project_kernel", "classify_kernel", "setup_kernel"]
+    np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
 class TestInBands:
     """kernels.in_bands: every index of range(n) in exactly one band, on several threads,
     and a band's error raised on the calling thread."""

@@ -149,12 +149,21 @@ class RasterScene:
         return a[:size].reshape(shape)
 
     def _raster(self):
-        """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W))."""
+        """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)). The
+        first frame of an image of fewer than :data:`brdfviz.raster.kernels.PARALLEL_PIXELS`
+        pixels runs the vertex stage and the triangle setup in numpy (their twins, the same
+        outputs bit for bit): 12-21 ms for 16k triangles where numba takes 0.5 ms, but a
+        one-off render (``brdfviz raster``) then neither compiles those three kernels on a
+        first run (1.5-3 s) nor loads them from numba's cache; the frames after it, which a
+        reused scene renders, take numba's."""
         cam = self.camera
-        tris = prepare_triangles(cam, self.vertices, self.faces)
+        buffers = getattr(self, "_buffers", None)
+        backend = ("numpy" if buffers is None and cam.width * cam.height
+                   < kernels.PARALLEL_PIXELS else "numba")
+        tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend)
         self._buffers = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
-                                            buffers=getattr(self, "_buffers", None),
-                                            alloc=self._scratch)
+                                            buffers=buffers, alloc=self._scratch,
+                                            backend=backend)
         return tris, self._buffers[1]
 
     def triangles_and_pixels(self):

@@ -177,6 +177,31 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
 
 
+def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
+    """numpy twin of :func:`setup_kernel`: the same arithmetic in the same order on every
+    triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and ``plane``
+    also for the triangles not drawn, which the kernel leaves as they were), for
+    :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
+    (or loads) no kernel for it."""
+    x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
+    area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
+    flip = (area < 0.0)[:, None]                          # wind with positive area
+    for o, a in ((ox, sx), (oy, sy), (oz, depth)):
+        o[:, 0] = a[:, 0]
+        o[:, 1:] = np.where(flip, a[:, :0:-1], a[:, 1:])
+    area = np.abs(area)
+    with np.errstate(invalid="ignore", divide="ignore"):   # area 0: not drawn (bounds 1, 0)
+        bounds[:, 0] = np.maximum(0, np.ceil(oy.min(axis=1) - 0.5))
+        bounds[:, 1] = np.minimum(height - 1, np.ceil(oy.max(axis=1) - 0.5) - 1)
+        bounds[:, 2] = np.maximum(0, np.ceil(ox.min(axis=1) - 0.5))
+        bounds[:, 3] = np.minimum(width - 1, np.floor(ox.max(axis=1) - 0.5))
+        plane[:, 0] = z0
+        plane[:, 1] = ((oz[:, 1] - z0) * (oy[:, 2] - y0) - (oz[:, 2] - z0) * (oy[:, 1] - y0)) / area
+        plane[:, 2] = ((ox[:, 1] - x0) * (oz[:, 2] - z0) - (ox[:, 2] - x0) * (oz[:, 1] - z0)) / area
+    skip = (area == 0.0) | (bool(cull) & ~flip[:, 0])
+    bounds[skip, 0], bounds[skip, 1] = 1, 0
+
+
 @jit
 def _crossing(xa, ya, xb, yb, yc0):
     """(x, dx/dy): where the line of edge a -> b crosses the row centre yc0, and its step per
@@ -356,7 +381,7 @@ def resolve_kernel(pixels, tri, sx, sy, inv_w, n_faces, bary, clipped_face, widt
 
 
 def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=None,
-                        buffers=None, alloc=None):
+                        buffers=None, alloc=None, backend="numba"):
     """Run setup and the scanline kernel on prepared triangles.
 
     Parameters
@@ -375,6 +400,9 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     alloc : callable, optional
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
         (e.g. one kept from frame to frame; default ``numpy.empty``).
+    backend : {"numba", "numpy"}, optional
+        The per-triangle setup by :func:`setup_kernel` (default) or its twin
+        :func:`setup_numpy` (the same outputs); the scan is numba's either way.
 
     Returns
     -------
@@ -391,7 +419,8 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
     bounds = alloc("setup_bounds", (n, 4), np.int64)
     plane = alloc("setup_plane", (n, 3), np.float64)
-    setup_kernel(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
+    setup = setup_numpy if backend == "numpy" else setup_kernel
+    setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
     if buffers is not None and buffers[0].shape == (height, width):
         zbuf, ibuf = buffers
     else:
