@@ -152,7 +152,7 @@ class RasterScene:
         """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)). The
         first frame of an image of fewer than :data:`brdfviz.raster.kernels.PARALLEL_PIXELS`
         pixels runs the vertex stage and the triangle setup in numpy (their twins, the same
-        outputs bit for bit): 12-21 ms for 16k triangles where numba takes 0.5 ms, but a
+        outputs bit for bit): 21 ms for 16k triangles where numba takes 0.5 ms (load 4.4), but a
         one-off render (``brdfviz raster``) then neither compiles those three kernels on a
         first run (1.5-3 s) nor loads them from numba's cache; the frames after it, which a
         reused scene renders, take numba's."""
