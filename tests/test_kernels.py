@@ -374,20 +374,6 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
                                                        backend="numba"))
 
 
-def test_launch_choice():
-    """The calling thread alone below PARALLEL_ROWS; above, on no more threads than numba has
-    or than cores are free (at least one), in dynamic chunks when on more than one."""
-    import numba
-    from brdfviz.kernels import brdf as kb
-    assert kb.launch_choice(PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1, "chunk": 0}
-    big = kb.launch_choice(PARALLEL_ROWS)
-    assert big["parallel"] is True
-    # against the reading launch_choice took (a fresh one may differ on a busy machine)
-    assert 1 <= big["threads"] <= min(numba.get_num_threads(), kb._reading[1])
-    assert big["chunk"] == (kb.CHUNK if big["threads"] > 1 else 0)
-    assert 1 <= kb.free_cores() <= (os.cpu_count() or 1)
-
-
 def test_one_variant_for_every_launch():
     """There is no serial variant: both launches of a model share one compiled kernel, and a
     call on the calling thread leaves numba's thread count and chunk size as they were."""
@@ -402,44 +388,6 @@ def test_one_variant_for_every_launch():
     assert kb.evaluate(wi, wo, False, out, m, choice, form, colours, scalars) == 0
     assert (numba.get_num_threads(), numba.get_parallel_chunksize()) == (threads, chunk)
     np.testing.assert_allclose(out, model.f(wi, wo, backend="numpy"), rtol=1e-12, atol=0)
-
-
-def test_launch_reads_the_cores_at_most_every_ttl(monkeypatch):
-    """One reading of the free cores serves the launches of FREE_CORES_TTL seconds; the next
-    launch after that reads them again."""
-    from brdfviz.kernels import brdf as kb
-    reads, clock = [], [100.0]
-    monkeypatch.setattr(kb, "free_cores", lambda: reads.append(1) or 1)
-    monkeypatch.setattr(kb, "monotonic", lambda: clock[0])
-    monkeypatch.setattr(kb, "_reading", [float("-inf"), 0])
-    for _ in range(3):
-        assert kb.launch_choice(kb.PARALLEL_ROWS)["threads"] == 1
-    assert len(reads) == 1
-    kb.launch_choice(kb.PARALLEL_ROWS - 1)              # one thread: no reading needed
-    clock[0] += kb.FREE_CORES_TTL * 1.5
-    kb.launch_choice(kb.PARALLEL_ROWS)
-    assert len(reads) == 2
-
-
-def test_free_cores_counts_out_this_process(monkeypatch):
-    """The machine's runnable threads less this process's own: the thread asking is running
-    and is not another process's (counting it, and numba's spinning workers, sent quiet
-    machines to one thread); many others leave one core; an unreadable /proc all of them."""
-    from brdfviz.kernels import brdf as kb
-    cpus = os.cpu_count() or 1
-    monkeypatch.setattr(kb, "_running_threads", lambda: 1)
-    assert kb.free_cores() == cpus
-    monkeypatch.setattr(kb, "_running_threads", lambda: 2)       # this thread and one other
-    assert kb.free_cores() >= max(1, cpus - 1)
-    monkeypatch.setattr(kb, "_running_threads", lambda: 10 ** 6)
-    assert kb.free_cores() == 1
-    monkeypatch.setattr(kb, "_reading", [float("-inf"), 0])     # no reading yet
-    assert kb.launch_choice(kb.PARALLEL_ROWS) == {"parallel": True, "threads": 1, "chunk": 0}
-
-    def unreadable():
-        raise OSError("no /proc")
-    monkeypatch.setattr(kb, "_running_threads", unreadable)
-    assert kb.free_cores() == cpus
 
 
 def test_one_compiled_variant_serves_the_phong_family():

@@ -76,25 +76,15 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
 import math
-import os
-from contextlib import contextmanager
 from functools import partial
-from time import monotonic
 
 import numpy as np
-from numba import get_num_threads, njit, prange, set_num_threads, set_parallel_chunksize
+from numba import njit, prange
+
+from .cores import CHUNK, PARALLEL_ROWS, free_cores, launch_choice, launched  # noqa: F401 (callers use these)
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
-PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
-#: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
-#: shares its core with another process takes fewer (``brdfviz bench --only threads``)
-CHUNK = 4
-#: seconds for which one reading of :func:`free_cores` serves :func:`launch_choice`: a reading
-#: costs 60-150 us here (/proc/loadavg and a file per thread of this process), as long as 16k
-#: rows take on two threads, and the machine's load does not change between calls that close
-FREE_CORES_TTL = 0.02
-_reading = [float("-inf"), 1]       # (monotonic() of the last reading, its free cores)
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
 LAMBERT, PHONG, COOK_TORRANCE, OREN_NAYAR, WARD, PRINCIPLED = range(6)   # the models
@@ -209,58 +199,6 @@ def _variant(three, model, choice, form):
     return KERNELS[key]
 
 
-def _running_threads():
-    """Runnable threads of the whole machine now (``/proc/loadavg``'s fourth field)."""
-    with open("/proc/loadavg") as fh:
-        return int(fh.read().split()[3].split("/")[0])
-
-
-def free_cores():
-    """Cores that no other process's runnable thread holds at this moment: the CPU count less
-    the running threads of ``/proc/loadavg`` that are not this process's own (at least 1); the
-    CPU count where those files are missing. This process's threads are counted out: numba's
-    workers spin for a while after a parallel region and show as running, and counting them
-    sent calls on a quiet machine to one thread (GGX float32 at half its rate). They are
-    counted before the machine's total is read again: a spinning worker only goes to sleep,
-    so the count of the others errs low, toward using the cores."""
-    cpus = os.cpu_count() or 1
-    try:
-        if _running_threads() <= 1:              # only the thread reading the file
-            return cpus
-        own = 0
-        for task in os.listdir("/proc/self/task"):
-            with open(f"/proc/self/task/{task}/stat") as fh:
-                own += fh.read().rpartition(")")[2].split()[0] == "R"
-        others = _running_threads() - own
-    except (OSError, ValueError, IndexError):
-        return cpus
-    return max(1, cpus - max(others, 0))
-
-
-def _free_cores_recent():
-    """:func:`free_cores` as read at most :data:`FREE_CORES_TTL` seconds ago."""
-    now = monotonic()
-    if now - _reading[0] > FREE_CORES_TTL:
-        _reading[1] = free_cores()
-        _reading[0] = now
-    return _reading[1]
-
-
-def launch_choice(rows):
-    """How :func:`evaluate` runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk":
-    int}``. Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no
-    worker is woken); from there on as many of numba's threads as there are free cores (as
-    read at most :data:`FREE_CORES_TTL` ago), in dynamic chunks of :data:`CHUNK` blocks, and
-    on one thread when other processes hold every core but this one: waking a
-    thread whose core is taken costs a time slice of the scheduler, and two threads then ran at
-    0.01-0.7x the rate of one (``brdfviz bench --only threads``). Every launch runs the one
-    (parallel) variant of a kernel (the module docstring says why there is no serial one)."""
-    if rows < PARALLEL_ROWS:
-        return {"parallel": False, "threads": 1, "chunk": 0}
-    threads = min(get_num_threads(), _free_cores_recent())
-    return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
-
-
 def kernel_of(model, three=True, choice=0, form=0):
     """``kernel(wi, wo, cosine, out, colours, scalars)``: the compiled variant of ``model``
     with these options (the module docstring says which are compile-time constants), the
@@ -276,21 +214,6 @@ def evaluate(wi, wo, cosine, out, model, choice, form, colours, scalars):
     kernel = _variant(out.shape[1] == 3, model, choice, form)
     with launched(launch):
         return kernel(wi, wo, cosine, out, colours, scalars, choice, form)
-
-
-@contextmanager
-def launched(launch):
-    """Within: the parallel kernels of this thread run as ``launch`` of :func:`launch_choice`
-    says (its thread count and chunk size); both are restored after. Every parallel pass that
-    takes its threads from :func:`launch_choice` runs inside this."""
-    before = get_num_threads()
-    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
-    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than numba's context manager)
-    try:
-        yield
-    finally:
-        set_parallel_chunksize(chunk)
-        set_num_threads(before)
 
 
 # ---- Lambert: f_r = ρ_d/π (Lambert._f_numpy) -------------------------------------------

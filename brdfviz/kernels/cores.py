@@ -1,0 +1,120 @@
+"""How a parallel kernel launch runs: on how many of numba's threads, in which chunks.
+
+A launch takes as many threads as other processes leave cores free (:func:`free_cores`), and
+one thread when they hold every core but one: a thread whose core another process holds waits
+for the scheduler's time slice, and two threads then ran at 0.01-0.7x the rate of one
+(``brdfviz bench --only threads``; issue #13).
+
+The free cores are read from the machine's idle time, not from a count of runnable threads.
+Over a window of at least :data:`WINDOW` seconds, the CPU time the other processes took is the
+machine's (``os.cpu_count()`` times the window, less the idle time that ``/proc/uptime`` sums
+over every CPU) less this process's own (``time.process_time()``: every thread of this
+process, numba's spinning workers and Dr.Jit's among them). A reading is two clock calls and
+one read of a two-number file (10-20 us here), whatever the number of threads in this process.
+The count it replaced, ``/proc/loadavg``'s runnable threads less those of this process that
+``/proc/self/task/*/stat`` showed running, cost 35 us in a process with two threads and
+185-243 us once Mitsuba's were in it, read the state of one moment, and was taken again by
+every launch more than 20 ms after the last: a benchmark that pauses 50 ms between calls paid
+for it every call, and a moment when the other core's process happened to wait sent a call to
+two threads on a busy machine. Both sent the library below its own one-thread rate (0.70-0.95x
+with a busy loop on the other core, issue #13).
+
+The idle time is exact (the kernel's idle accounting, not ticks) and printed in hundredths of a
+second summed over all CPUs, so a window of 0.1 s places the others' use within 0.1 core;
+I/O wait counts as taken, which errs toward one thread. Where ``/proc/uptime`` is missing
+(not Linux), every core counts as free.
+"""
+
+import os
+from contextlib import contextmanager
+from time import monotonic, process_time
+
+from numba import get_num_threads, set_num_threads, set_parallel_chunksize
+
+PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
+#: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
+#: shares its core with another process takes fewer (``brdfviz bench --only threads``)
+CHUNK = 4
+#: seconds: the shortest window over which the others' CPU time is averaged; launches closer
+#: than this to the last reading take its verdict (a launch of 16k rows takes about 100 us)
+WINDOW = 0.1
+
+
+def snapshot():
+    """(seconds of ``time.monotonic``, idle CPU seconds of the machine summed over its CPUs,
+    CPU seconds of this process); the idle time None where ``/proc/uptime`` cannot be read."""
+    now, own = monotonic(), process_time()
+    try:
+        fd = os.open("/proc/uptime", os.O_RDONLY)
+        try:
+            idle = float(os.read(fd, 64).split()[1])
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, IndexError):
+        idle = None
+    return now, idle, own
+
+
+def cores_free_between(before, after, cpus):
+    """Cores the other processes left free between two :func:`snapshot` readings, rounded to
+    the nearest whole core and at least 1: ``cpus`` less the CPU seconds per second that were
+    neither idle nor this process's. ``cpus`` where either reading has no idle time or the
+    window is empty.
+
+    Examples
+    --------
+    >>> cores_free_between((0.0, 10.0, 1.0), (1.0, 11.0, 1.1), 2)   # another process: 0.9 cores
+    1
+    >>> cores_free_between((0.0, 10.0, 1.0), (1.0, 11.0, 2.0), 2)   # this process: 1 core
+    2
+    """
+    (t0, idle0, own0), (t1, idle1, own1) = before, after
+    if idle0 is None or idle1 is None or t1 <= t0:
+        return cpus
+    window = t1 - t0
+    others = cpus - (idle1 - idle0) / window - (own1 - own0) / window
+    return max(1, min(cpus, round(cpus - others)))
+
+
+_last = [snapshot(), os.cpu_count() or 1]   # the last reading and its verdict
+
+
+def free_cores():
+    """Cores other processes left free over the last :data:`WINDOW` seconds or more (at least
+    1; the module docstring says how it is read): read afresh when the last reading is at least
+    :data:`WINDOW` old, else that reading's verdict. The first window starts when this module
+    is imported; a launch closer to that than :data:`WINDOW` counts every core as free."""
+    last, verdict = _last
+    if monotonic() - last[0] >= WINDOW:
+        now = snapshot()
+        verdict = cores_free_between(last, now, os.cpu_count() or 1)
+        _last[:] = now, verdict
+    return verdict
+
+
+def launch_choice(rows):
+    """How a kernel runs ``rows`` rows: ``{"parallel": bool, "threads": int, "chunk": int}``.
+    Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no worker is
+    woken, no reading taken); from there on as many of numba's threads as :func:`free_cores`
+    finds free, in dynamic chunks of :data:`CHUNK` blocks, and on one thread when other
+    processes hold every core but this one. Every launch runs the one (parallel) variant of a
+    kernel (:mod:`brdfviz.kernels.brdf` says why there is no serial one)."""
+    if rows < PARALLEL_ROWS:
+        return {"parallel": False, "threads": 1, "chunk": 0}
+    threads = min(get_num_threads(), free_cores())
+    return {"parallel": True, "threads": threads, "chunk": CHUNK if threads > 1 else 0}
+
+
+@contextmanager
+def launched(launch):
+    """Within: the parallel kernels of this thread run as ``launch`` of :func:`launch_choice`
+    says (its thread count and chunk size); both are restored after. Every parallel pass that
+    takes its threads from :func:`launch_choice` runs inside this."""
+    before = get_num_threads()
+    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than numba's context manager)
+    try:
+        yield
+    finally:
+        set_parallel_chunksize(chunk)
+        set_num_threads(before)

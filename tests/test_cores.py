@@ -1,0 +1,185 @@
+"""The launch choice of the parallel kernels: the free cores read from the machine's idle time
+less this process's CPU time (brdfviz.kernels.cores)."""
+
+import os
+import subprocess
+import sys
+import time
+
+import numba
+import pytest
+
+from brdfviz.kernels import brdf as kb
+from brdfviz.kernels import cores
+
+
+def window(seconds, others, own, cpus, idle_offset=0.0):
+    """Two snapshots ``seconds`` apart in which other processes took ``others`` cores and
+    this one ``own`` cores of ``cpus``; the idle time is the rest (plus ``idle_offset``)."""
+    idle = (cpus - others - own) * seconds + idle_offset
+    return (10.0, 500.0, 3.0), (10.0 + seconds, 500.0 + idle, 3.0 + own * seconds)
+
+
+class TestCoresFreeBetween:
+    @pytest.mark.parametrize("cpus", [1, 2, 8])
+    def test_quiet_machine_gives_every_core(self, cpus):
+        assert cores.cores_free_between(*window(0.1, 0, 0, cpus), cpus) == cpus
+
+    @pytest.mark.parametrize("cpus", [2, 8])
+    def test_this_process_never_counts(self, cpus):
+        """numba's and Dr.Jit's workers spin after a launch: this process's own CPU time,
+        however many cores it took, is not another process's."""
+        for own in (0.5, 1.0, cpus - 0.2, cpus):
+            assert cores.cores_free_between(*window(0.1, 0, own, cpus), cpus) == cpus
+
+    @pytest.mark.parametrize("cpus", [2, 8])
+    def test_a_busy_core_is_not_free(self, cpus):
+        for own in (0.0, 0.9):
+            assert cores.cores_free_between(*window(0.1, 1.0, own, cpus), cpus) == cpus - 1
+
+    @pytest.mark.parametrize("cpus", [1, 2, 8])
+    def test_a_full_machine_leaves_one_thread(self, cpus):
+        for others, own in ((cpus, 0), (cpus - 0.3, 0.3), (3 * cpus, 0)):
+            before, after = window(0.1, others, own, cpus)
+            after = (after[0], max(after[1], before[1]), after[2])   # idle never falls
+            assert cores.cores_free_between(before, after, cpus) == 1
+
+    def test_rounds_to_the_nearest_core(self):
+        assert cores.cores_free_between(*window(0.2, 0.4, 0.5, 2), 2) == 2
+        assert cores.cores_free_between(*window(0.2, 0.6, 0.5, 2), 2) == 1
+        assert cores.cores_free_between(*window(0.2, 2.6, 0, 8), 8) == 5
+
+    def test_idle_rounding_above_the_window_is_every_core(self):
+        """/proc/uptime prints hundredths: over a short window the idle time can exceed
+        cpus times the window."""
+        assert cores.cores_free_between(*window(0.1, 0, 0, 2, idle_offset=0.01), 2) == 2
+
+    def test_no_idle_time_or_no_window_counts_every_core(self):
+        before, after = window(0.1, 2, 0, 2)
+        assert cores.cores_free_between((before[0], None, before[2]), after, 2) == 2
+        assert cores.cores_free_between(before, (after[0], None, after[2]), 2) == 2
+        assert cores.cores_free_between(after, after, 2) == 2
+        assert cores.cores_free_between(after, before, 2) == 2
+
+
+def test_snapshot_reads_the_machine_and_this_process():
+    """The idle time agrees with /proc/stat's idle field (an independent file, in clock
+    ticks), and the machine's busy time holds this process's own CPU time."""
+    if not os.path.exists("/proc/uptime"):
+        pytest.skip("no /proc/uptime")
+    t0, idle0, own0 = cores.snapshot()
+    with open("/proc/stat") as fh:
+        ticks = int(fh.readline().split()[4]) / os.sysconf("SC_CLK_TCK")
+    t1, idle1, own1 = cores.snapshot()
+    cpus = os.cpu_count()
+    assert idle0 - 0.01 <= ticks <= idle1 + 0.01 + cpus * (t1 - t0)
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:       # this thread busy for the window
+        pass
+    t2, idle2, own2 = cores.snapshot()
+    assert own2 - own1 > 0
+    assert cpus * (t2 - t1) - (idle2 - idle1) >= (own2 - own1) - 0.02
+
+
+def test_a_busy_loop_takes_a_core():
+    """With another process spinning, the reading finds at most every core but one free
+    (other load on a shared machine only takes more)."""
+    if not os.path.exists("/proc/uptime"):
+        pytest.skip("no /proc/uptime")
+    cpus = os.cpu_count()
+    busy = subprocess.Popen([sys.executable, "-c", "while 1: pass"])
+    try:
+        time.sleep(0.3)                 # the loop is running
+        before = cores.snapshot()
+        time.sleep(0.3)
+        assert cores.cores_free_between(before, cores.snapshot(), cpus) <= max(1, cpus - 1)
+    finally:
+        busy.kill()
+        busy.wait()
+
+
+class FakeMachine:
+    """snapshot() of a machine on which other processes take ``others`` cores; ``advance``
+    moves its clock; ``reads`` counts the readings."""
+
+    def __init__(self, cpus, others):
+        self.cpus, self.others, self.now, self.idle, self.reads = cpus, others, 100.0, 0.0, 0
+
+    def advance(self, seconds):
+        self.now += seconds
+        self.idle += max(self.cpus - self.others, 0.0) * seconds
+
+    def snapshot(self):
+        self.reads += 1
+        return self.now, self.idle, 0.0
+
+
+@pytest.fixture
+def machine(monkeypatch):
+    def make(cpus, others):
+        fake = FakeMachine(cpus, others)
+        monkeypatch.setattr(cores, "snapshot", fake.snapshot)
+        monkeypatch.setattr(cores, "monotonic", lambda: fake.now)
+        monkeypatch.setattr(cores.os, "cpu_count", lambda: cpus)
+        monkeypatch.setattr(cores, "_last", [fake.snapshot(), cpus])
+        fake.reads = 0
+        return fake
+    return make
+
+
+def test_free_cores_reads_again_after_a_window(machine):
+    """Launches within WINDOW of the last reading take its verdict; the first after it
+    averages the others' use over the whole time since."""
+    fake = machine(2, 1.0)
+    fake.advance(cores.WINDOW * 0.5)
+    assert cores.free_cores() == 2            # the verdict of the last reading (every core)
+    fake.advance(cores.WINDOW * 0.6)
+    assert cores.free_cores() == 1            # 1.1 windows of a busy core
+    fake.advance(cores.WINDOW * 0.9)
+    assert cores.free_cores() == 1
+    fake.others = 0.0
+    fake.advance(cores.WINDOW * 3)            # 3.9 windows since, 0.9 of them busy
+    assert cores.free_cores() == 2
+    assert fake.reads == 2
+
+
+def test_launch_choice(machine):
+    """The calling thread alone below PARALLEL_ROWS, without a reading; above, all of
+    numba's threads on a quiet machine in dynamic chunks, and one thread (static) when
+    other processes hold every core but one."""
+    threads = numba.get_num_threads()
+    fake = machine(threads, 0.0)
+    fake.advance(cores.WINDOW * 1.5)
+    assert cores.launch_choice(cores.PARALLEL_ROWS - 1) == {"parallel": False, "threads": 1,
+                                                            "chunk": 0}
+    assert fake.reads == 0
+    assert cores.launch_choice(cores.PARALLEL_ROWS) == {
+        "parallel": True, "threads": threads, "chunk": cores.CHUNK if threads > 1 else 0}
+    fake.others = threads - 1.0
+    fake.advance(cores.WINDOW * 1.5)
+    assert cores.launch_choice(10 ** 6) == {"parallel": True, "threads": 1, "chunk": 0}
+    fake.others = 3.0 * threads
+    fake.advance(cores.WINDOW * 1.5)
+    assert cores.launch_choice(10 ** 6)["threads"] == 1
+
+
+def test_launch_choice_is_capped_by_numba_threads(machine):
+    fake = machine(64, 0.0)
+    fake.advance(cores.WINDOW * 1.5)
+    assert cores.launch_choice(cores.PARALLEL_ROWS)["threads"] == numba.get_num_threads()
+
+
+def test_launched_sets_and_restores_numba():
+    threads, chunk = numba.get_num_threads(), numba.get_parallel_chunksize()
+    with cores.launched({"parallel": True, "threads": 1, "chunk": 3}):
+        assert (numba.get_num_threads(), numba.get_parallel_chunksize()) == (1, 3)
+    assert (numba.get_num_threads(), numba.get_parallel_chunksize()) == (threads, chunk)
+    with pytest.raises(RuntimeError):
+        with cores.launched({"parallel": True, "threads": 1, "chunk": 0}):
+            raise RuntimeError
+    assert (numba.get_num_threads(), numba.get_parallel_chunksize()) == (threads, chunk)
+
+
+def test_the_kernels_keep_the_names_callers_use():
+    for name in ("launch_choice", "launched", "free_cores", "PARALLEL_ROWS", "CHUNK"):
+        assert getattr(kb, name) is getattr(cores, name)
