@@ -6,11 +6,15 @@ throughput case, with each threading layer numba has here (``omp``, also with GN
 passive wait, ``workqueue``, and ``tbb`` when the ``tbb`` package is installed), on one thread
 and on all threads, with numba's static schedule (chunk size 0) and with dynamic chunks of a
 few of the kernels' blocks (``numba.set_parallel_chunksize``), and the library's own choice
-(:func:`brdfviz.kernels.brdf.launch_choice`: the thread count and chunk size it takes). Each
+(:func:`brdfviz.kernels.cores.launch_choice`: the thread count and chunk size it takes, and how
+often it took each thread count over its calls). Each
 layer runs in a fresh process (numba picks its layer once per process), first on the quiet machine and
 then with a busy loop (a ``python -c "while 1: pass"`` process this study starts and ends) on
 one core, so one core is taken as on a shared machine. The figure is evaluations per second
-(median of repeated calls after a warm-up call); the busy rows are read against the one-thread
+(median of repeated calls after a warm-up call, the settings timed in turns, :data:`PAUSE`
+apart: numba's workers spin a while after a call, and a launch that follows at once finds
+them on the cores and reuses the library's last reading of the free cores, which a
+program that calls now and then does not); the busy rows are read against the one-thread
 row of the same layer measured beside them.
 
 Crossover: per call of N pairs (float64, the library's default dtype), the numpy reference and
@@ -41,8 +45,11 @@ SETTINGS = {
 }
 GGX = dict(distribution="ggx", alpha=0.3, fresnel="schlick", f0=(0.9, 0.6, 0.3))
 BUSY = "while 1: pass"
+#: seconds of sleep before each timed call (as ``benchmarks/bench_eval.py``'s peer rows)
+PAUSE = 0.05
 
-#: the child's script: argv = layer, n, repeat, chunks (comma-separated); prints JSON rows
+#: the child's script: argv = layer, n, repeat, chunks (comma-separated), the model's
+#: parameters (JSON), pause; prints JSON rows
 _CHILD = r"""
 import json, sys
 import numba
@@ -52,7 +59,7 @@ from brdfviz import make_brdf
 from brdfviz.bench.precision import directions
 from brdfviz.bench.timing import interleaved_times
 from brdfviz.kernels import brdf as kb
-n, repeat = int(sys.argv[2]), int(sys.argv[3])
+n, repeat, pause = int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[6])
 chunks = [int(c) for c in sys.argv[4].split(",")]
 m = make_brdf("cook-torrance", **json.loads(sys.argv[5]))
 rng = np.random.default_rng(7)
@@ -72,11 +79,17 @@ fns["1 thread"] = run(1, 0)
 for chunk in chunks if top > 1 else ():
     fns[f"{top} threads, chunk {chunk}"] = run(top, chunk)
 numba.set_num_threads(top)
+picks, choose = {}, kb.launch_choice
+def counted(rows):          # the thread counts the library takes, call by call
+    launch = choose(rows)
+    picks[launch["threads"]] = picks.get(launch["threads"], 0) + 1
+    return launch
+kb.launch_choice = counted
 fns["library"] = lambda: m._numba(wi, wo, False, out)
-times, _ = interleaved_times(fns, repeat=repeat)
+times, _ = interleaved_times(fns, repeat=repeat, pause=pause)
 print(json.dumps({"layer": numba.threading_layer(), "threads": top,
                   "rates": {k: n / t for k, t in times.items()},
-                  "library": kb.launch_choice(n)}))
+                  "library": {**choose(n), "picks": picks}}))
 """
 
 
@@ -103,7 +116,8 @@ def steps(settings):
 def _child(layer, env, settings):
     p = subprocess.run([sys.executable, "-c", _CHILD, layer, str(settings["n"]),
                         str(settings["repeat"]), ",".join(map(str, settings["chunks"])),
-                        json.dumps(GGX)], capture_output=True, text=True, timeout=900,
+                        json.dumps(GGX), str(PAUSE)], capture_output=True, text=True,
+                       timeout=900,
                        env={**os.environ, **env})
     if p.returncode != 0:
         return {"error": p.stderr.strip().splitlines()[-1:]}
