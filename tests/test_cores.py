@@ -1,6 +1,7 @@
 """The launch choice of the parallel kernels: the free cores read from the machine's idle time
 less this process's CPU time (brdfviz.kernels.cores)."""
 
+import json
 import os
 import subprocess
 import sys
@@ -127,6 +128,16 @@ def machine(monkeypatch):
     return make
 
 
+def test_one_thread_until_the_first_window():
+    """Right after the import there is no window to read: a launch takes one thread, the
+    choice that never runs below the one-thread rate."""
+    code = ("from brdfviz.kernels import cores; "
+            "print(cores._last[1], cores._last[0][0] <= cores.monotonic())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.split() == ["1", "True"]
+
+
 def test_free_cores_reads_again_after_a_window(machine):
     """Launches within WINDOW of the last reading take its verdict; the first after it
     averages the others' use over the whole time since."""
@@ -183,3 +194,19 @@ def test_launched_sets_and_restores_numba():
 def test_the_kernels_keep_the_names_callers_use():
     for name in ("launch_choice", "launched", "free_cores", "PARALLEL_ROWS", "CHUNK"):
         assert getattr(kb, name) is getattr(cores, name)
+
+
+def test_bench_busy_runs(tmp_path):
+    """benchmarks/bench_busy.py's rows, on a few pairs without the peer: every row has a
+    rate, and the library's launches are counted (the warm-up and each turn)."""
+    script = os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks", "bench_busy.py")
+    out = tmp_path / "busy.json"
+    subprocess.run([sys.executable, script, "--n", "20000", "--repeat", "2", "--no-peer",
+                    "--conditions", "quiet", "--json", str(out)], check=True,
+                   capture_output=True, timeout=300)
+    (res,) = json.loads(out.read_text())
+    assert res["condition"] == "quiet"
+    assert set(res["rates"]) == {"library", "1 thread", "1 thread, again", "all threads"}
+    assert all(r > 0 for r in res["rates"].values())
+    assert sum(res["picks"].values()) >= 3
+    assert all(1 <= int(t) <= (os.cpu_count() or 1) for t in res["picks"])

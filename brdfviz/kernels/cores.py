@@ -76,14 +76,18 @@ def cores_free_between(before, after, cpus):
     return max(1, min(cpus, round(cpus - others)))
 
 
-_last = [snapshot(), os.cpu_count() or 1]   # the last reading and its verdict
+#: the last reading and its verdict; until a window has passed since the import, one thread: a
+#: launch of 20-32k rows on two threads of a loaded machine ran at 0.02x the rate of one
+#: (twice here, load 3-4), on one thread of a quiet machine at 0.5x
+_last = [snapshot(), 1]
 
 
 def free_cores():
     """Cores other processes left free over the last :data:`WINDOW` seconds or more (at least
     1; the module docstring says how it is read): read afresh when the last reading is at least
     :data:`WINDOW` old, else that reading's verdict. The first window starts when this module
-    is imported; a launch closer to that than :data:`WINDOW` counts every core as free."""
+    is imported (a command loads or compiles its kernel in that time); a launch closer to that
+    than :data:`WINDOW` takes one thread."""
     last, verdict = _last
     if monotonic() - last[0] >= WINDOW:
         now = snapshot()
