@@ -10,10 +10,10 @@ script starts and ends, which holds a core as another user's job does), the rows
 :data:`benchmarks.bench_eval.PEER`'s Cook-Torrance GGX (Schlick) in float32 on ``n`` pairs are
 timed in turns, :data:`benchmarks.bench_eval.PAUSE` apart (medians, after a warm-up call):
 
+- ``1 thread`` and ``1 thread, again``: ``model.f`` with the launch forced to one thread (two
+  rows, before and after the library's: their ratio is the noise of the measurement);
 - ``library``: ``model.f`` as a user calls it (the launch of :func:`brdfviz.kernels.cores.
   launch_choice`, which reads the free cores);
-- ``1 thread`` and ``1 thread, again``: the same call with the launch forced to one thread
-  (two rows: their ratio is the noise of the measurement);
 - ``all threads``: the launch forced to every numba thread in the library's dynamic chunks;
 - Mitsuba 3's roughconductor GGX in ``llvm_ad_rgb`` on the same pairs (``bench_eval.mitsuba_eval``).
 
@@ -62,7 +62,9 @@ def measure(n, repeat, peer):
         return fn
     top = get_num_threads()
     one = {"parallel": True, "threads": 1, "chunk": 0}
-    fns = {"library": call(), "1 thread": call(one), "1 thread, again": call(one),
+    # the library between the two forced one-thread rows: a row's place in the turn (after
+    # Mitsuba's, or after the all-threads row) is then on both sides of it
+    fns = {"1 thread": call(one), "library": call(), "1 thread, again": call(one),
            "all threads": call({"parallel": True, "threads": top,
                                 "chunk": kb.CHUNK if top > 1 else 0})}
     mitsuba = bench_eval.mitsuba_eval(wi, wo) if peer else None
