@@ -10,14 +10,13 @@ Over a window of at least :data:`WINDOW` seconds, the CPU time the other process
 machine's (``os.cpu_count()`` times the window, less the idle time that ``/proc/uptime`` sums
 over every CPU) less this process's own (``time.process_time()``: every thread of this
 process, numba's spinning workers and Dr.Jit's among them). A reading is two clock calls and
-one read of a two-number file (10-20 us here), whatever the number of threads in this process.
-The count it replaced, ``/proc/loadavg``'s runnable threads less those of this process that
-``/proc/self/task/*/stat`` showed running, cost 35 us in a process with two threads and
-185-243 us once Mitsuba's were in it, read the state of one moment, and was taken again by
-every launch more than 20 ms after the last: a benchmark that pauses 50 ms between calls paid
-for it every call, and a moment when the other core's process happened to wait sent a call to
-two threads on a busy machine. Both sent the library below its own one-thread rate (0.70-0.95x
-with a busy loop on the other core, issue #13).
+one read of a two-number file, whatever the number of threads in this process: 18 us at best
+here, 65-88 us at load 4, at most one per :data:`WINDOW`. The count it replaced,
+``/proc/loadavg``'s runnable threads less those of this process that
+``/proc/self/task/*/stat`` showed running, cost 35 us in a process with two threads, 185-243 us
+once Mitsuba's were in it (load 1.5-2.4) and 594-1053 us at load 4 beside the 65-88 us above;
+it read the state of one moment, and was taken again by every launch more than 20 ms after
+the last, so a benchmark that pauses 50 ms between calls paid for it every call (issue #13).
 
 The idle time is exact (the kernel's idle accounting, not ticks) and printed in hundredths of a
 second summed over all CPUs, so a window of 0.1 s places the others' use within 0.1 core;
@@ -36,7 +35,7 @@ PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thr
 #: shares its core with another process takes fewer (``brdfviz bench --only threads``)
 CHUNK = 4
 #: seconds: the shortest window over which the others' CPU time is averaged; launches closer
-#: than this to the last reading take its verdict (a launch of 16k rows takes about 100 us)
+#: than this to the last reading take its verdict, so readings take under 0.1 % of the time
 WINDOW = 0.1
 
 
