@@ -20,22 +20,20 @@ TEST_PACKAGES := xvfb xauth chromium
 demo: $(VENV)/.installed
 	$(BIN)/brdfviz demo --out $(OUT)/
 
-# The suite runs in two steps. First the demo's test alone: the demo runs its parts in one
-# process per core, which on a first run compile the numba kernels the demo needs side by side
-# into numba's shared cache. Then the rest on one pytest-xdist worker per core (TEST_JOBS=1:
-# serially), which load those kernels from the cache instead of each compiling them again;
-# each test file stays on one worker (--dist loadfile), so a file's module fixtures are built
+# The suite runs in one pytest-xdist session, one worker per core (TEST_JOBS=0: in
+# pytest's own process).
+# Each test file stays on one worker (--dist loadfile), so a file's module fixtures are built
 # once, and the files start in the order of the collection (--no-loadscope-reorder), where
-# tests/conftest.py puts the longest first, so that both workers finish at about the same time.
-# Both steps always run; make fails if either does.
+# tests/conftest.py puts the longest first, the demo's test before them all: the demo runs its
+# parts in one process per core, which on a first run compile the numba kernels the demo needs
+# into numba's shared cache while the other worker runs the next files (those that compile
+# kernels only tests use come first), so no core waits for the demo and the files that follow
+# load the demo's kernels from the cache; the longest-first order lets both workers finish at
+# about the same time.
 TEST_JOBS ?= auto
-DEMO_TEST := tests/test_demo.py
 
 test: $(VENV)/.installed-test
-	status=0; \
-	$(BIN)/python -m pytest $(DEMO_TEST) || status=$$?; \
-	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder --ignore=$(DEMO_TEST) || status=$$?; \
-	exit $$status
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile --no-loadscope-reorder
 
 venv: $(VENV)/.created
 

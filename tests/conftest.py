@@ -37,13 +37,18 @@ def hard_pairs(dtype=np.float64):
     return wi, wo
 
 
-#: the test files that take longest (measured, on a first run after the demo's test), started
-#: first: pytest-xdist gives each worker one file at a time (--dist loadfile) in the order of
-#: the collection (--no-loadscope-reorder), so a long file that started last would keep one
-#: worker busy while the other has nothing left to do
-LONGEST_FILES_FIRST = ("test_explore.py", "test_readme.py", "test_sampling.py", "test_kernels.py",
-                       "test_bench.py", "test_campaign.py", "test_tables.py", "test_check.py",
-                       "test_fit.py", "test_tabulated.py")
+#: the order in which pytest-xdist's workers start the test files (--dist loadfile: a file at a
+#: time, in the order of the collection, with --no-loadscope-reorder): the longest first, as
+#: measured on a first run with an empty numba cache, so that no long file starts last and keeps
+#: one worker busy while the other has nothing left to do. The demo's test leads: it is the
+#: longest, its processes compile the kernels the demo needs into the shared cache while the
+#: other worker runs the files that compile kernels only tests use (explore's read-only arrays,
+#: the spectral and fused variants), and the files after them load the demo's kernels
+LONGEST_FILES_FIRST = ("test_demo.py", "test_explore.py", "test_kernels.py",
+                       "test_raster_fused.py", "test_sampling.py", "test_readme.py",
+                       "test_check.py", "test_tables.py", "test_bench.py", "test_campaign.py",
+                       "test_fit.py", "test_fuzz.py", "test_raster.py", "test_benchmarks.py",
+                       "test_tabulated.py", "test_radiometry.py")
 
 
 def pytest_collection_modifyitems(items):
