@@ -338,11 +338,15 @@ PARTS = ("demo_core", "demo_sweep_sheets", "demo_lights", "demo_rgb_vs_spectral"
 #: the order in which the parallel demo's processes start its tasks (the parts, the bench
 #: section as one task per study: ``bench:<study>``): the longest first, as measured on a first
 #: run (empty numba cache, where compiling their kernels takes most of the time), so that the
-#: last tasks to start are short ones and the processes finish together
-LONGEST_FIRST = ("bench:precision", "demo_core", "bench:stability", "bench:shading",
+#: last tasks to start are short ones and the processes finish together; except the stability
+#: study, last: it evaluates every model's kernels (in a process of its own) and, started third,
+#: compiled some of them at the same time as the other tasks did (on two first runs under load,
+#: one variant compiled twice, 9 s, and three, 59 s), where last it finds all of them in
+#: numba's cache (it then takes 3.6 s)
+LONGEST_FIRST = ("bench:precision", "demo_core", "bench:shading",
                  "bench:albedo", ".fit", ".sampling", "bench:sampling", "demo_lights", ".lobes",
                  "demo_rgb_vs_spectral", "bench:spectral", "bench:tabulated",
-                 "demo_sweep_sheets", ".raster", "bench:plan")
+                 "demo_sweep_sheets", ".raster", "bench:plan", "bench:stability")
 
 
 def run_part(part, outdir):
