@@ -190,6 +190,79 @@ class TestTableDirectory:
         assert TableDirectory(None).names() == []
 
 
+# -- views ----------------------------------------------------------------------------------------
+class TestViews:
+    def test_drag_direction(self):
+        assert views.drag_direction(0.5, 0.5) == (0.0, 0.0)
+        assert views.drag_direction(0.85, 0.5) == (90.0, 0.0)         # the rim, on the right
+        assert views.drag_direction(0.5, 0.15) == (90.0, 90.0)        # the rim, at the top
+        assert views.drag_direction(0.5, 0.5 + 0.7) == (180.0, 270.0)  # behind, from below
+        theta, phi = views.drag_direction(0.5 + 0.35 * math.sin(math.radians(30)), 0.5)
+        assert (theta, phi) == pytest.approx((30.0, 0.0))
+
+    @pytest.mark.parametrize("kind", views.LIGHT_TYPES)
+    def test_same_irradiance(self, kind):
+        """Every light type brings ``irradiance`` to the sphere's centre, from the same side."""
+        scene = views.sphere_scene(16)
+        light = views.SphereLight(kind=kind, theta=35, phi=120, distance=3.0, irradiance=2.0)
+        (lit,) = views.scene_lights(scene, light)
+        wi, e = lit.illuminate(np.zeros((1, 3)))
+        np.testing.assert_allclose(e, 2.0, rtol=1e-12)
+        from brdfviz.sphere import light_direction
+        np.testing.assert_allclose(wi[0], light_direction(scene.camera, 35, 120), atol=1e-12)
+
+    def test_sphere_is_render_sphere(self):
+        """The sphere view is the library's render, encoded as the CLI encodes it."""
+        from dataclasses import replace
+        from PIL import Image
+        from brdfviz.images import encode_render
+        from brdfviz.sphere import render_sphere
+        scene = views.sphere_scene(48)
+        brdf = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=0.9)
+        light = views.SphereLight(kind="spot", exposure=1.0)
+        png, stats = views.sphere_png(scene, brdf, light)
+        shown = np.asarray(Image.open(io.BytesIO(png)))
+        lit = replace(scene, spheres=(replace(scene.spheres[0], brdf=brdf),),
+                      lights=views.scene_lights(scene, light))
+        image = render_sphere(lit)
+        np.testing.assert_array_equal(shown, encode_render(image, lit, 1.0))
+        assert stats["max"] == pytest.approx(image.reshape(-1, 3).max(axis=0).tolist())
+        assert shown.std() > 10                                      # not blank
+
+    def test_srgb8_is_encode_render(self):
+        """The explorer's sRGB encoding gives encode_render's bytes: a dense sweep of [0, 1.2]
+        (every rounding boundary of the 8-bit code is crossed), the OETF's knee, ends, inf
+        and tiny values, at several exposures; a NaN is refused as encode_render refuses it."""
+        from brdfviz.images import encode_render
+        scene = views.sphere_scene(8)
+        rng = np.random.default_rng(3)
+        values = np.concatenate([np.linspace(0.0, 1.2, 300_000), [0.0031308, 0.0031309, -1.0,
+                                 np.inf, -np.inf, 1e-300, 5e-324, 1.0, 0.5], rng.random(30) ** 4])
+        image = np.resize(values, (len(values) // 3, 1, 3))
+        for ev in (0.0, 1.0, -2.5, 8.0):
+            np.testing.assert_array_equal(views.srgb8(image, scene, ev),
+                                          encode_render(image, scene, ev))
+        bad = image.copy()
+        bad[0, 0, 1] = np.nan
+        with pytest.raises(InputError, match="NaN"):
+            views.srgb8(bad, scene, 0.0)
+
+    def test_raster_strategies_differ(self):
+        from PIL import Image
+        scene = views.sphere_scene(64)
+        brdf = make_brdf("phong", kd=0.2, ks=0.6, p=80)
+        pngs = {s: np.asarray(Image.open(io.BytesIO(
+            views.raster_png(scene, brdf, views.SphereLight(), s, 8)[0]))).astype(int)
+            for s in views.SHADINGS}
+        assert np.abs(pngs["flat"] - pngs["phong"]).mean() > 1
+        assert np.abs(pngs["gouraud"] - pngs["phong"]).mean() > 0.1
+
+    def test_readout(self):
+        r = views.readout(make_brdf("lambert", reflectance=0.3), 60.0)
+        assert r["f_mirror"] == pytest.approx([0.3 / math.pi] * 3, rel=1e-12)
+        assert r["albedo"] == pytest.approx([0.3] * 3, rel=1e-10)
+
+
 class TestCoreFree:
     def test_value(self, monkeypatch):
         """Side by side below the number of cores less a half, unless the variable says."""
@@ -699,78 +772,3 @@ def test_notebook_explore(browser, monkeypatch):
             page.close()
     finally:
         handle.stop()
-
-
-# -- views (last in the file: they draw with the sphere's and the rasterizer's kernels, which on
-# a first `make test` the demo's processes compile on the other worker at the same time as this
-# file starts; by now they are in numba's cache) -------------------------------------------------
-class TestViews:
-    def test_drag_direction(self):
-        assert views.drag_direction(0.5, 0.5) == (0.0, 0.0)
-        assert views.drag_direction(0.85, 0.5) == (90.0, 0.0)         # the rim, on the right
-        assert views.drag_direction(0.5, 0.15) == (90.0, 90.0)        # the rim, at the top
-        assert views.drag_direction(0.5, 0.5 + 0.7) == (180.0, 270.0)  # behind, from below
-        theta, phi = views.drag_direction(0.5 + 0.35 * math.sin(math.radians(30)), 0.5)
-        assert (theta, phi) == pytest.approx((30.0, 0.0))
-
-    @pytest.mark.parametrize("kind", views.LIGHT_TYPES)
-    def test_same_irradiance(self, kind):
-        """Every light type brings ``irradiance`` to the sphere's centre, from the same side."""
-        scene = views.sphere_scene(16)
-        light = views.SphereLight(kind=kind, theta=35, phi=120, distance=3.0, irradiance=2.0)
-        (lit,) = views.scene_lights(scene, light)
-        wi, e = lit.illuminate(np.zeros((1, 3)))
-        np.testing.assert_allclose(e, 2.0, rtol=1e-12)
-        from brdfviz.sphere import light_direction
-        np.testing.assert_allclose(wi[0], light_direction(scene.camera, 35, 120), atol=1e-12)
-
-    def test_sphere_is_render_sphere(self):
-        """The sphere view is the library's render, encoded as the CLI encodes it."""
-        from dataclasses import replace
-        from PIL import Image
-        from brdfviz.images import encode_render
-        from brdfviz.sphere import render_sphere
-        scene = views.sphere_scene(48)
-        brdf = make_brdf("cook-torrance", alpha=0.3, fresnel="schlick", f0=0.9)
-        light = views.SphereLight(kind="spot", exposure=1.0)
-        png, stats = views.sphere_png(scene, brdf, light)
-        shown = np.asarray(Image.open(io.BytesIO(png)))
-        lit = replace(scene, spheres=(replace(scene.spheres[0], brdf=brdf),),
-                      lights=views.scene_lights(scene, light))
-        image = render_sphere(lit)
-        np.testing.assert_array_equal(shown, encode_render(image, lit, 1.0))
-        assert stats["max"] == pytest.approx(image.reshape(-1, 3).max(axis=0).tolist())
-        assert shown.std() > 10                                      # not blank
-
-    def test_srgb8_is_encode_render(self):
-        """The explorer's sRGB encoding gives encode_render's bytes: a dense sweep of [0, 1.2]
-        (every rounding boundary of the 8-bit code is crossed), the OETF's knee, ends, inf
-        and tiny values, at several exposures; a NaN is refused as encode_render refuses it."""
-        from brdfviz.images import encode_render
-        scene = views.sphere_scene(8)
-        rng = np.random.default_rng(3)
-        values = np.concatenate([np.linspace(0.0, 1.2, 300_000), [0.0031308, 0.0031309, -1.0,
-                                 np.inf, -np.inf, 1e-300, 5e-324, 1.0, 0.5], rng.random(30) ** 4])
-        image = np.resize(values, (len(values) // 3, 1, 3))
-        for ev in (0.0, 1.0, -2.5, 8.0):
-            np.testing.assert_array_equal(views.srgb8(image, scene, ev),
-                                          encode_render(image, scene, ev))
-        bad = image.copy()
-        bad[0, 0, 1] = np.nan
-        with pytest.raises(InputError, match="NaN"):
-            views.srgb8(bad, scene, 0.0)
-
-    def test_raster_strategies_differ(self):
-        from PIL import Image
-        scene = views.sphere_scene(64)
-        brdf = make_brdf("phong", kd=0.2, ks=0.6, p=80)
-        pngs = {s: np.asarray(Image.open(io.BytesIO(
-            views.raster_png(scene, brdf, views.SphereLight(), s, 8)[0]))).astype(int)
-            for s in views.SHADINGS}
-        assert np.abs(pngs["flat"] - pngs["phong"]).mean() > 1
-        assert np.abs(pngs["gouraud"] - pngs["phong"]).mean() > 0.1
-
-    def test_readout(self):
-        r = views.readout(make_brdf("lambert", reflectance=0.3), 60.0)
-        assert r["f_mirror"] == pytest.approx([0.3 / math.pi] * 3, rel=1e-12)
-        assert r["albedo"] == pytest.approx([0.3] * 3, rel=1e-10)
