@@ -387,6 +387,9 @@ SCREENSHOT = ROOT / "out" / "explore.png"
 TIMEOUT_MS = 30000
 #: the first draw: on a fresh clone the server compiles numba's kernels first (minutes, busy)
 FIRST_DRAW_MS = 900000
+#: any later draw: on a fresh clone a draw may compile a kernel first too (a table's, another
+#: model's: 20-40 s each under load, while `make test`'s other worker runs the demo)
+DRAW_MS = 300000
 
 
 def _needs_browser():
@@ -476,9 +479,8 @@ def browser(site, tmp_path_factory):
         context.close()
 
 
-def _idle(page, timeout=None):
-    """Wait until the server has drawn every view it was asked for (``timeout`` in ms: the
-    page's default unless given)."""
+def _idle(page, timeout=DRAW_MS):
+    """Wait until the server has drawn every view it was asked for (``timeout`` in ms)."""
     page.wait_for_timeout(250)              # the page's messages reach the server
     page.wait_for_function("() => window.trame && window.trame.state && "
                            "window.trame.state.get('busy') === false", timeout=timeout)
