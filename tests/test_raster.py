@@ -328,7 +328,7 @@ class TestInBands:
         if numba.config.NUMBA_NUM_THREADS == 1 or threads == 1 or n <= 1:
             assert seen[0] == n                  # one call over all of range(n)
         else:
-            from brdfviz.raster.kernels import BANDS_PER_THREAD
+            from brdfviz.kernels.brdf import BANDS_PER_THREAD
             assert np.count_nonzero(seen) == min(n, tasks or BANDS_PER_THREAD * threads)
 
     def test_a_band_error_is_raised_here(self):

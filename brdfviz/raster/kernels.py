@@ -61,7 +61,6 @@ Microsoft. Direct3D 11 rasterization rules ("top-left rule").
 import hashlib
 import math
 import pathlib
-import threading
 from functools import partial
 
 import numpy as np
@@ -99,41 +98,17 @@ from ..kernels.lights import (
 LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
-BANDS_PER_THREAD = 4
 SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
 PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
 
 
 def in_bands(kernel, n, *args, tasks=None):
-    """Run ``kernel(lo, hi, *args)`` over range(n) cut into ``tasks`` contiguous bands (default
-    :data:`BANDS_PER_THREAD` per thread), on ``numba.get_num_threads()`` threads: the calling
-    one and threads started for the call, each taking the next band until none is left (so a
-    thread slowed by a busy core takes fewer). One thread runs the kernel once over all of
-    range(n). ``kernel`` is a numba function compiled with ``nogil=True``; the bands must
+    """Run ``kernel(lo, hi, *args)`` over range(n) in bands on ``numba.get_num_threads()``
+    threads (:func:`brdfviz.kernels.brdf.in_bands`: one thread runs the kernel once over all
+    of range(n)). ``kernel`` is a numba function compiled with ``nogil=True``; the bands must
     write disjoint parts of the outputs. An exception of a band is raised here."""
     import numba
-    threads = min(numba.get_num_threads(), n)
-    if threads <= 1:
-        kernel(0, n, *args)
-        return
-    tasks = min(n, tasks or BANDS_PER_THREAD * threads)
-    bands = iter(range(tasks))     # next() on it is atomic: each band is taken once
-    errors = []
-
-    def work():
-        try:
-            for b in bands:
-                kernel(b * n // tasks, (b + 1) * n // tasks, *args)
-        except BaseException as error:     # re-raised on the calling thread
-            errors.append(error)
-    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
-    for h in helpers:
-        h.start()
-    work()
-    for h in helpers:
-        h.join()
-    if errors:
-        raise errors[0]
+    kb.in_bands(kernel, n, *args, threads=numba.get_num_threads(), tasks=tasks)
 
 
 @jit(inline="always")
@@ -428,7 +403,7 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
-        bands = BANDS_PER_THREAD * numba.get_num_threads()
+        bands = kb.BANDS_PER_THREAD * numba.get_num_threads()
     bands = max(1, min(int(bands), height))
     raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
