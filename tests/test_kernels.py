@@ -176,7 +176,9 @@ def ggx_schlick_float32(model, wi, wo, cosine):
     normal = np.array([0, 0, 1], f32)
     i, o = np.where(up[:, None], wi, normal), np.where(up[:, None], wo, normal)
     s = i + o
-    s = s * (f32(1) / np.maximum(np.maximum(np.abs(s[:, 0]), np.abs(s[:, 1])), s[:, 2]))[:, None]
+    m = np.maximum(np.maximum(np.abs(s[:, 0]), np.abs(s[:, 1])), s[:, 2])
+    k = np.where(m < f32(2.0 ** -64), f32(2.0 ** 64), f32(1))
+    s = s * k[:, None] * (f32(1) / (m * k))[:, None]
     n2 = s[:, 0] * s[:, 0] + s[:, 1] * s[:, 1] + s[:, 2] * s[:, 2]
     q = (s[:, 0] * (f32(1) / ax)) ** 2 + (s[:, 1] * (f32(1) / ay)) ** 2 + s[:, 2] * s[:, 2]
     g = [w[:, 2] + np.sqrt(w[:, 2] * w[:, 2] + ((ax * w[:, 0]) ** 2 + (ay * w[:, 1]) ** 2))
@@ -198,7 +200,9 @@ def test_float32_ggx_schlick_reformulated(case):
     (so it computes in float32, in that order), and both stay within the case's bound of the
     float64 reference, which runs the paper's form."""
     model, bound = model_of(case), CASES[case][2]
-    wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30))
+    # g = 1e-40 is subnormal in float32: wi = (1, 0, g), wo = (-1, 0, g) sum to a subnormal s
+    pairs = [direction_pairs(g=g, seed=3) for g in (1e-30, 1e-40)]
+    wi, wo = (np.concatenate(w).astype(np.float32) for w in zip(*pairs))
     for cosine, f in zip((False, True), kernels_of(model)):
         with np.errstate(all="ignore"):
             want = ggx_schlick_float32(model, wi, wo, cosine)

@@ -488,8 +488,12 @@ def ggx_schlick_row_float32(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax
     ix, iy, iz = (ix if up else T(0)), (iy if up else T(0)), (iz if up else T(1))
     ox, oy, oz = (ox if up else T(0)), (oy if up else T(0)), (oz if up else T(1))
     sx, sy, sz = ix + ox, iy + oy, iz + oz
-    r = T(1) / max(max(abs(sx), abs(sy)), sz)      # sz > 0: both directions are above
-    sx, sy, sz = sx * r, sy * r, sz * r
+    m = max(max(abs(sx), abs(sy)), sz)              # > 0: both directions are above
+    # a subnormal m (wi near -wo, both grazing: 1/m overflows float32) is first scaled up by
+    # 2^64, exactly; |s|⁴/q² does not depend on the scale of s
+    k = T(2.0 ** 64) if m < T(2.0 ** -64) else T(1)
+    r = T(1) / (m * k)
+    sx, sy, sz = sx * k * r, sy * k * r, sz * k * r
     n2 = sx * sx + sy * sy + sz * sz
     iax, iay = T(1) / ax, T(1) / ay                  # loop constants: hoisted out of it
     q = sq(sx * iax) + sq(sy * iay) + sz * sz
