@@ -41,11 +41,13 @@ def hard_pairs(dtype=np.float64):
 #: time, in the order of the collection, with --no-loadscope-reorder): the longest first, as
 #: measured on a first run with an empty numba cache, so that no long file starts last and keeps
 #: one worker busy while the other has nothing left to do. The demo's test leads: it is the
-#: longest, its processes compile the kernels the demo needs into the shared cache while the
-#: other worker runs the files that compile kernels only tests use (explore's read-only arrays,
-#: the spectral and fused variants), and the files after them load the demo's kernels
-LONGEST_FILES_FIRST = ("test_demo.py", "test_explore.py", "test_kernels.py",
-                       "test_raster_fused.py", "test_sampling.py", "test_readme.py",
+#: longest, and its processes compile the kernels the demo needs into the shared cache while the
+#: other worker runs the files that compile kernels only tests use (the spectral, float32 and
+#: fused variants). The explorer's tests come after those: started second, they compiled the
+#: sphere's and the rasterizer's kernels at the moment the demo's processes compiled the same
+#: ones (a cold suite took 323-328 s; with this order 308 s, the demo's test 96 s instead of 135 s)
+LONGEST_FILES_FIRST = ("test_demo.py", "test_kernels.py", "test_raster_fused.py",
+                       "test_sampling.py", "test_explore.py", "test_readme.py",
                        "test_check.py", "test_tables.py", "test_bench.py", "test_campaign.py",
                        "test_fit.py", "test_fuzz.py", "test_raster.py", "test_benchmarks.py",
                        "test_tabulated.py", "test_radiometry.py")
