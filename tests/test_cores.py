@@ -192,7 +192,7 @@ def test_launched_sets_and_restores_numba():
 
 
 def test_the_kernels_keep_the_names_callers_use():
-    for name in ("launch_choice", "launched", "free_cores", "PARALLEL_ROWS", "CHUNK"):
+    for name in ("launch_choice", "launched", "PARALLEL_ROWS", "CHUNK"):
         assert getattr(kb, name) is getattr(cores, name)
 
 

@@ -93,7 +93,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-from .cores import CHUNK, PARALLEL_ROWS, free_cores, launch_choice, launched  # noqa: F401 (callers use these)
+from .cores import CHUNK, PARALLEL_ROWS, launch_choice, launched  # noqa: F401 (callers use these)
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass

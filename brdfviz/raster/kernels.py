@@ -64,7 +64,7 @@ import pathlib
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from ..errors import ParameterError
 from ..kernels import brdf as kb
@@ -107,8 +107,7 @@ def in_bands(kernel, n, *args, tasks=None):
     threads (:func:`brdfviz.kernels.brdf.in_bands`: one thread runs the kernel once over all
     of range(n)). ``kernel`` is a numba function compiled with ``nogil=True``; the bands must
     write disjoint parts of the outputs. An exception of a band is raised here."""
-    import numba
-    kb.in_bands(kernel, n, *args, threads=numba.get_num_threads(), tasks=tasks)
+    kb.in_bands(kernel, n, *args, threads=get_num_threads(), tasks=tasks)
 
 
 @jit(inline="always")
@@ -385,7 +384,6 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
-    import numba
     sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
     if len(sx) >= 2 ** 31:
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
@@ -403,7 +401,7 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
-        bands = kb.BANDS_PER_THREAD * numba.get_num_threads()
+        bands = kb.BANDS_PER_THREAD * get_num_threads()
     bands = max(1, min(int(bands), height))
     raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
