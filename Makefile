@@ -39,11 +39,17 @@ venv: $(VENV)/.created
 
 # On a fresh Debian/Ubuntu machine `python3 -m venv` fails until python3-venv (ensurepip)
 # is installed; install it then (as root) and try again.
+# The venv's own pip and setuptools are the ones its Python bundles (pip 23 for 3.11); a current
+# pip resolves the ~100 packages of the test extras faster (on this machine 19 s against 24 s of
+# the install's 37 s), and a current setuptools (the build-system's >= 68) lets pip build our
+# editable wheel in the venv (--no-build-isolation) instead of installing setuptools into a
+# throw-away build environment first (2-4 s).
 $(VENV)/.created:
 	$(PYTHON) -m venv $(VENV) || { \
 	  echo "make: python3 -m venv failed; installing python3-venv with apt-get" >&2; \
 	  rm -rf $(VENV); \
 	  apt-get update && apt-get install -y python3-venv && $(PYTHON) -m venv $(VENV); }
+	$(BIN)/python -m pip install -q --no-compile --upgrade pip 'setuptools>=68'
 	touch $@
 
 # Install the Debian packages in $(1) that are missing (as root, with apt-get); on a system
@@ -72,10 +78,14 @@ $(VENV)/.system-test: $(VENV)/.system
 # in one process per core (compileall -j 0), leaving out the packages' own test suites, which
 # nothing imports. The bytecode is written now because Python may be told not to write it when
 # it imports (PYTHONDONTWRITEBYTECODE), and then every process would compile from source.
+# Nor pip's and setuptools' own modules: only pip imports them, once per install. Our own
+# packages are compiled too: the demo, the Dask workers and the commands the tests run in a
+# process of their own import them, each compiling them again from source without it.
 # A file that does not compile (pip skips those silently) is no reason to stop: say so, go on.
-PIP_INSTALL := $(BIN)/python -m pip install --no-compile
-COMPILE     := $(BIN)/python -m compileall -q -j 0 -x '/site-packages/.+/tests?/' \
-               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+PIP_INSTALL := $(BIN)/python -m pip install --no-compile --no-build-isolation
+COMPILE     := $(BIN)/python -m compileall -q -j 0 \
+               -x '/site-packages/(.+/tests?/|(pip|setuptools|pkg_resources|_distutils_hack)/)' \
+               "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" brdfviz cli \
                >/dev/null || echo "make: some installed modules did not compile to bytecode" >&2
 
 $(VENV)/.installed: $(VENV)/.system pyproject.toml
