@@ -43,13 +43,13 @@ venv: $(VENV)/.created
 # pip resolves the ~100 packages of the test extras faster (on this machine 19 s against 24 s of
 # the install's 37 s), and a current setuptools (the build-system's >= 68) lets pip build our
 # editable wheel in the venv (--no-build-isolation) instead of installing setuptools into a
-# throw-away build environment first (2-4 s).
+# throw-away build environment first (2-4 s); from 70.1 on it needs no `wheel` package for that.
 $(VENV)/.created:
 	$(PYTHON) -m venv $(VENV) || { \
 	  echo "make: python3 -m venv failed; installing python3-venv with apt-get" >&2; \
 	  rm -rf $(VENV); \
 	  apt-get update && apt-get install -y python3-venv && $(PYTHON) -m venv $(VENV); }
-	$(BIN)/python -m pip install -q --no-compile --upgrade pip 'setuptools>=68'
+	$(BIN)/python -m pip install -q --no-compile --upgrade pip 'setuptools>=70.1'
 	touch $@
 
 # Install the Debian packages in $(1) that are missing (as root, with apt-get); on a system
