@@ -39,16 +39,21 @@ venv: $(VENV)/.created
 
 # On a fresh Debian/Ubuntu machine `python3 -m venv` fails until python3-venv (ensurepip)
 # is installed; install it then (as root) and try again.
-# The venv's own pip and setuptools are the ones its Python bundles (pip 23 for 3.11); a current
-# pip resolves the ~100 packages of the test extras faster (on this machine 19 s against 24 s of
-# the install's 37 s), and a current setuptools (the build-system's >= 68) lets pip build our
-# editable wheel in the venv (--no-build-isolation) instead of installing setuptools into a
-# throw-away build environment first (2-4 s); from 70.1 on it needs no `wheel` package for that.
 $(VENV)/.created:
 	$(PYTHON) -m venv $(VENV) || { \
 	  echo "make: python3 -m venv failed; installing python3-venv with apt-get" >&2; \
 	  rm -rf $(VENV); \
 	  apt-get update && apt-get install -y python3-venv && $(PYTHON) -m venv $(VENV); }
+	touch $@
+
+# The venv's own pip and setuptools are the ones its Python bundles (pip 23 for 3.11); a current
+# pip resolves the ~100 packages of the test extras faster (on this machine 19 s against 24 s of
+# the install's 37 s), and a current setuptools (the build-system's >= 68) lets pip build our
+# editable wheel in the venv (--no-build-isolation) instead of installing setuptools into a
+# throw-away build environment first (2-4 s); from 70.1 on it needs no `wheel` package for that.
+# The installs below take this as an order-only prerequisite: a venv made before it gets it
+# once, without reinstalling everything.
+$(VENV)/.tools: $(VENV)/.created
 	$(BIN)/python -m pip install -q --no-compile --upgrade pip 'setuptools>=70.1'
 	touch $@
 
@@ -88,12 +93,12 @@ COMPILE     := $(BIN)/python -m compileall -q -j 0 \
                "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" brdfviz cli \
                >/dev/null || echo "make: some installed modules did not compile to bytecode" >&2
 
-$(VENV)/.installed: $(VENV)/.system pyproject.toml
+$(VENV)/.installed: $(VENV)/.system pyproject.toml | $(VENV)/.tools
 	$(PIP_INSTALL) -e .
 	$(COMPILE)
 	touch $@
 
-$(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml
+$(VENV)/.installed-test: $(VENV)/.system-test pyproject.toml | $(VENV)/.tools
 	$(PIP_INSTALL) -e '.[test]'
 	$(COMPILE)
 	touch $@ $(VENV)/.installed
