@@ -7,6 +7,7 @@ import pytest
 from brdfviz.raster.kernels import rasterize_numpy, rasterize_triangles, resolve, resolve_numpy
 from brdfviz.raster.mesh import icosphere, uv_sphere, vertex_normals
 from brdfviz.raster.transform import SUBPIXEL, face_of, prepare_triangles, winding_number
+from brdfviz.brdf import make_brdf
 from brdfviz.scene_file import scene_from_dict
 
 
@@ -269,27 +270,93 @@ def test_setup_numpy_equals_the_kernel(cull, rng):
         np.testing.assert_array_equal(a[drawn].view(np.uint8), b[drawn].view(np.uint8))
 
 
-def test_first_small_frame_takes_the_numpy_twins(monkeypatch):
+PLASTIC = {"model": "sum", "components": [     # the default scene's material
+    {"model": "lambert", "reflectance": [0.6, 0.08, 0.05]},
+    {"model": "cook-torrance", "distribution": "ggx", "alpha": 0.15, "fresnel": "dielectric",
+     "eta": 1.5}]}
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     """A RasterScene's first frame of a small image runs the vertex stage and the setup in
-    numpy, the frames after it in numba: the same picture to the bit."""
+    numpy, and per pixel also the fragments and the BRDF (the default scene's material here),
+    the frames after it in numba: the same picture to the bit."""
+    import brdfviz.raster
     import brdfviz.raster.kernels as k
+    import brdfviz.raster.shade as sh
     import brdfviz.raster.transform as t
+    from brdfviz.brdf.base import BRDF
     from brdfviz.raster import RasterScene
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 2.2]},
                              "objects": [{"type": "sphere", "material": "m"}],
-                             "materials": {"m": {"model": "lambert"}},
+                             "materials": {"m": PLASTIC},
                              "lights": [{"type": "point", "position": [-2, 2, 3],
-                                         "intensity": 20}]})
+                                         "intensity": 20}], "ambient": {"color": 0.05}})
     rs = RasterScene(scene, tessellation=24)
     calls = []
-    for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel")):
+    for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel"),
+                         (brdfviz.raster, "fragment_kernel"), (sh, "add_scatter_kernel")):
         monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
                             calls.append(_n) or _f(*a))
-    first = rs.render("phong")
-    assert calls == [] and (first > 0).mean() > 0.3
-    second = rs.render("phong")
-    assert calls == ["project_kernel", "classify_kernel", "setup_kernel"]
+    monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
+                        calls.append(self.name) or _f(self, *a))
+    first = rs.render(shading)
+    numba = ["project_kernel", "classify_kernel", "setup_kernel"]
+    brdf = ["lambert", "cook-torrance", "add_scatter_kernel"]
+    assert calls == ([] if shading == "phong" else brdf)     # per vertex: numba's
+    assert (first > 0).mean() > 0.3
+    calls.clear()
+    second = rs.render(shading)
+    assert calls == numba + (["fragment_kernel"] if shading == "phong" else []) + brdf
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
+def _fragments_both(rs):
+    """The fragment pass of a RasterScene's frame by the kernel and by its numpy twin."""
+    tris, ibuf = rs._raster()
+    got = {b: [a.copy() for a in rs._phong_fragments(tris, ibuf, b)] for b in ("numba", "numpy")}
+    return got, rs.plans[0].light_table()[0]
+
+
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "near-plane", "tangent-up",
+                                  "no-normals"])
+def test_fragment_numpy_equals_the_kernel(case):
+    """fragment_numpy against the fragment kernel, to the bit: every kind of light, both
+    cameras, triangles clipped at the near plane, the camera-up tangent frame (anisotropic
+    materials) and a mesh whose vertex normals vanish (the face normals then)."""
+    from brdfviz.raster import RasterScene
+    from brdfviz.raster.mesh import Mesh
+    from test_lights_kernels import EVERY_LIGHT
+    cam = {"width": 64, "height": 48, "eye": [0.3, 0.2, 5]}
+    if case == "orthographic":
+        cam.update(type="orthographic", view_width=2.5)
+    if case == "near-plane":
+        cam.update(eye=[0, 0, 0], target=[0, -0.3, -1], fov_deg=60)
+    scene = scene_from_dict({"camera": cam, "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "lambert"}},
+                             "lights": EVERY_LIGHT})
+    meshes = None
+    if case == "no-normals":
+        m = uv_sphere(10)
+        meshes = [(Mesh(m.vertices, m.faces, np.zeros_like(m.normals)), make_brdf("lambert"))]
+    if case == "near-plane":                    # a floor from behind the camera to far ahead
+        v, f = _plane_quad(z_near=+3.0, z_far=-12.0)
+        n = np.tile([0.1, 1.0, 0.2], (4, 1)) / np.sqrt(1.05)
+        meshes = [(Mesh(v, f, n), make_brdf("lambert"))]
+    rs = RasterScene(scene, tessellation=12, meshes=meshes)
+    if case == "tangent-up":
+        rs.frame_up = np.asarray(rs.camera.basis[1], dtype=np.float64)
+    got, table = _fragments_both(rs)
+    tris = rs._raster()[0]
+    if case == "near-plane":
+        assert len(tris["clipped_face"]) > 0
+    assert len(got["numba"][0]) > 300 and np.any(rs.frame_up) == (case == "tangent-up")
+    lit = table[:, 0] != 0                      # the kernel leaves a directional light's e
+    for i, (a, b) in enumerate(zip(got["numba"], got["numpy"])):
+        if i == 4:
+            a, b = a[lit], b[lit]
+        assert a.dtype == b.dtype and a.shape == b.shape, i
+        np.testing.assert_array_equal(a.view(np.uint8), b.view(np.uint8), err_msg=str(i))
 
 
 class TestInBands:

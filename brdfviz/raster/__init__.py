@@ -38,6 +38,7 @@ from .kernels import (
     covered_pixels,
     flat_image_kernel,
     fragment_kernel,
+    fragment_numpy,
     gouraud_image_kernel,
     interpolate_kernel,
     rasterize_triangles,
@@ -148,18 +149,24 @@ class RasterScene:
             a = store[name] = np.empty(size + size // 8, dtype=dtype)
         return a[:size].reshape(shape)
 
-    def _raster(self):
-        """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)). The
-        first frame of an image of fewer than :data:`brdfviz.raster.kernels.PARALLEL_PIXELS`
-        pixels runs the vertex stage and the triangle setup in numpy (their twins, the same
-        outputs bit for bit): 21 ms for 16k triangles where numba takes 0.5 ms (load 4.4), but a
-        one-off render (``brdfviz raster``) then neither compiles those three kernels on a
-        first run (1.5-3 s) nor loads them from numba's cache; the frames after it, which a
-        reused scene renders, take numba's."""
+    def _backend(self):
+        """"numpy" for the first frame of an image of fewer than
+        :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels, else "numba". The first frame
+        then runs the vertex stage, the triangle setup and (per pixel, untextured) the
+        fragments and the BRDF in numpy (their twins: the same outputs bit for bit, but for
+        a BRDF whose numpy reference differs from its kernel in the last bits): 21 ms for the
+        setup of 16k triangles where numba takes 0.5 ms (load 4.4), but a one-off render
+        (``brdfviz raster``) then neither compiles those kernels on a first run (1.5-3 s for
+        the setup, ~4 s for the fragments, 2-4 s per BRDF) nor loads them from numba's
+        cache; the frames after it, which a reused scene renders, take numba's."""
+        small = self.camera.width * self.camera.height < kernels.PARALLEL_PIXELS
+        return "numpy" if small and getattr(self, "_buffers", None) is None else "numba"
+
+    def _raster(self, backend="numba"):
+        """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)), the
+        vertex stage and the setup in ``backend`` (:meth:`_backend`)."""
         cam = self.camera
         buffers = getattr(self, "_buffers", None)
-        backend = ("numpy" if buffers is None and cam.width * cam.height
-                   < kernels.PARALLEL_PIXELS else "numba")
         tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend)
         self._buffers = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
                                             buffers=buffers, alloc=self._scratch,
@@ -215,14 +222,23 @@ class RasterScene:
         owner = np.searchsorted(self.face_offset, face, side="right") - 1
         return [(m, np.flatnonzero(owner == m)) for m in range(len(self.meshes))]
 
-    def _phong_fragments(self, tris, ibuf):
-        """Collect the covered pixels and run the fragment kernel on them: (pixels, triangles,
+    def _phong_fragments(self, tris, ibuf, backend="numba"):
+        """Collect the covered pixels and run the fragment kernel (or with ``backend`` "numpy"
+        its twin :func:`brdfviz.raster.kernels.fragment_numpy`) on them: (pixels, triangles,
         wo in the tangent frames, every light's wi in them (K, F, 3) and irradiance (K, F, C),
-        the rows' first fragments (H + 1,)). The arrays are kept from frame to frame
+        the rows' first fragments (H + 1,)). The kernel's arrays are kept from frame to frame
         (:meth:`_scratch`)."""
         cam = self.camera
-        table, intensity = self.plans[0].light_table()
         start = np.zeros(ibuf.shape[0] + 1, dtype=np.int64)
+        if backend == "numpy":
+            start[1:] = np.count_nonzero(ibuf >= 0, axis=1)
+            np.cumsum(start, out=start)
+            return (*fragment_numpy(ibuf, tris["sx"], tris["sy"], tris["inv_w"],
+                                    tris["n_faces"], tris["bary"], tris["clipped_face"],
+                                    self.faces, self.vertices, self.normals, cam.eye,
+                                    -cam.basis[2], self.frame_up, cam.type == "perspective",
+                                    self.plans[0].lights, self.scene.channels), start)
+        table, intensity = self.plans[0].light_table()
         covered_per_row(ibuf, start)
         np.cumsum(start, out=start)
         n, k = int(start[-1]), len(table)
@@ -273,6 +289,7 @@ class RasterScene:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
         t0 = time.perf_counter()
         cam, c = self.camera, self.scene.channels
+        backend = self._backend()
         # per pixel, several threads: the first light's pass writes every pixel (shade_into's
         # rows); on one thread scattering into a zeroed image is faster (untouched pages of
         # numpy.zeros cost nothing)
@@ -281,7 +298,7 @@ class RasterScene:
         t1 = t0
         if self.triangles and shading != "phong" and not self.textured:
             # one pass over the triangle buffer writes every pixel
-            tris, ibuf = self._raster()
+            tris, ibuf = self._raster(backend)
             t1 = time.perf_counter()
             colour = self._colours(shading, tris)
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
@@ -293,7 +310,7 @@ class RasterScene:
         elif self._fused(shading) is not None:
             # one pass writes every pixel: fragments, lights, BRDF, image
             kernel, colours, scalars = self._fused(shading)
-            tris, ibuf = self._raster()
+            tris, ibuf = self._raster(backend)
             t1 = time.perf_counter()
             plan = self.plans[0]
             table, intensity = plan.light_table()
@@ -311,10 +328,12 @@ class RasterScene:
             out = np.zeros((cam.height * cam.width, c), dtype=np.float32)
         if self.triangles and (shading == "phong" or self.textured) and \
                 self._fused(shading) is None:
-            tris, ibuf = self._raster()
+            tris, ibuf = self._raster(backend)
             t1 = time.perf_counter()
+            # the numpy twins of the fragments and the BRDF: per pixel, untextured
+            backend = "numpy" if backend == "numpy" and not self.textured else "numba"
             if shading == "phong":
-                pixels, tri, wo, wi, e, start = self._phong_fragments(tris, ibuf)
+                pixels, tri, wo, wi, e, start = self._phong_fragments(tris, ibuf, backend)
             else:
                 pixels, tri = covered_pixels(ibuf, alloc=self._scratch)
             face = bary = None
@@ -332,7 +351,7 @@ class RasterScene:
                 if shading == "phong" and not self.textured:
                     shade_into(out, pixels[sel], self.plans[m], wi_m, e_m, wo[sel],
                                fc=self._scratch("fc", (len(pixels), c)) if one else None,
-                               rows=(ibuf, start) if one_pass else None)
+                               rows=(ibuf, start) if one_pass else None, backend=backend)
                     continue
 
                 def radiance(plan):

@@ -66,7 +66,9 @@ from functools import partial
 import numpy as np
 from numba import get_num_threads, njit, prange
 
+from .. import geometry
 from ..errors import ParameterError
+from ..geometry import cross, dot
 from ..kernels import brdf as kb
 from ..kernels.brdf import (
     COOK_TORRANCE,
@@ -698,6 +700,84 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
     kernel = _fragment_serial if ibuf.size < PARALLEL_PIXELS else _fragment_parallel
     kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
            eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
+
+
+def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+                   eye, back, up, perspective, lights, channels):
+    """numpy twin of :func:`fragment_kernel`, the same arithmetic in the same order on every
+    fragment at once (the same outputs bit for bit), with the lights' own numpy code
+    (``Light.illuminate`` of each of ``lights``, the lights of the kernel's ``table`` in its
+    order, which :mod:`brdfviz.kernels.lights` is the twin of): for
+    :class:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
+    (or loads) no fragment kernel. Returns (pixels, tri, wo (F, 3), wi (K, F, 3),
+    e (K, F, C)); ``e[k]`` of a directional light is its irradiance (the kernel leaves it
+    unwritten: :func:`brdfviz.raster.shade.shade_into` reads the table's)."""
+    flat = ibuf.ravel()
+    pixels = np.flatnonzero(flat >= 0)
+    tri = flat[pixels].astype(np.int64)
+    width = ibuf.shape[1]
+    px, py = pixels % width + 0.5, pixels // width + 0.5
+    x, y, iw = sx[tri], sy[tri], inv_w[tri]
+    w0 = _edge_np(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py) * iw[:, 0]      # _weights
+    w1 = _edge_np(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py) * iw[:, 1]
+    w2 = _edge_np(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py) * iw[:, 2]
+    inv_s = 1.0 / (w0 + w1 + w2)
+    b = np.stack([w0 * inv_s, w1 * inv_s, w2 * inv_s], axis=1)
+    face = tri.copy()
+    clipped = np.flatnonzero(tri >= n_faces)                          # _in_face
+    if len(clipped):
+        c = tri[clipped] - n_faces
+        face[clipped] = clipped_face[c]
+        bc, m = b[clipped], bary[c]
+        b[clipped] = (bc[:, 0, None] * m[:, 0] + bc[:, 1, None] * m[:, 1]
+                      + bc[:, 2, None] * m[:, 2])
+    f = faces[face]
+    b0, b1, b2 = b[:, 0, None], b[:, 1, None], b[:, 2, None]
+    p = b0 * vertices[f[:, 0]] + b1 * vertices[f[:, 1]] + b2 * vertices[f[:, 2]]
+    m = b0 * normals[f[:, 0]] + b1 * normals[f[:, 1]] + b2 * normals[f[:, 2]]
+    l2 = dot(m, m)
+    small = ~(l2 >= 1e-24)             # the face normal where the interpolated one vanishes
+    if small.any():
+        v = vertices[f[small]]
+        m[small] = cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+        l2[small] = dot(m[small], m[small])
+    n = m * (1.0 / np.sqrt(l2))[:, None]
+    if perspective:
+        v = eye - p
+        v = v * (1.0 / np.sqrt(dot(v, v)))[:, None]
+    else:
+        v = np.broadcast_to(back, p.shape)
+    s, t = _frame_numpy(n, up)
+    wo = np.stack([dot(v, s), dot(v, t), dot(v, n)], axis=1)
+    wi = np.empty((len(lights), len(p), 3))
+    e = np.empty((len(lights), len(p), channels))
+    for k, light in enumerate(lights):
+        w, e[k] = light.illuminate(p)
+        wi[k, :, 0], wi[k, :, 1], wi[k, :, 2] = dot(w, s), dot(w, t), dot(w, n)
+    return pixels, tri, wo, wi, e
+
+
+def _frame_numpy(n, up):
+    """numpy twin of :func:`brdfviz.kernels.lights.frame` on unit normals (N, 3)."""
+    if not np.any(up):
+        return geometry.frame(n)                 # Duff et al.'s, the same arithmetic
+    g = cross(np.broadcast_to(up, n.shape), n)   # tangent_frame
+    tl2 = dot(g, g)
+    g = g - dot(g, n)[:, None] * n
+    g2 = dot(g, g)
+    ok = g2 > 1e-24 * tl2
+    s = g * (1.0 / np.sqrt(np.where(ok, g2, 1.0)))[:, None]
+    t = cross(n, s)
+    if not ok.all():
+        s[~ok], t[~ok] = geometry.frame(n[~ok])
+    return s, t
+
+
+def add_scatter_numpy(image, pixels, fc, e, base):
+    """numpy twin of :func:`add_scatter_kernel` (the same sums, in float64, stored as
+    float32)."""
+    v = fc * e
+    image[pixels] = (base + v) if base.shape[0] > 0 else (image[pixels] + v)
 
 
 @jit

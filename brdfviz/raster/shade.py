@@ -46,6 +46,7 @@ from ..errors import ParameterError
 from ..shading import f_cos_into
 from .kernels import (
     add_scatter_kernel,
+    add_scatter_numpy,
     first_light_image_kernel,
     interpolate_kernel,
     point_kernel,
@@ -187,7 +188,7 @@ def shade_points(plan, camera, vertices, normals, faces=None):
     return out
 
 
-def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
+def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, backend="numba"):
     """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
     into the float32 image rows ``pixels`` (the one light loop of the fused paths). ``wi``
     (K, F, 3) and ``e`` (K, F, C) are the lights of :meth:`ShadingPlan.light_table` in the
@@ -198,13 +199,25 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
     covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
     (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
-    zeroed one."""
+    zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
+    :func:`brdfviz.raster.kernels.add_scatter_numpy` (a first frame's, which compiles no
+    kernel; ``rows`` then only zeroes the image first)."""
     from ..kernels.lights import DIRECTIONAL
 
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
     table, intensity = plan.light_table()
+    if backend == "numpy":
+        if rows is not None:
+            image[...] = 0.0
+        for k in range(len(table)):
+            ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
+            add_scatter_numpy(image, pixels, plan.brdf.f_cos(wi[k], wo_local, backend="numpy"),
+                              ek, base if k == 0 else base[:0])
+        if not len(table):
+            image[pixels] = base
+        return
     for k in range(len(table)):
         ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
         fc = f_cos_into(plan, wi[k], wo_local, fc)
