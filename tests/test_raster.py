@@ -311,6 +311,26 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
 
 
+def test_first_frame_within_a_float32_ulp_where_the_numpy_brdf_differs():
+    """Gold (Cook-Torrance with the conductor's Fresnel), whose numpy reference differs from
+    its kernel in the last bits of float64 (rtol 1e-12 is what tests/test_kernels.py holds;
+    1.3e-15 measured): the first frame (numpy) is the second (numba) within one float32 ulp."""
+    from brdfviz.raster import RasterScene
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 3]},
+                             "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "cook-torrance", "alpha": 0.2,
+                                                 "fresnel": "conductor",
+                                                 "eta": [0.143036, 0.375307, 1.44205],
+                                                 "k": [3.983, 2.38556, 1.60336]}},
+                             "lights": [{"type": "point", "position": [-2, 2, 3],
+                                         "intensity": 20},
+                                        {"type": "directional", "direction": [1, 0, -1]}]})
+    rs = RasterScene(scene, tessellation=24)
+    first, second = rs.render(), rs.render()
+    assert (first > 0).mean() > 0.3
+    assert np.all(np.abs(first - second) <= np.spacing(np.maximum(first, second)))
+
+
 def _fragments_both(rs):
     """The fragment pass of a RasterScene's frame by the kernel and by its numpy twin."""
     tris, ibuf = rs._raster()
