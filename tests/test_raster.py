@@ -123,6 +123,38 @@ def test_numba_kernel_equals_numpy_reference(rng):
     np.testing.assert_allclose(zb[over], zmin[over], rtol=1e-12)
 
 
+@pytest.mark.parametrize("cull", [True, False])
+def test_scan_numpy_equals_the_kernel(cull, rng):
+    """scan_numpy against the scan kernel, the z-buffer and the triangle buffer to the bit:
+    narrow and wide triangles on a half-pixel grid (pixel centres on edges), overlapping ones
+    with their own depth planes and with one shared plane (equal depths: the first stays),
+    triangles across and beyond the image; and the budget, beyond which it declines."""
+    from brdfviz.raster.kernels import raster_kernel, scan_numpy, setup_numpy
+    w, h, n = 64, 48, 300
+    x = np.round((rng.uniform(-10, w + 5, (n, 1)) + rng.uniform(0, 30, (n, 3))) * 2) / 2
+    y = np.round((rng.uniform(-10, h + 5, (n, 1)) + rng.uniform(0, 20, (n, 3))) * 2) / 2
+    x[::3] = x[::3, :1] + np.round(rng.uniform(0, 2.5, (len(x[::3]), 3)) * 2) / 2   # narrow
+    z = rng.uniform(1, 2, (n, 3))
+    z[n // 2:] = 1.25 + 0.01 * x[n // 2:] - 0.02 * y[n // 2:]      # one plane: equal depths
+    arrays = [np.empty((n, 3)) for _ in range(3)] + [np.empty((n, 4), dtype=np.int64),
+                                                      np.empty((n, 3))]
+    setup_numpy(x, y, z, w, h, cull, *arrays)
+    ox, oy, _, bounds, plane = arrays
+    want = np.empty((h, w)), np.empty((h, w), dtype=np.int32), np.zeros((h, w), dtype=np.int64)
+    raster_kernel(ox, oy, bounds, plane, *want, 3)
+    got = np.full((h, w), np.nan), np.full((h, w), 7, dtype=np.int32)
+    assert scan_numpy(ox, oy, bounds, plane, *got)
+    assert (want[2] > 1).sum() > 200 and (want[1] >= 0).mean() > 0.5
+    ties = want[2] > 1
+    ties &= np.isin(want[1], np.arange(n // 2, n))
+    assert ties.sum() > 50                          # pixels where equal depths competed
+    np.testing.assert_array_equal(got[1], want[1])
+    np.testing.assert_array_equal(got[0].view(np.uint64), want[0].view(np.uint64))
+    big = np.tile([[0, h - 1, 0, w - 1]], (n, 1))   # every triangle's box the whole image
+    assert not scan_numpy(ox, oy, big, plane, *got)
+    np.testing.assert_array_equal(got[1], want[1])  # untouched
+
+
 def test_bands_and_threads_do_not_change_the_picture():
     import numba
     mesh = uv_sphere(30)
@@ -278,9 +310,9 @@ PLASTIC = {"model": "sum", "components": [     # the default scene's material
 
 @pytest.mark.parametrize("shading", ["phong", "gouraud"])
 def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
-    """A RasterScene's first frame of a small image runs the vertex stage and the setup in
-    numpy, and per pixel also the fragments and the BRDF (the default scene's material here),
-    the frames after it in numba: the same picture to the bit."""
+    """A RasterScene's first frame of a small image runs the vertex stage, the setup and the
+    scan in numpy, and per pixel also the fragments and the BRDF (the default scene's
+    material here), the frames after it in numba: the same picture to the bit."""
     import brdfviz.raster
     import brdfviz.raster.kernels as k
     import brdfviz.raster.shade as sh
@@ -295,13 +327,14 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     rs = RasterScene(scene, tessellation=24)
     calls = []
     for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel"),
-                         (brdfviz.raster, "fragment_kernel"), (sh, "add_scatter_kernel")):
+                         (k, "raster_kernel"), (brdfviz.raster, "fragment_kernel"),
+                         (sh, "add_scatter_kernel")):
         monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
                             calls.append(_n) or _f(*a))
     monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
                         calls.append(self.name) or _f(self, *a))
     first = rs.render(shading)
-    numba = ["project_kernel", "classify_kernel", "setup_kernel"]
+    numba = ["project_kernel", "classify_kernel", "setup_kernel", "raster_kernel"]
     brdf = ["lambert", "cook-torrance", "add_scatter_kernel"]
     assert calls == ([] if shading == "phong" else brdf)     # per vertex: numba's
     assert (first > 0).mean() > 0.3

@@ -152,13 +152,14 @@ class RasterScene:
     def _backend(self):
         """"numpy" for the first frame of an image of fewer than
         :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels, else "numba". The first frame
-        then runs the vertex stage, the triangle setup and (per pixel, untextured) the
-        fragments and the BRDF in numpy (their twins: the same outputs bit for bit, but for
-        a BRDF whose numpy reference differs from its kernel in the last bits): 21 ms for the
-        setup of 16k triangles where numba takes 0.5 ms (load 4.4), but a one-off render
-        (``brdfviz raster``) then neither compiles those kernels on a first run (1.5-3 s for
-        the setup, ~4 s for the fragments, 2-4 s per BRDF) nor loads them from numba's
-        cache; the frames after it, which a reused scene renders, take numba's."""
+        then runs the vertex stage, the triangle setup, the scan and (per pixel, untextured)
+        the fragments and the BRDF in numpy (their twins: the same outputs bit for bit, but
+        for a BRDF whose numpy reference differs from its kernel in the last bits, within
+        a float32 ulp of the image): 21 ms for the setup of 16k triangles where numba takes
+        0.5 ms (load 4.4), but a one-off render (``brdfviz raster``) then neither compiles
+        those kernels on a first run (1.5-3 s for the setup, ~2.5 s for the scan, ~4 s for
+        the fragments, 2-4 s per BRDF) nor loads them from numba's cache; the frames after
+        it, which a reused scene renders, take numba's."""
         small = self.camera.width * self.camera.height < kernels.PARALLEL_PIXELS
         return "numpy" if small and getattr(self, "_buffers", None) is None else "numba"
 

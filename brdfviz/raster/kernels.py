@@ -301,6 +301,68 @@ def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
              tasks=n_bands)
 
 
+#: the numpy scan's budget (:func:`scan_numpy`): candidate pixels, the drawn triangles'
+#: bounding boxes summed, per pixel of the image; beyond it numba's scan runs instead
+SCAN_CANDIDATES = 8
+
+
+def scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
+    """numpy twin of :func:`raster_kernel` (without ``counts``): the same z-buffer and
+    triangle buffer bit for bit, for :class:`brdfviz.raster.RasterScene`'s first frame of a
+    small image, which then compiles (or loads) no scan kernel. Every pixel centre of each
+    drawn triangle's bounding box is tested with the exact edge functions and the top-left
+    rule (the pixels the kernel's spans are corrected to); the depth is the kernel's: from the
+    plane at each pixel of a narrow triangle (fewer than ``SMALL_SPAN`` columns), and for the
+    others at a span's first pixel, then ``z += dz/dx`` pixel by pixel in the same order; the
+    nearest stays, of equal depths the first triangle. Returns False, and writes nothing,
+    when the candidate pixels exceed :data:`SCAN_CANDIDATES` per image pixel."""
+    height, width = zbuf.shape
+    r0, r1, c0, c1 = bounds[:, 0], bounds[:, 1], bounds[:, 2], bounds[:, 3]
+    drawn = np.flatnonzero((r0 <= r1) & (c0 <= c1))
+    cols = c1[drawn] - c0[drawn] + 1
+    size = (r1[drawn] - r0[drawn] + 1) * cols
+    total = int(size.sum())
+    if total > SCAN_CANDIDATES * zbuf.size:
+        return False
+    t = np.repeat(drawn, size)
+    loc = np.arange(total) - np.repeat(np.cumsum(size) - size, size)
+    cols = np.repeat(cols, size)
+    i, j = r0[t] + loc // cols, c0[t] + loc % cols
+    xc, yc = j + 0.5, i + 0.5
+    x, y = ox[t], oy[t]
+    inside = np.ones(total, dtype=bool)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        dx, dy = x[:, b] - x[:, a], y[:, b] - y[:, a]
+        inside &= _covers_numpy(_edge_np(x[:, a], y[:, a], x[:, b], y[:, b], xc, yc), dx, dy)
+    keep = np.flatnonzero(inside)
+    t, i, j, xc, yc, x0, y0 = t[keep], i[keep], j[keep], xc[keep], yc[keep], x[keep, 0], y[keep, 0]
+    dzdx = plane[t, 1]
+    z = plane[t, 0] + dzdx * (xc - x0) + plane[t, 2] * (yc - y0)
+    # a wide triangle's span: each pixel after its first is the one before plus dz/dx (the
+    # covered pixels of a row are contiguous, in order of j here)
+    cont = np.zeros(len(t), dtype=bool)
+    cont[1:] = (c1[t[1:]] - c0[t[1:]] >= SMALL_SPAN) & (t[1:] == t[:-1]) & (i[1:] == i[:-1])
+    begin = np.flatnonzero(~cont)
+    pos = np.arange(len(t)) - begin[np.cumsum(~cont) - 1]
+    order = np.argsort(pos, kind="stable")
+    edges = np.searchsorted(pos[order], np.arange(pos.max(initial=0) + 2))
+    for k in range(1, len(edges) - 1):
+        at = order[edges[k]:edges[k + 1]]
+        z[at] = z[at - 1] + dzdx[at]
+    ok = z < np.inf                                  # as the kernel's test against inf
+    t, z, i, j = t[ok], z[ok], i[ok], j[ok]
+    p = i * width + j
+    o = np.lexsort((t, z, p))                        # by pixel, the nearest, the first
+    first = np.ones(len(o), dtype=bool)
+    first[1:] = p[o[1:]] != p[o[:-1]]
+    o = o[first]
+    zbuf.fill(np.inf)
+    ibuf.fill(-1)
+    zbuf[i[o], j[o]] = z[o]
+    ibuf[i[o], j[o]] = t[o]
+    return True
+
+
 # -- fragments: perspective-correct barycentrics in the original face -----------------------
 
 @jit(inline="always")
@@ -377,8 +439,10 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
         (e.g. one kept from frame to frame; default ``numpy.empty``).
     backend : {"numba", "numpy"}, optional
-        The per-triangle setup by :func:`setup_kernel` (default) or its twin
-        :func:`setup_numpy` (the same outputs); the scan is numba's either way.
+        The per-triangle setup and the scan by :func:`setup_kernel` and
+        :func:`raster_kernel` (default) or their twins :func:`setup_numpy` and
+        :func:`scan_numpy` (the same outputs; numba's scan with ``counts`` or beyond the
+        numpy scan's budget).
 
     Returns
     -------
@@ -405,7 +469,8 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()
     bands = max(1, min(int(bands), height))
-    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
+    if counts or backend != "numpy" or not scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
+        raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
 
 
