@@ -308,11 +308,11 @@ PLASTIC = {"model": "sum", "components": [     # the default scene's material
      "eta": 1.5}]}
 
 
-@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
-    """A RasterScene's first frame of a small image runs the vertex stage, the setup and the
-    scan in numpy, and per pixel also the fragments and the BRDF (the default scene's
-    material here), the frames after it in numba: the same picture to the bit."""
+    """A RasterScene's first frame of a strategy in a small image runs the vertex stage, the
+    setup, the scan, the fragments or points, the BRDF (the default scene's material here) and
+    the image pass in numpy, the frames after it in numba: the same picture to the bit."""
     import brdfviz.raster
     import brdfviz.raster.kernels as k
     import brdfviz.raster.shade as sh
@@ -328,20 +328,74 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     calls = []
     for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel"),
                          (k, "raster_kernel"), (brdfviz.raster, "fragment_kernel"),
-                         (sh, "add_scatter_kernel")):
+                         (sh, "point_kernel"), (sh, "add_scatter_kernel"),
+                         (brdfviz.raster, "gouraud_image_kernel"),
+                         (brdfviz.raster, "flat_image_kernel")):
         monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
                             calls.append(_n) or _f(*a))
     monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
                         calls.append(self.name) or _f(self, *a))
+    other = "flat" if shading != "flat" else "phong"
     first = rs.render(shading)
-    numba = ["project_kernel", "classify_kernel", "setup_kernel", "raster_kernel"]
-    brdf = ["lambert", "cook-torrance", "add_scatter_kernel"]
-    assert calls == ([] if shading == "phong" else brdf)     # per vertex: numba's
-    assert (first > 0).mean() > 0.3
-    calls.clear()
+    rs.render(other)                    # another strategy's first frame: numpy too
+    assert calls == [] and (first > 0).mean() > 0.3
     second = rs.render(shading)
-    assert calls == numba + (["fragment_kernel"] if shading == "phong" else []) + brdf
+    stage = {"phong": ["fragment_kernel"], "gouraud": ["point_kernel"],
+             "flat": ["point_kernel"]}[shading]
+    image = {"phong": [], "gouraud": ["gouraud_image_kernel"],
+             "flat": ["flat_image_kernel"]}[shading]
+    assert calls == ["project_kernel", "classify_kernel", "setup_kernel", "raster_kernel",
+                     *stage, "lambert", "cook-torrance", "add_scatter_kernel", *image]
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
+def test_point_and_image_twins_equal_the_kernels():
+    """point_numpy, gouraud_image_numpy and flat_image_numpy against their kernels, to the
+    bit: every kind of light, vertices and face centroids (a degenerate face among them,
+    whose normal vanishes), the camera-up frame, clipped triangles in the image passes."""
+    from brdfviz.raster import RasterScene
+    from brdfviz.raster.kernels import (flat_image_kernel, flat_image_numpy,
+                                        gouraud_image_kernel, gouraud_image_numpy,
+                                        point_kernel, point_numpy)
+    from brdfviz.raster.mesh import Mesh
+    from test_lights_kernels import EVERY_LIGHT
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0, 0, 0],
+                                        "target": [0, -0.3, -1], "fov_deg": 60},
+                             "materials": {"m": {"model": "lambert"}}, "lights": EVERY_LIGHT})
+    v, f = _plane_quad(z_near=+3.0, z_far=-12.0)
+    v = np.concatenate([v, [[0.5, -1, -2], [0.7, -1, -2]]])
+    f = np.concatenate([f, [[4, 5, 4]]])                     # zero area
+    n = np.tile([0.1, 1.0, 0.2], (6, 1)) / np.sqrt(1.05)
+    rs = RasterScene(scene, meshes=[(Mesh(v, f, n), make_brdf("lambert"))])
+    plan, cam = rs.plans[0], rs.camera
+    table, intensity = plan.light_table()
+    lit = table[:, 0] != 0
+    for up in (np.zeros(3), cam.basis[1]):
+        for faces in (np.zeros((0, 3), dtype=np.int64), f):
+            m = len(faces) or len(v)
+            want = [np.empty((m, 3)), np.empty((len(table), m, 3)),
+                    np.empty((len(table), m, 3)), np.empty(m, dtype=bool)]
+            point_kernel(v, n, faces, cam.eye, -cam.basis[2], up, True, table, intensity,
+                         *want)
+            got = point_numpy(v, n, faces, cam.eye, -cam.basis[2], up, True, plan.lights, 3)
+            assert got[3].tolist() == want[3].tolist() == [True] * (m - 1) + [len(faces) == 0]
+            # wo, wi, and e of the lights that are not directional (the kernel's only)
+            for a, b in ((want[0], got[0]), (want[1], got[1]), (want[2][lit], got[2][lit])):
+                np.testing.assert_array_equal(a.view(np.uint8), b.view(np.uint8))
+    tris, ibuf = rs._raster()
+    assert len(tris["clipped_face"]) > 0 and (ibuf >= 0).mean() > 0.2
+    rng = np.random.default_rng(3)
+    for kernel, twin, colour in (
+            (gouraud_image_kernel, gouraud_image_numpy, rng.uniform(0, 1, (len(v), 3))),
+            (flat_image_kernel, flat_image_numpy, rng.uniform(0, 1, (len(f), 3)))):
+        args = ((ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                 tris["clipped_face"], f, colour) if kernel is gouraud_image_kernel else
+                (ibuf, tris["n_faces"], tris["clipped_face"], colour))
+        want = np.full((ibuf.size, 3), np.nan, dtype=np.float32)
+        got = np.full((ibuf.size, 3), np.nan, dtype=np.float32)
+        kernel(*args, want)
+        twin(*args, got)
+        np.testing.assert_array_equal(want.view(np.uint32), got.view(np.uint32))
 
 
 def test_first_frame_within_a_float32_ulp_where_the_numpy_brdf_differs():

@@ -37,9 +37,11 @@ from .kernels import (
     covered_per_row,
     covered_pixels,
     flat_image_kernel,
+    flat_image_numpy,
     fragment_kernel,
     fragment_numpy,
     gouraud_image_kernel,
+    gouraud_image_numpy,
     interpolate_kernel,
     rasterize_triangles,
     resolve,
@@ -136,6 +138,7 @@ class RasterScene:
                 self.texture_plans[m] = textured_plans(brdf, scene.lights, scene.ambient,
                                                        scene.channels)
         self.textured = any(p is not None for p in self.texture_plans)
+        self._rendered = set()        # the strategies rendered so far (:meth:`_backend`)
         self.frame_up = frame_up(self.plans + [p for pair in self.texture_plans if pair
                                                for p in pair], self.camera)
 
@@ -149,19 +152,21 @@ class RasterScene:
             a = store[name] = np.empty(size + size // 8, dtype=dtype)
         return a[:size].reshape(shape)
 
-    def _backend(self):
-        """"numpy" for the first frame of an image of fewer than
-        :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels, else "numba". The first frame
-        then runs the vertex stage, the triangle setup, the scan and (per pixel, untextured)
-        the fragments and the BRDF in numpy (their twins: the same outputs bit for bit, but
-        for a BRDF whose numpy reference differs from its kernel in the last bits, within
-        a float32 ulp of the image): 21 ms for the setup of 16k triangles where numba takes
-        0.5 ms (load 4.4), but a one-off render (``brdfviz raster``) then neither compiles
-        those kernels on a first run (1.5-3 s for the setup, ~2.5 s for the scan, ~4 s for
-        the fragments, 2-4 s per BRDF) nor loads them from numba's cache; the frames after
-        it, which a reused scene renders, take numba's."""
+    def _backend(self, shading):
+        """"numpy" for the first frame of a strategy (``shading``) of an image of fewer than
+        :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels, else "numba". That frame runs
+        the vertex stage, the triangle setup, the scan and (untextured) the fragments or
+        points, the BRDF and the image pass in numpy: their twins, the same outputs bit for
+        bit (but for a BRDF whose numpy reference differs from its kernel in the last bits:
+        then within a float32 ulp of the image). They are slower than the kernels (21 ms for
+        the setup of 16k triangles where numba takes 0.5 ms, load 4.4), but a one-off render
+        (``brdfviz raster``, each strategy of ``--shading all``) then neither compiles those
+        kernels on a first run (1.5-3 s for the vertex stage and setup, ~2.5 s for the scan,
+        ~4 s for the fragments, 2-4 s per BRDF) nor loads them from numba's cache; the frames
+        after it, which a reused scene renders, take numba's.
+        """
         small = self.camera.width * self.camera.height < kernels.PARALLEL_PIXELS
-        return "numpy" if small and getattr(self, "_buffers", None) is None else "numba"
+        return "numpy" if small and shading not in self._rendered else "numba"
 
     def _raster(self, backend="numba"):
         """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)), the
@@ -188,7 +193,7 @@ class RasterScene:
         face, bary = resolve(pixels, tri, tris, self.camera.width)
         return pixels, face, bary, tris
 
-    def _colours(self, shading, tris):
+    def _colours(self, shading, tris, backend="numba"):
         """Per-vertex (Gouraud) or per-face (flat) radiance (V or T, C) of all meshes, as
         :func:`brdfviz.raster.shade.shade_gouraud` / ``shade_flat`` compute it, through
         :func:`brdfviz.raster.shade.shade_points`; only for the faces the last scan
@@ -209,11 +214,11 @@ class RasterScene:
                 which = np.flatnonzero(used)
                 colour = np.zeros((len(mesh.vertices), plan.channels))
                 colour[which] = shade_points(plan, self.camera, mesh.vertices[which],
-                                             mesh.normals[which])
+                                             mesh.normals[which], backend=backend)
             else:
                 colour = np.zeros((len(mesh.faces), plan.channels))
                 colour[which] = shade_points(plan, self.camera, mesh.vertices, mesh.normals,
-                                             mesh.faces[which])
+                                             mesh.faces[which], backend=backend)
             parts.append(colour)
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
@@ -290,7 +295,8 @@ class RasterScene:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
         t0 = time.perf_counter()
         cam, c = self.camera, self.scene.channels
-        backend = self._backend()
+        backend = self._backend(shading)
+        self._rendered.add(shading)
         # per pixel, several threads: the first light's pass writes every pixel (shade_into's
         # rows); on one thread scattering into a zeroed image is faster (untouched pages of
         # numpy.zeros cost nothing)
@@ -301,13 +307,16 @@ class RasterScene:
             # one pass over the triangle buffer writes every pixel
             tris, ibuf = self._raster(backend)
             t1 = time.perf_counter()
-            colour = self._colours(shading, tris)
+            colour = self._colours(shading, tris, backend)
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
+            numpy = backend == "numpy"
             if shading == "gouraud":
-                gouraud_image_kernel(ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"],
-                                     tris["bary"], tris["clipped_face"], self.faces, colour, out)
+                (gouraud_image_numpy if numpy else gouraud_image_kernel)(
+                    ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                    tris["clipped_face"], self.faces, colour, out)
             else:
-                flat_image_kernel(ibuf, tris["n_faces"], tris["clipped_face"], colour, out)
+                (flat_image_numpy if numpy else flat_image_kernel)(
+                    ibuf, tris["n_faces"], tris["clipped_face"], colour, out)
         elif self._fused(shading) is not None:
             # one pass writes every pixel: fragments, lights, BRDF, image
             kernel, colours, scalars = self._fused(shading)

@@ -767,6 +767,38 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
            eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
 
 
+def _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, one_division):
+    """numpy twin of :func:`_resolved` (``one_division``: of :func:`_point_and_normal`'s
+    weights times one reciprocal) at every drawn pixel of ``ibuf``: (flat pixel indices,
+    triangles, original faces, barycentrics (F, 3))."""
+    flat = ibuf.ravel()
+    pixels = np.flatnonzero(flat >= 0)
+    tri = flat[pixels].astype(np.int64)
+    width = ibuf.shape[1]
+    px, py = pixels % width + 0.5, pixels // width + 0.5
+    x, y, iw = sx[tri], sy[tri], inv_w[tri]
+    w = np.stack([_edge_np(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py) * iw[:, 0],   # _weights
+                  _edge_np(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py) * iw[:, 1],
+                  _edge_np(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py) * iw[:, 2]], axis=1)
+    s = w[:, 0] + w[:, 1] + w[:, 2]
+    b = w * (1.0 / s)[:, None] if one_division else w / s[:, None]
+    face = tri.copy()
+    clipped = np.flatnonzero(tri >= n_faces)                          # _in_face
+    if len(clipped):
+        c = tri[clipped] - n_faces
+        face[clipped] = clipped_face[c]
+        bc, m = b[clipped], bary[c]
+        b[clipped] = (bc[:, 0, None] * m[:, 0] + bc[:, 1, None] * m[:, 1]
+                      + bc[:, 2, None] * m[:, 2])
+    return pixels, tri, face, b
+
+
+def _interpolated(values, f, b):
+    """Σ_k b_k values[f[:, k]] summed in the kernels' order."""
+    return (b[:, 0, None] * values[f[:, 0]] + b[:, 1, None] * values[f[:, 1]]
+            + b[:, 2, None] * values[f[:, 2]])
+
+
 def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
                    eye, back, up, perspective, lights, channels):
     """numpy twin of :func:`fragment_kernel`, the same arithmetic in the same order on every
@@ -777,29 +809,10 @@ def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vert
     (or loads) no fragment kernel. Returns (pixels, tri, wo (F, 3), wi (K, F, 3),
     e (K, F, C)); ``e[k]`` of a directional light is its irradiance (the kernel leaves it
     unwritten: :func:`brdfviz.raster.shade.shade_into` reads the table's)."""
-    flat = ibuf.ravel()
-    pixels = np.flatnonzero(flat >= 0)
-    tri = flat[pixels].astype(np.int64)
-    width = ibuf.shape[1]
-    px, py = pixels % width + 0.5, pixels // width + 0.5
-    x, y, iw = sx[tri], sy[tri], inv_w[tri]
-    w0 = _edge_np(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py) * iw[:, 0]      # _weights
-    w1 = _edge_np(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py) * iw[:, 1]
-    w2 = _edge_np(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py) * iw[:, 2]
-    inv_s = 1.0 / (w0 + w1 + w2)
-    b = np.stack([w0 * inv_s, w1 * inv_s, w2 * inv_s], axis=1)
-    face = tri.copy()
-    clipped = np.flatnonzero(tri >= n_faces)                          # _in_face
-    if len(clipped):
-        c = tri[clipped] - n_faces
-        face[clipped] = clipped_face[c]
-        bc, m = b[clipped], bary[c]
-        b[clipped] = (bc[:, 0, None] * m[:, 0] + bc[:, 1, None] * m[:, 1]
-                      + bc[:, 2, None] * m[:, 2])
+    pixels, tri, face, b = _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
+                                           True)
     f = faces[face]
-    b0, b1, b2 = b[:, 0, None], b[:, 1, None], b[:, 2, None]
-    p = b0 * vertices[f[:, 0]] + b1 * vertices[f[:, 1]] + b2 * vertices[f[:, 2]]
-    m = b0 * normals[f[:, 0]] + b1 * normals[f[:, 1]] + b2 * normals[f[:, 2]]
+    p, m = _interpolated(vertices, f, b), _interpolated(normals, f, b)
     l2 = dot(m, m)
     small = ~(l2 >= 1e-24)             # the face normal where the interpolated one vanishes
     if small.any():
@@ -807,6 +820,29 @@ def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vert
         m[small] = cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
         l2[small] = dot(m[small], m[small])
     n = m * (1.0 / np.sqrt(l2))[:, None]
+    return (pixels, tri, *_directions_numpy(p, n, eye, back, up, perspective, lights,
+                                            channels))
+
+
+def point_numpy(vertices, normals, faces, eye, back, up, perspective, lights, channels):
+    """numpy twin of :func:`point_kernel` (bit for bit; the lights as in
+    :func:`fragment_numpy`): (wo, wi, e, ok) at the vertices or the faces' centroids."""
+    if len(faces):
+        v = vertices[faces]
+        p = (v[:, 0] + v[:, 1] + v[:, 2]) / 3.0
+        m = cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    else:
+        p, m = vertices, normals
+    l2 = dot(m, m)
+    ok = l2 > 0.0
+    n = np.where(ok[:, None], m * (1.0 / np.sqrt(np.where(ok, l2, 1.0)))[:, None],
+                 np.array([0.0, 0.0, 1.0]))
+    return (*_directions_numpy(p, n, eye, back, up, perspective, lights, channels), ok)
+
+
+def _directions_numpy(p, n, eye, back, up, perspective, lights, channels):
+    """numpy twin of :func:`_directions` at points p (N, 3) with unit normals n: (wo (N, 3),
+    wi (K, N, 3), e (K, N, C)) in the tangent frames."""
     if perspective:
         v = eye - p
         v = v * (1.0 / np.sqrt(dot(v, v)))[:, None]
@@ -819,7 +855,7 @@ def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vert
     for k, light in enumerate(lights):
         w, e[k] = light.illuminate(p)
         wi[k, :, 0], wi[k, :, 1], wi[k, :, 2] = dot(w, s), dot(w, t), dot(w, n)
-    return pixels, tri, wo, wi, e
+    return wo, wi, e
 
 
 def _frame_numpy(n, up):
@@ -922,6 +958,26 @@ def _gouraud_rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, face
             i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
             for c in range(colour.shape[1]):
                 image[p, c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
+
+
+def gouraud_image_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour,
+                        image):
+    """numpy twin of :func:`gouraud_image_kernel` (bit for bit)."""
+    pixels, _, face, b = _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
+                                         False)
+    image[...] = 0.0
+    image[pixels] = _interpolated(colour, faces[face], b)
+
+
+def flat_image_numpy(ibuf, n_faces, clipped_face, colour, image):
+    """numpy twin of :func:`flat_image_kernel`."""
+    flat = ibuf.ravel()
+    pixels = np.flatnonzero(flat >= 0)
+    t = flat[pixels].astype(np.int64)
+    clipped = t >= n_faces
+    t[clipped] = clipped_face[t[clipped] - n_faces]
+    image[...] = 0.0
+    image[pixels] = colour[t]
 
 
 def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):

@@ -50,6 +50,7 @@ from .kernels import (
     first_light_image_kernel,
     interpolate_kernel,
     point_kernel,
+    point_numpy,
     scatter_kernel,
 )
 
@@ -143,12 +144,12 @@ def shade_fragments(strategy, mesh, plan, camera, face, bary):
     return shader(mesh, plan, camera, face, bary)
 
 
-def shade_local(plan, wi, e, wo_local):
+def shade_local(plan, wi, e, wo_local, *, backend="numba"):
     """Σ_i f_cos(wi_i, wo) E_i + k_a c_a (N, C) float64 of points whose wo and lights are in
     their tangent frames (:func:`brdfviz.raster.kernels.fragment_kernel`): :func:`shade_into`
     into a fresh array."""
     out = np.empty((len(wo_local), plan.channels))
-    shade_into(out, np.arange(len(wo_local)), plan, wi, e, wo_local)
+    shade_into(out, np.arange(len(wo_local)), plan, wi, e, wo_local, backend=backend)
     return out
 
 
@@ -163,28 +164,32 @@ def frame_up(plans, camera):
     return np.asarray(camera.basis[1], dtype=np.float64)
 
 
-def shade_points(plan, camera, vertices, normals, faces=None):
+def shade_points(plan, camera, vertices, normals, faces=None, *, backend="numba"):
     """Radiance (N, C) float64 as ``ShadingPlan.shade`` with the tangents camera-up x n
     (:func:`_shade`) through the fused kernels (:func:`brdfviz.raster.kernels.point_kernel`,
     :func:`shade_into`): at the vertices with their normals (Gouraud), or with ``faces`` at
     the faces' centroids with their face normals (flat). Points whose normal vanishes
-    (degenerate faces, never drawn) get 0."""
+    (degenerate faces, never drawn) get 0. ``backend`` "numpy": the kernel's twin
+    :func:`brdfviz.raster.kernels.point_numpy` and the BRDF's numpy reference."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     faces = np.zeros((0, 3), dtype=np.int64) if faces is None else \
         np.ascontiguousarray(faces, dtype=np.int64)
     n = len(faces) if len(faces) else len(vertices)
     right, up, forward = camera.basis
-    table, intensity = plan.light_table()
-    wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
-    e = np.empty((len(table), n, plan.channels))
-    ok = np.empty(n, dtype=np.bool_)
-    bad = point_kernel(vertices, normals, faces, np.asarray(camera.eye, dtype=np.float64),
-                       -forward, up, camera.type == "perspective", table, intensity, wo, wi,
-                       e, ok)
-    out = shade_local(plan, wi, e, wo)
-    if bad:
-        out[~ok] = 0.0
+    eye, perspective = np.asarray(camera.eye, dtype=np.float64), camera.type == "perspective"
+    if backend == "numpy":
+        wo, wi, e, ok = point_numpy(vertices, normals, faces, eye, -forward, up, perspective,
+                                    plan.lights, plan.channels)
+    else:
+        table, intensity = plan.light_table()
+        wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
+        e = np.empty((len(table), n, plan.channels))
+        ok = np.empty(n, dtype=np.bool_)
+        point_kernel(vertices, normals, faces, eye, -forward, up, perspective, table,
+                     intensity, wo, wi, e, ok)
+    out = shade_local(plan, wi, e, wo, backend=backend)
+    out[~ok] = 0.0
     return out
 
 
