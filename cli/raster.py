@@ -238,8 +238,8 @@ def _report(summary, as_json):
             w, h = o["size"]
             ms = ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in o["render_s"].items())
             click.echo(f"wrote {o['path']}: {w}x{h} {' | '.join(o['shading'])}, "
-                       f"{o['triangles']} triangles, {o['contents']} ({ms}; the first "
-                       f"render includes loading numba's compiled kernels)")
+                       f"{o['triangles']} triangles, {o['contents']} ({ms}; from 512x512 "
+                       f"pixels up, the first render includes loading numba's kernels)")
             continue
         click.echo(f"wrote {o['path']}: comparison with the analytic sphere, tessellations "
                    f"{', '.join(map(str, o['tessellations']))}")

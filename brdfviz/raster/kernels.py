@@ -37,8 +37,11 @@ and the fused kernels) are the exception: their ``prange`` bodies run about 1.6x
 the same serial loop (35 against 58 ms for the default scene's 1024² fragments on one thread,
 measured; numba marks a gufunc's array arguments ``noalias``, which lets LLVM keep their
 loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a parallel
-variant and smaller ones a serial one, which is what a first ``brdfviz raster`` (256²)
-compiles. The light passes (vertices, setup, counting pixels, scatter) run on the calling
+variant and smaller ones a serial one. A small image's first frame of each strategy (a
+one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy twins
+(:func:`setup_numpy`, :func:`scan_numpy`, :func:`fragment_numpy`, :func:`point_numpy`,
+:func:`gouraud_image_numpy`, :func:`flat_image_numpy`: the same outputs bit for bit), so it
+neither compiles nor loads them. The light passes (vertices, setup, counting pixels, scatter) run on the calling
 thread, since on a shared machine every parallel region can cost a scheduling delay of its
 own. :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS``
 pixels on one thread.
