@@ -123,7 +123,10 @@ def compare(scene, tessellations=(16,), shadings=STRATEGIES, *, samples=None):
         rs = RasterScene(scene, tessellation=n, samples=samples)
         results = {}
         for shading in shadings:
-            rs.render(shading)                   # warm-up: numba's cache load is not timed
+            # warm-up, not timed: numba's cache load, and before it a small image's first
+            # frame (numpy's twins: RasterScene._backend); the timed frame is numba's
+            for _ in range(2 if rs._backend(shading) == "numpy" else 1):
+                rs.render(shading)
             t0 = time.perf_counter()
             image = rs.render(shading)
             elapsed = time.perf_counter() - t0
