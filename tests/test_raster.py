@@ -349,6 +349,30 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
 
 
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_nothing_in_view_and_ambient_only(shading):
+    """A camera looking away from the mesh draws a black image with every strategy (flat
+    raised a shape mismatch when no face was drawn); with ambient light only, the ambient
+    term everywhere the sphere is drawn. Numpy's first frame and numba's second agree."""
+    from brdfviz.raster import RasterScene
+    base = {"objects": [{"type": "sphere", "material": "m"}],
+            "materials": {"m": {"model": "blinn-phong", "ka": 0.2}}}
+    away = scene_from_dict({**base, "camera": {"width": 40, "height": 30, "eye": [0, 0, 3],
+                                               "target": [0, 0, 6]},
+                            "lights": [{"type": "point", "position": [0, 0, 5]}]})
+    rs = RasterScene(away, tessellation=16)
+    for _ in range(2):
+        assert not rs.render(shading).any()
+    ambient = scene_from_dict({**base, "camera": {"width": 40, "height": 30, "eye": [0, 0, 6]},
+                               "ambient": {"color": 0.5}})
+    rs = RasterScene(ambient, tessellation=16)
+    first, second = rs.render(shading), rs.render(shading)
+    drawn = first.max(axis=-1) > 0
+    assert 0.2 < drawn.mean() < 0.9
+    np.testing.assert_array_equal(first[drawn], np.float32(0.1))
+    np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
 def test_point_and_image_twins_equal_the_kernels():
     """point_numpy, gouraud_image_numpy and flat_image_numpy against their kernels, to the
     bit: every kind of light, vertices and face centroids (a degenerate face among them,

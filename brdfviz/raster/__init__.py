@@ -215,10 +215,12 @@ class RasterScene:
                 colour = np.zeros((len(mesh.vertices), plan.channels))
                 colour[which] = shade_points(plan, self.camera, mesh.vertices[which],
                                              mesh.normals[which], backend=backend)
-            else:
+            elif len(which):    # (no faces given means the vertices to shade_points)
                 colour = np.zeros((len(mesh.faces), plan.channels))
                 colour[which] = shade_points(plan, self.camera, mesh.vertices, mesh.normals,
                                              mesh.faces[which], backend=backend)
+            else:
+                colour = np.zeros((len(mesh.faces), plan.channels))
             parts.append(colour)
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
