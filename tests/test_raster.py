@@ -129,7 +129,8 @@ def test_scan_numpy_equals_the_kernel(cull, rng):
     narrow and wide triangles on a half-pixel grid (pixel centres on edges), overlapping ones
     with their own depth planes and with one shared plane (equal depths: the first stays),
     triangles across and beyond the image; and the budget, beyond which it declines."""
-    from brdfviz.raster.kernels import raster_kernel, scan_numpy, setup_numpy
+    from brdfviz.raster.kernels import raster_kernel
+    from brdfviz.raster.twins import scan_numpy, setup_numpy
     w, h, n = 64, 48, 300
     x = np.round((rng.uniform(-10, w + 5, (n, 1)) + rng.uniform(0, 30, (n, 3))) * 2) / 2
     y = np.round((rng.uniform(-10, h + 5, (n, 1)) + rng.uniform(0, 20, (n, 3))) * 2) / 2
@@ -281,7 +282,8 @@ def test_vertex_stage_numba_equals_numpy(kind, rng):
 def test_setup_numpy_equals_the_kernel(cull, rng):
     """setup_numpy against setup_kernel: both windings, zero-area triangles (a repeated
     vertex, collinear vertices), triangles beyond every edge of the image and across it."""
-    from brdfviz.raster.kernels import setup_kernel, setup_numpy
+    from brdfviz.raster.kernels import setup_kernel
+    from brdfviz.raster.twins import setup_numpy
     x = np.round(rng.uniform(-40, 100, (400, 3)) * 256) / 256
     y = np.round(rng.uniform(-40, 90, (400, 3)) * 256) / 256
     z = rng.uniform(-1, 0, (400, 3))
@@ -313,10 +315,7 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     """A RasterScene's first frame of a strategy in a small image runs the vertex stage, the
     setup, the scan, the fragments or points, the BRDF (the default scene's material here) and
     the image pass in numpy, the frames after it in numba: the same picture to the bit."""
-    import brdfviz.raster
     import brdfviz.raster.kernels as k
-    import brdfviz.raster.shade as sh
-    import brdfviz.raster.transform as t
     from brdfviz.brdf.base import BRDF
     from brdfviz.raster import RasterScene
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 2.2]},
@@ -326,12 +325,10 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
                                          "intensity": 20}], "ambient": {"color": 0.05}})
     rs = RasterScene(scene, tessellation=24)
     calls = []
-    for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel"),
-                         (k, "raster_kernel"), (brdfviz.raster, "fragment_kernel"),
-                         (sh, "point_kernel"), (sh, "add_scatter_kernel"),
-                         (brdfviz.raster, "gouraud_image_kernel"),
-                         (brdfviz.raster, "flat_image_kernel")):
-        monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
+    for name in ("project_kernel", "classify_kernel", "setup_kernel", "raster_kernel",
+                 "fragment_kernel", "point_kernel", "add_scatter_kernel", "gouraud_image_kernel",
+                 "flat_image_kernel"):
+        monkeypatch.setattr(k, name, lambda *a, _f=getattr(k, name), _n=name:
                             calls.append(_n) or _f(*a))
     monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
                         calls.append(self.name) or _f(self, *a))
@@ -378,9 +375,8 @@ def test_point_and_image_twins_equal_the_kernels():
     bit: every kind of light, vertices and face centroids (a degenerate face among them,
     whose normal vanishes), the camera-up frame, clipped triangles in the image passes."""
     from brdfviz.raster import RasterScene
-    from brdfviz.raster.kernels import (flat_image_kernel, flat_image_numpy,
-                                        gouraud_image_kernel, gouraud_image_numpy,
-                                        point_kernel, point_numpy)
+    from brdfviz.raster.kernels import flat_image_kernel, gouraud_image_kernel, point_kernel
+    from brdfviz.raster.twins import flat_image_numpy, gouraud_image_numpy, point_numpy
     from brdfviz.raster.mesh import Mesh
     from test_lights_kernels import EVERY_LIGHT
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0, 0, 0],
@@ -554,14 +550,15 @@ def several_threads(monkeypatch):
     :func:`test_fragment_pass_serial_equals_parallel_bit_for_bit`, the one test that
     compiles it."""
     import brdfviz.raster.kernels as k
-    monkeypatch.setattr(k, "PARALLEL_PIXELS", 0)
+    import brdfviz.raster.twins as tw
+    monkeypatch.setattr(tw, "PARALLEL_PIXELS", 0)
     monkeypatch.setattr(k, "_fragment_parallel", k._fragment_serial)
 
 
 def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
     """The fragment pass's serial variant (small images) and its parallel one: the same
     fragments, wo, wi and irradiance, to the bit, with every kind of light."""
-    import brdfviz.raster.kernels as k
+    import brdfviz.raster.twins as tw
     from brdfviz.raster import RasterScene
     from test_lights_kernels import EVERY_LIGHT
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 5]},
@@ -572,7 +569,7 @@ def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
     tris, ibuf = rs._raster()
     got = {}
     for name, limit in (("serial", ibuf.size + 1), ("parallel", 0)):
-        monkeypatch.setattr(k, "PARALLEL_PIXELS", limit)
+        monkeypatch.setattr(tw, "PARALLEL_PIXELS", limit)
         got[name] = [a.copy() for a in rs._phong_fragments(tris, ibuf)]
     assert len(got["serial"][0]) > 500
     for a, b in zip(got["serial"], got["parallel"]):

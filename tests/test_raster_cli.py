@@ -118,3 +118,20 @@ def test_nothing_to_write_and_bad_outputs(tmp_path):
                           "--compare was renamed --compare-out")
     scene = _scene(tmp_path, 'shape = "icosphere"')
     assert_one_line_error(run("raster", scene, "--compare-out", tmp_path / "c.png"), "sphere")
+
+
+@pytest.mark.parametrize("shading", ["phong", "all"])
+def test_a_small_render_imports_no_numba(tmp_path, shading):
+    """A one-off ``brdfviz raster`` of a small image (the default scene's 256²) runs numpy's
+    twins of the kernels (brdfviz.raster.twins) and never imports numba: a fresh process."""
+    import subprocess
+    import sys
+    code = ("import sys; from brdfviz_cli.main import cli; "
+            "cli.main(sys.argv[1:], prog_name='brdfviz', standalone_mode=False); "
+            "print('numba' in sys.modules)")
+    out = tmp_path / "r.png"
+    r = subprocess.run([sys.executable, "-c", code, "raster", "--shading", shading,
+                        "--tessellation", "24", "--out", str(out)], capture_output=True,
+                       text=True, check=True, timeout=120)
+    assert r.stdout.strip().splitlines()[-1] == "False"
+    assert _png(out).max() > 100

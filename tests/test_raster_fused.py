@@ -37,8 +37,8 @@ def _scene(material, lights, camera):
 
 @pytest.fixture(autouse=True)
 def fused_at_every_size(monkeypatch):
-    import brdfviz.raster.kernels
-    monkeypatch.setattr(brdfviz.raster.kernels, "FUSED_PIXELS", 0)
+    import brdfviz.raster.twins
+    monkeypatch.setattr(brdfviz.raster.twins, "FUSED_PIXELS", 0)
 
 
 def _both(rs):
@@ -104,8 +104,8 @@ def test_hard_fragments():
 
 
 def test_small_images_take_the_staged_path(monkeypatch):
-    import brdfviz.raster.kernels
-    monkeypatch.setattr(brdfviz.raster.kernels, "FUSED_PIXELS", 72 * 60 + 1)
+    import brdfviz.raster.twins
+    monkeypatch.setattr(brdfviz.raster.twins, "FUSED_PIXELS", 72 * 60 + 1)
     rs = RasterScene(_scene(MODELS["lambert"], EVERY_LIGHT[:1], {"eye": [0, 0, 5]}),
                      tessellation=12)
     assert rs._fused("phong") is None and rs.render("phong").max() > 0

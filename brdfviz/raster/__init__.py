@@ -32,21 +32,7 @@ from ..errors import ParameterError
 from ..scene import check_samples
 from ..shading import ShadingPlan
 from ..textures import Texture, read_texture, textured_plans
-from . import kernels
-from .kernels import (
-    covered_per_row,
-    covered_pixels,
-    flat_image_kernel,
-    flat_image_numpy,
-    fragment_kernel,
-    fragment_numpy,
-    gouraud_image_kernel,
-    gouraud_image_numpy,
-    interpolate_kernel,
-    rasterize_triangles,
-    resolve,
-    scatter_kernel,
-)
+from . import twins
 from .mesh import scene_meshes
 from .shade import (
     STRATEGIES,
@@ -58,6 +44,10 @@ from .shade import (
     shade_points,
 )
 from .transform import check_outside, face_of, prepare_triangles
+from .twins import flat_image_numpy, fragment_numpy, gouraud_image_numpy
+
+# the numba kernels (.kernels, and numba with them) are imported where a frame runs them: a
+# small image's first frame runs their numpy twins (.twins) without numba
 
 __all__ = ["rasterize", "RasterScene", "STRATEGIES"]
 
@@ -154,7 +144,7 @@ class RasterScene:
 
     def _backend(self, shading):
         """"numpy" for the first frame of a strategy (``shading``) of an image of fewer than
-        :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels, else "numba". That frame runs
+        :data:`brdfviz.raster.twins.PARALLEL_PIXELS` pixels, else "numba". That frame runs
         the vertex stage, the triangle setup, the scan and (untextured) the fragments or
         points, the BRDF and the image pass in numpy: their twins, the same outputs bit for
         bit (but for a BRDF whose numpy reference differs from its kernel in the last bits:
@@ -165,7 +155,7 @@ class RasterScene:
         ~4 s for the fragments, 2-4 s per BRDF) nor loads them from numba's cache; the frames
         after it, which a reused scene renders, take numba's.
         """
-        small = self.camera.width * self.camera.height < kernels.PARALLEL_PIXELS
+        small = self.camera.width * self.camera.height < twins.PARALLEL_PIXELS
         return "numpy" if small and shading not in self._rendered else "numba"
 
     def _raster(self, backend="numba"):
@@ -174,14 +164,19 @@ class RasterScene:
         cam = self.camera
         buffers = getattr(self, "_buffers", None)
         tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend)
-        self._buffers = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
-                                            buffers=buffers, alloc=self._scratch,
-                                            backend=backend)
-        return tris, self._buffers[1]
+        out = None if backend != "numpy" else twins.raster_numpy(
+            tris, cam.width, cam.height, self.cull, buffers, self._scratch)
+        if out is None:
+            from .kernels import rasterize_triangles
+            out = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
+                                      buffers=buffers, alloc=self._scratch, backend=backend)
+        self._buffers = out
+        return tris, out[1]
 
     def triangles_and_pixels(self):
         """Project, clip and scan-convert: (prepared triangles, covered flat pixel indices,
         the triangle drawn at each) of the (k-times larger) image."""
+        from .kernels import covered_pixels
         tris, ibuf = self._raster()
         pixels, tri = covered_pixels(ibuf)          # the caller's own arrays
         return tris, pixels, tri
@@ -189,6 +184,7 @@ class RasterScene:
     def fragments(self):
         """(flat pixel indices (F,), global faces (F,), perspective-correct barycentrics
         (F, 3), prepared triangles) of the covered pixels."""
+        from .kernels import resolve
         tris, pixels, tri = self.triangles_and_pixels()
         face, bary = resolve(pixels, tri, tris, self.camera.width)
         return pixels, face, bary, tris
@@ -232,7 +228,7 @@ class RasterScene:
 
     def _phong_fragments(self, tris, ibuf, backend="numba"):
         """Collect the covered pixels and run the fragment kernel (or with ``backend`` "numpy"
-        its twin :func:`brdfviz.raster.kernels.fragment_numpy`) on them: (pixels, triangles,
+        its twin :func:`brdfviz.raster.twins.fragment_numpy`) on them: (pixels, triangles,
         wo in the tangent frames, every light's wi in them (K, F, 3) and irradiance (K, F, C),
         the rows' first fragments (H + 1,)). The kernel's arrays are kept from frame to frame
         (:meth:`_scratch`)."""
@@ -246,6 +242,7 @@ class RasterScene:
                                     self.faces, self.vertices, self.normals, cam.eye,
                                     -cam.basis[2], self.frame_up, cam.type == "perspective",
                                     self.plans[0].lights, self.scene.channels), start)
+        from .kernels import covered_per_row, fragment_kernel
         table, intensity = self.plans[0].light_table()
         covered_per_row(ibuf, start)
         np.cumsum(start, out=start)
@@ -264,13 +261,15 @@ class RasterScene:
 
         ``timings``, a dict, receives the seconds of ``raster`` (projection, clipping,
         scan conversion) and ``shade`` (fragments and shading). Images of fewer than
-        :data:`brdfviz.raster.kernels.PARALLEL_PIXELS` pixels use one numba thread.
+        :data:`brdfviz.raster.twins.PARALLEL_PIXELS` pixels use one numba thread (their
+        first frame of a strategy, untextured, none: numba is not imported for it).
         """
-        import numba
-
         cam = self.camera
-        small = cam.width * cam.height < kernels.PARALLEL_PIXELS
-        if not small or numba.get_num_threads() == 1:
+        small = cam.width * cam.height < twins.PARALLEL_PIXELS
+        if not small or (self._backend(shading) == "numpy" and not self.textured):
+            return self._render(shading, timings)
+        import numba
+        if numba.get_num_threads() == 1:
             return self._render(shading, timings)
         threads = numba.get_num_threads()
         numba.set_num_threads(1)
@@ -282,17 +281,15 @@ class RasterScene:
     def _fused(self, shading):
         """The fused per-pixel kernel and its material's rows (:func:`.shade.fused_phong`)
         for ``phong`` shading of one untextured mesh in an image of at least
-        :data:`brdfviz.raster.kernels.FUSED_PIXELS` pixels, else None."""
+        :data:`brdfviz.raster.twins.FUSED_PIXELS` pixels, else None."""
         if (shading != "phong" or self.textured or len(self.meshes) != 1 or not self.triangles
-                or self.camera.width * self.camera.height < kernels.FUSED_PIXELS):
+                or self.camera.width * self.camera.height < twins.FUSED_PIXELS):
             return None
         if "_fused_phong" not in self.__dict__:
             self._fused_phong = fused_phong(self.plans[0])
         return self._fused_phong
 
     def _render(self, shading, timings):
-        import numba
-
         if shading not in STRATEGIES:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
         t0 = time.perf_counter()
@@ -302,8 +299,8 @@ class RasterScene:
         # per pixel, several threads: the first light's pass writes every pixel (shade_into's
         # rows); on one thread scattering into a zeroed image is faster (untouched pages of
         # numpy.zeros cost nothing)
-        one_pass = (self.triangles and shading == "phong" and not self.textured
-                    and len(self.meshes) == 1 and numba.get_num_threads() > 1)
+        one_pass = (backend == "numba" and self.triangles and shading == "phong"
+                    and not self.textured and len(self.meshes) == 1 and _threads() > 1)
         t1 = t0
         if self.triangles and shading != "phong" and not self.textured:
             # one pass over the triangle buffer writes every pixel
@@ -312,6 +309,8 @@ class RasterScene:
             colour = self._colours(shading, tris, backend)
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
             numpy = backend == "numpy"
+            if not numpy:
+                from .kernels import flat_image_kernel, gouraud_image_kernel
             if shading == "gouraud":
                 (gouraud_image_numpy if numpy else gouraud_image_kernel)(
                     ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
@@ -344,6 +343,8 @@ class RasterScene:
             t1 = time.perf_counter()
             # the numpy twins of the fragments and the BRDF: per pixel, untextured
             backend = "numpy" if backend == "numpy" and not self.textured else "numba"
+            if self.textured:
+                from .kernels import covered_pixels, interpolate_kernel, resolve, scatter_kernel
             if shading == "phong":
                 pixels, tri, wo, wi, e, start = self._phong_fragments(tris, ibuf, backend)
             else:
@@ -392,6 +393,12 @@ class RasterScene:
             timings["raster"] = t1 - t0
             timings["shade"] = time.perf_counter() - t1
         return image
+
+
+def _threads():
+    """numba's thread count (importing numba)."""
+    import numba
+    return numba.get_num_threads()
 
 
 def _textures(scene, texture, meshes, n):

@@ -39,9 +39,8 @@ measured; numba marks a gufunc's array arguments ``noalias``, which lets LLVM ke
 loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a parallel
 variant and smaller ones a serial one. A small image's first frame of each strategy (a
 one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy twins
-(:func:`setup_numpy`, :func:`scan_numpy`, :func:`fragment_numpy`, :func:`point_numpy`,
-:func:`gouraud_image_numpy`, :func:`flat_image_numpy`: the same outputs bit for bit), so it
-neither compiles nor loads them. The light passes (vertices, setup, counting pixels, scatter) run on the calling
+(:mod:`brdfviz.raster.twins`: the same outputs bit for bit), so it neither compiles nor
+loads them, nor imports numba. The light passes (vertices, setup, counting pixels, scatter) run on the calling
 thread, since on a shared machine every parallel region can cost a scheduling delay of its
 own. :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS``
 pixels on one thread.
@@ -69,9 +68,7 @@ from functools import partial
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from .. import geometry
 from ..errors import ParameterError
-from ..geometry import cross, dot
 from ..kernels import brdf as kb
 from ..kernels.brdf import (
     COOK_TORRANCE,
@@ -97,14 +94,14 @@ from ..kernels.lights import (
     spot_profile,
     toward,
 )
+from . import twins
+from .twins import SMALL_SPAN, _covers_numpy, _edge_np, setup_numpy
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
 LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
-SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
-PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
 
 
 def in_bands(kernel, n, *args, tasks=None):
@@ -154,31 +151,6 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[t, 0] = z0
         plane[t, 1] = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area
         plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
-
-
-def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
-    """numpy twin of :func:`setup_kernel`: the same arithmetic in the same order on every
-    triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and ``plane``
-    also for the triangles not drawn, which the kernel leaves as they were), for
-    :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
-    (or loads) no kernel for it."""
-    x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
-    area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
-    flip = (area < 0.0)[:, None]                          # wind with positive area
-    for o, a in ((ox, sx), (oy, sy), (oz, depth)):
-        o[:, 0] = a[:, 0]
-        o[:, 1:] = np.where(flip, a[:, :0:-1], a[:, 1:])
-    area = np.abs(area)
-    with np.errstate(invalid="ignore", divide="ignore"):   # area 0: not drawn (bounds 1, 0)
-        bounds[:, 0] = np.maximum(0, np.ceil(oy.min(axis=1) - 0.5))
-        bounds[:, 1] = np.minimum(height - 1, np.ceil(oy.max(axis=1) - 0.5) - 1)
-        bounds[:, 2] = np.maximum(0, np.ceil(ox.min(axis=1) - 0.5))
-        bounds[:, 3] = np.minimum(width - 1, np.floor(ox.max(axis=1) - 0.5))
-        plane[:, 0] = z0
-        plane[:, 1] = ((oz[:, 1] - z0) * (oy[:, 2] - y0) - (oz[:, 2] - z0) * (oy[:, 1] - y0)) / area
-        plane[:, 2] = ((ox[:, 1] - x0) * (oz[:, 2] - z0) - (ox[:, 2] - x0) * (oz[:, 1] - z0)) / area
-    skip = (area == 0.0) | (bool(cull) & ~flip[:, 0])
-    bounds[skip, 0], bounds[skip, 1] = 1, 0
 
 
 @jit
@@ -304,68 +276,6 @@ def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
              tasks=n_bands)
 
 
-#: the numpy scan's budget (:func:`scan_numpy`): candidate pixels, the drawn triangles'
-#: bounding boxes summed, per pixel of the image; beyond it numba's scan runs instead
-SCAN_CANDIDATES = 8
-
-
-def scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
-    """numpy twin of :func:`raster_kernel` (without ``counts``): the same z-buffer and
-    triangle buffer bit for bit, for :class:`brdfviz.raster.RasterScene`'s first frame of a
-    small image, which then compiles (or loads) no scan kernel. Every pixel centre of each
-    drawn triangle's bounding box is tested with the exact edge functions and the top-left
-    rule (the pixels the kernel's spans are corrected to); the depth is the kernel's: from the
-    plane at each pixel of a narrow triangle (fewer than ``SMALL_SPAN`` columns), and for the
-    others at a span's first pixel, then ``z += dz/dx`` pixel by pixel in the same order; the
-    nearest stays, of equal depths the first triangle. Returns False, and writes nothing,
-    when the candidate pixels exceed :data:`SCAN_CANDIDATES` per image pixel."""
-    height, width = zbuf.shape
-    r0, r1, c0, c1 = bounds[:, 0], bounds[:, 1], bounds[:, 2], bounds[:, 3]
-    drawn = np.flatnonzero((r0 <= r1) & (c0 <= c1))
-    cols = c1[drawn] - c0[drawn] + 1
-    size = (r1[drawn] - r0[drawn] + 1) * cols
-    total = int(size.sum())
-    if total > SCAN_CANDIDATES * zbuf.size:
-        return False
-    t = np.repeat(drawn, size)
-    loc = np.arange(total) - np.repeat(np.cumsum(size) - size, size)
-    cols = np.repeat(cols, size)
-    i, j = r0[t] + loc // cols, c0[t] + loc % cols
-    xc, yc = j + 0.5, i + 0.5
-    x, y = ox[t], oy[t]
-    inside = np.ones(total, dtype=bool)
-    for a, b in ((0, 1), (1, 2), (2, 0)):
-        dx, dy = x[:, b] - x[:, a], y[:, b] - y[:, a]
-        inside &= _covers_numpy(_edge_np(x[:, a], y[:, a], x[:, b], y[:, b], xc, yc), dx, dy)
-    keep = np.flatnonzero(inside)
-    t, i, j, xc, yc, x0, y0 = t[keep], i[keep], j[keep], xc[keep], yc[keep], x[keep, 0], y[keep, 0]
-    dzdx = plane[t, 1]
-    z = plane[t, 0] + dzdx * (xc - x0) + plane[t, 2] * (yc - y0)
-    # a wide triangle's span: each pixel after its first is the one before plus dz/dx (the
-    # covered pixels of a row are contiguous, in order of j here)
-    cont = np.zeros(len(t), dtype=bool)
-    cont[1:] = (c1[t[1:]] - c0[t[1:]] >= SMALL_SPAN) & (t[1:] == t[:-1]) & (i[1:] == i[:-1])
-    begin = np.flatnonzero(~cont)
-    pos = np.arange(len(t)) - begin[np.cumsum(~cont) - 1]
-    order = np.argsort(pos, kind="stable")
-    edges = np.searchsorted(pos[order], np.arange(pos.max(initial=0) + 2))
-    for k in range(1, len(edges) - 1):
-        at = order[edges[k]:edges[k + 1]]
-        z[at] = z[at - 1] + dzdx[at]
-    ok = z < np.inf                                  # as the kernel's test against inf
-    t, z, i, j = t[ok], z[ok], i[ok], j[ok]
-    p = i * width + j
-    o = np.lexsort((t, z, p))                        # by pixel, the nearest, the first
-    first = np.ones(len(o), dtype=bool)
-    first[1:] = p[o[1:]] != p[o[:-1]]
-    o = o[first]
-    zbuf.fill(np.inf)
-    ibuf.fill(-1)
-    zbuf[i[o], j[o]] = z[o]
-    ibuf[i[o], j[o]] = t[o]
-    return True
-
-
 # -- fragments: perspective-correct barycentrics in the original face -----------------------
 
 @jit(inline="always")
@@ -443,8 +353,9 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         (e.g. one kept from frame to frame; default ``numpy.empty``).
     backend : {"numba", "numpy"}, optional
         The per-triangle setup and the scan by :func:`setup_kernel` and
-        :func:`raster_kernel` (default) or their twins :func:`setup_numpy` and
-        :func:`scan_numpy` (the same outputs; numba's scan with ``counts`` or beyond the
+        :func:`raster_kernel` (default) or their twins
+        :func:`brdfviz.raster.twins.raster_numpy` (the same outputs; numba's scan after the
+        numpy setup with ``counts`` or beyond the
         numpy scan's budget).
 
     Returns
@@ -453,6 +364,10 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
+    if backend == "numpy" and not counts:
+        out = twins.raster_numpy(tris, width, height, cull, buffers, alloc)
+        if out is not None:
+            return out
     sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
     if len(sx) >= 2 ** 31:
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
@@ -472,8 +387,7 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()
     bands = max(1, min(int(bands), height))
-    if counts or backend != "numpy" or not scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
-        raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
+    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
 
 
@@ -514,10 +428,6 @@ def covered_pixels(ibuf, alloc=None):
 
 
 # -- the numpy reference --------------------------------------------------------------------
-
-def _covers_numpy(e, dx, dy):
-    return (e > 0) | ((e == 0) & ((dy < 0) | ((dy == 0) & (dx > 0))))
-
 
 def rasterize_numpy(tris, width, height, *, cull=True):
     """Plain numpy reference of :func:`rasterize_triangles`: for each triangle, the edge
@@ -581,10 +491,6 @@ def resolve_numpy(pixels, tri, tris, width):
         b[clipped] = np.einsum("fk,fkm->fm", b[clipped], tris["bary"][tri[clipped] -
                                                                        tris["n_faces"]])
     return b
-
-
-def _edge_np(xa, ya, xb, yb, px, py):
-    return (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
 
 
 # -- the vertex stage (numpy reference: brdfviz.raster.transform, backend="numpy") ----------
@@ -765,123 +671,9 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
     (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Buffers
     of fewer than :data:`PARALLEL_PIXELS` pixels on the calling thread (a serial variant:
     see the module docstring), larger ones rows in parallel."""
-    kernel = _fragment_serial if ibuf.size < PARALLEL_PIXELS else _fragment_parallel
+    kernel = _fragment_serial if ibuf.size < twins.PARALLEL_PIXELS else _fragment_parallel
     kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
            eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
-
-
-def _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, one_division):
-    """numpy twin of :func:`_resolved` (``one_division``: of :func:`_point_and_normal`'s
-    weights times one reciprocal) at every drawn pixel of ``ibuf``: (flat pixel indices,
-    triangles, original faces, barycentrics (F, 3))."""
-    flat = ibuf.ravel()
-    pixels = np.flatnonzero(flat >= 0)
-    tri = flat[pixels].astype(np.int64)
-    width = ibuf.shape[1]
-    px, py = pixels % width + 0.5, pixels // width + 0.5
-    x, y, iw = sx[tri], sy[tri], inv_w[tri]
-    w = np.stack([_edge_np(x[:, 1], y[:, 1], x[:, 2], y[:, 2], px, py) * iw[:, 0],   # _weights
-                  _edge_np(x[:, 2], y[:, 2], x[:, 0], y[:, 0], px, py) * iw[:, 1],
-                  _edge_np(x[:, 0], y[:, 0], x[:, 1], y[:, 1], px, py) * iw[:, 2]], axis=1)
-    s = w[:, 0] + w[:, 1] + w[:, 2]
-    b = w * (1.0 / s)[:, None] if one_division else w / s[:, None]
-    face = tri.copy()
-    clipped = np.flatnonzero(tri >= n_faces)                          # _in_face
-    if len(clipped):
-        c = tri[clipped] - n_faces
-        face[clipped] = clipped_face[c]
-        bc, m = b[clipped], bary[c]
-        b[clipped] = (bc[:, 0, None] * m[:, 0] + bc[:, 1, None] * m[:, 1]
-                      + bc[:, 2, None] * m[:, 2])
-    return pixels, tri, face, b
-
-
-def _interpolated(values, f, b):
-    """Σ_k b_k values[f[:, k]] summed in the kernels' order."""
-    return (b[:, 0, None] * values[f[:, 0]] + b[:, 1, None] * values[f[:, 1]]
-            + b[:, 2, None] * values[f[:, 2]])
-
-
-def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-                   eye, back, up, perspective, lights, channels):
-    """numpy twin of :func:`fragment_kernel`, the same arithmetic in the same order on every
-    fragment at once (the same outputs bit for bit), with the lights' own numpy code
-    (``Light.illuminate`` of each of ``lights``, the lights of the kernel's ``table`` in its
-    order, which :mod:`brdfviz.kernels.lights` is the twin of): for
-    :class:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
-    (or loads) no fragment kernel. Returns (pixels, tri, wo (F, 3), wi (K, F, 3),
-    e (K, F, C)); ``e[k]`` of a directional light is its irradiance (the kernel leaves it
-    unwritten: :func:`brdfviz.raster.shade.shade_into` reads the table's)."""
-    pixels, tri, face, b = _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
-                                           True)
-    f = faces[face]
-    p, m = _interpolated(vertices, f, b), _interpolated(normals, f, b)
-    l2 = dot(m, m)
-    small = ~(l2 >= 1e-24)             # the face normal where the interpolated one vanishes
-    if small.any():
-        v = vertices[f[small]]
-        m[small] = cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-        l2[small] = dot(m[small], m[small])
-    n = m * (1.0 / np.sqrt(l2))[:, None]
-    return (pixels, tri, *_directions_numpy(p, n, eye, back, up, perspective, lights,
-                                            channels))
-
-
-def point_numpy(vertices, normals, faces, eye, back, up, perspective, lights, channels):
-    """numpy twin of :func:`point_kernel` (bit for bit; the lights as in
-    :func:`fragment_numpy`): (wo, wi, e, ok) at the vertices or the faces' centroids."""
-    if len(faces):
-        v = vertices[faces]
-        p = (v[:, 0] + v[:, 1] + v[:, 2]) / 3.0
-        m = cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    else:
-        p, m = vertices, normals
-    l2 = dot(m, m)
-    ok = l2 > 0.0
-    n = np.where(ok[:, None], m * (1.0 / np.sqrt(np.where(ok, l2, 1.0)))[:, None],
-                 np.array([0.0, 0.0, 1.0]))
-    return (*_directions_numpy(p, n, eye, back, up, perspective, lights, channels), ok)
-
-
-def _directions_numpy(p, n, eye, back, up, perspective, lights, channels):
-    """numpy twin of :func:`_directions` at points p (N, 3) with unit normals n: (wo (N, 3),
-    wi (K, N, 3), e (K, N, C)) in the tangent frames."""
-    if perspective:
-        v = eye - p
-        v = v * (1.0 / np.sqrt(dot(v, v)))[:, None]
-    else:
-        v = np.broadcast_to(back, p.shape)
-    s, t = _frame_numpy(n, up)
-    wo = np.stack([dot(v, s), dot(v, t), dot(v, n)], axis=1)
-    wi = np.empty((len(lights), len(p), 3))
-    e = np.empty((len(lights), len(p), channels))
-    for k, light in enumerate(lights):
-        w, e[k] = light.illuminate(p)
-        wi[k, :, 0], wi[k, :, 1], wi[k, :, 2] = dot(w, s), dot(w, t), dot(w, n)
-    return wo, wi, e
-
-
-def _frame_numpy(n, up):
-    """numpy twin of :func:`brdfviz.kernels.lights.frame` on unit normals (N, 3)."""
-    if not np.any(up):
-        return geometry.frame(n)                 # Duff et al.'s, the same arithmetic
-    g = cross(np.broadcast_to(up, n.shape), n)   # tangent_frame
-    tl2 = dot(g, g)
-    g = g - dot(g, n)[:, None] * n
-    g2 = dot(g, g)
-    ok = g2 > 1e-24 * tl2
-    s = g * (1.0 / np.sqrt(np.where(ok, g2, 1.0)))[:, None]
-    t = cross(n, s)
-    if not ok.all():
-        s[~ok], t[~ok] = geometry.frame(n[~ok])
-    return s, t
-
-
-def add_scatter_numpy(image, pixels, fc, e, base):
-    """numpy twin of :func:`add_scatter_kernel` (the same sums, in float64, stored as
-    float32)."""
-    v = fc * e
-    image[pixels] = (base + v) if base.shape[0] > 0 else (image[pixels] + v)
 
 
 @jit
@@ -963,26 +755,6 @@ def _gouraud_rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, face
                 image[p, c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
 
 
-def gouraud_image_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour,
-                        image):
-    """numpy twin of :func:`gouraud_image_kernel` (bit for bit)."""
-    pixels, _, face, b = _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
-                                         False)
-    image[...] = 0.0
-    image[pixels] = _interpolated(colour, faces[face], b)
-
-
-def flat_image_numpy(ibuf, n_faces, clipped_face, colour, image):
-    """numpy twin of :func:`flat_image_kernel`."""
-    flat = ibuf.ravel()
-    pixels = np.flatnonzero(flat >= 0)
-    t = flat[pixels].astype(np.int64)
-    clipped = t >= n_faces
-    t[clipped] = clipped_face[t[clipped] - n_faces]
-    image[...] = 0.0
-    image[pixels] = colour[t]
-
-
 def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
     """The Gouraud image (H W, C) float32 from the triangle buffer ``ibuf`` (H, W): at each
     drawn pixel Σ_k b_k colour[faces[face, k]] (the per-vertex colours (V, C) interpolated with
@@ -1055,10 +827,6 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, in
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
-#: images of fewer pixels take the staged per-pixel path: the fused kernel is one more compiled
-#: function per BRDF (~10 s on this machine against ~8 s for the staged kernels it replaces,
-#: most of which other commands compile too), and saves ~1-3 ms a frame there
-FUSED_PIXELS = PARALLEL_PIXELS
 #: rows of the image per task of the fused kernel (each task allocates its row scratch once)
 FUSED_ROWS = 8
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and

@@ -44,15 +44,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..shading import f_cos_into
-from .kernels import (
-    add_scatter_kernel,
-    add_scatter_numpy,
-    first_light_image_kernel,
-    interpolate_kernel,
-    point_kernel,
-    point_numpy,
-    scatter_kernel,
-)
+from .twins import add_scatter_numpy, point_numpy
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
            "shade_local", "shade_into", "shade_points", "view_directions",
@@ -111,6 +103,7 @@ def shade_gouraud(mesh, plan, camera, face, bary):
     which = np.flatnonzero(used)
     colour = np.zeros((len(mesh.vertices), plan.channels))
     colour[which] = _shade(plan, camera, mesh.vertices[which], mesh.normals[which])
+    from .kernels import interpolate_kernel
     out = np.empty((len(face), plan.channels))
     interpolate_kernel(colour, mesh.faces, np.ascontiguousarray(face, dtype=np.int64),
                        np.ascontiguousarray(bary, dtype=np.float64), out)
@@ -170,7 +163,7 @@ def shade_points(plan, camera, vertices, normals, faces=None, *, backend="numba"
     :func:`shade_into`): at the vertices with their normals (Gouraud), or with ``faces`` at
     the faces' centroids with their face normals (flat). Points whose normal vanishes
     (degenerate faces, never drawn) get 0. ``backend`` "numpy": the kernel's twin
-    :func:`brdfviz.raster.kernels.point_numpy` and the BRDF's numpy reference."""
+    :func:`brdfviz.raster.twins.point_numpy` and the BRDF's numpy reference."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     faces = np.zeros((0, 3), dtype=np.int64) if faces is None else \
@@ -182,6 +175,7 @@ def shade_points(plan, camera, vertices, normals, faces=None, *, backend="numba"
         wo, wi, e, ok = point_numpy(vertices, normals, faces, eye, -forward, up, perspective,
                                     plan.lights, plan.channels)
     else:
+        from .kernels import point_kernel
         table, intensity = plan.light_table()
         wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
         e = np.empty((len(table), n, plan.channels))
@@ -205,24 +199,23 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, back
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
     (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
     zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
-    :func:`brdfviz.raster.kernels.add_scatter_numpy` (a first frame's, which compiles no
+    :func:`brdfviz.raster.twins.add_scatter_numpy` (a first frame's, which compiles no
     kernel; ``rows`` then only zeroes the image first)."""
-    from ..kernels.lights import DIRECTIONAL
-
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
-    table, intensity = plan.light_table()
-    if backend == "numpy":
+    if backend == "numpy":              # e[k] of a directional light: its irradiance too
         if rows is not None:
             image[...] = 0.0
-        for k in range(len(table)):
-            ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
+        for k in range(len(plan.lights)):
             add_scatter_numpy(image, pixels, plan.brdf.f_cos(wi[k], wo_local, backend="numpy"),
-                              ek, base if k == 0 else base[:0])
-        if not len(table):
+                              e[k], base if k == 0 else base[:0])
+        if not plan.lights:
             image[pixels] = base
         return
+    from ..kernels.lights import DIRECTIONAL
+    from .kernels import add_scatter_kernel, first_light_image_kernel, scatter_kernel
+    table, intensity = plan.light_table()
     for k in range(len(table)):
         ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
         fc = f_cos_into(plan, wi[k], wo_local, fc)

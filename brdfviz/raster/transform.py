@@ -42,7 +42,6 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .kernels import classify_kernel, project_kernel
 
 __all__ = ["view_coords", "clip_coords", "screen", "near_distance", "prepare_triangles",
            "face_of", "check_outside",
@@ -150,18 +149,19 @@ def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba"):
     planes = np.ascontiguousarray(np.concatenate([clip_planes, view_planes]))
     n = len(faces)
     if backend == "numba":
+        from . import kernels      # here: the numpy backend runs without numba (raster.twins)
         right, up, forward = camera.basis
         hx, hy = camera.half_extent
         h = np.empty((len(vertices), 4))
         code = np.empty(len(vertices), dtype=np.int64)
         sxy = np.empty((len(vertices), 4))
-        project_kernel(vertices, camera.eye, right, up, forward, hx, hy,
-                       camera.type == "perspective", planes, camera.width, camera.height,
-                       float(SUBPIXEL), h, code, sxy)
+        kernels.project_kernel(vertices, camera.eye, right, up, forward, hx, hy,
+                               camera.type == "perspective", planes, camera.width,
+                               camera.height, float(SUBPIXEL), h, code, sxy)
         sx, sy, depth, inv_w = (np.empty((n, 3)) for _ in range(4))
         status = np.empty(n, dtype=np.int8)
-        classify_kernel(code, sxy, faces, (1 << len(clip_planes)) - 1, sx, sy, depth, inv_w,
-                        status)
+        kernels.classify_kernel(code, sxy, faces, (1 << len(clip_planes)) - 1, sx, sy, depth,
+                                inv_w, status)
     else:
         h = clip_coords(camera, vertices)
         out = np.stack([_distance(h, plane) < 0 for plane in planes])[:, faces]   # (P, F, 3)
