@@ -68,7 +68,6 @@ from functools import partial
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from ..errors import ParameterError
 from ..kernels import brdf as kb
 from ..kernels.brdf import (
     COOK_TORRANCE,
@@ -368,21 +367,9 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         out = twins.raster_numpy(tris, width, height, cull, buffers, alloc)
         if out is not None:
             return out
-    sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
-    if len(sx) >= 2 ** 31:
-        raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
-    n = sx.shape[0]
-    alloc = alloc or (lambda name, shape, dtype: np.empty(shape, dtype=dtype))
-    ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
-    bounds = alloc("setup_bounds", (n, 4), np.int64)
-    plane = alloc("setup_plane", (n, 3), np.float64)
-    setup = setup_numpy if backend == "numpy" else setup_kernel
-    setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
-    if buffers is not None and buffers[0].shape == (height, width):
-        zbuf, ibuf = buffers
-    else:
-        zbuf = np.empty((height, width))
-        ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
+    ox, oy, bounds, plane, zbuf, ibuf = twins.set_up(
+        tris, width, height, cull, buffers, alloc,
+        setup_numpy if backend == "numpy" else setup_kernel)
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()

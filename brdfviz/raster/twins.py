@@ -27,11 +27,11 @@ PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the cal
 FUSED_PIXELS = PARALLEL_PIXELS
 
 
-def raster_numpy(tris, width, height, cull, buffers, alloc):
-    """:func:`setup_numpy` and :func:`scan_numpy` on prepared triangles, as
-    :func:`brdfviz.raster.kernels.rasterize_triangles` runs the kernels: (zbuf, ibuf), in
-    ``buffers`` if they are of the image's shape; None beyond the scan's budget (the setup is
-    then in ``alloc``'s arrays)."""
+def set_up(tris, width, height, cull, buffers, alloc, setup):
+    """The triangle setup of prepared triangles by ``setup`` (:func:`setup_numpy` or
+    :func:`brdfviz.raster.kernels.setup_kernel`) into arrays from ``alloc`` (as
+    :func:`brdfviz.raster.kernels.rasterize_triangles`), and the buffers to scan into
+    (``buffers`` if of the image's shape, else new): (ox, oy, bounds, plane, zbuf, ibuf)."""
     sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
     if len(sx) >= 2 ** 31:
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
@@ -40,12 +40,21 @@ def raster_numpy(tris, width, height, cull, buffers, alloc):
     ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
     bounds = alloc("setup_bounds", (n, 4), np.int64)
     plane = alloc("setup_plane", (n, 3), np.float64)
-    setup_numpy(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
+    setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
     if buffers is not None and buffers[0].shape == (height, width):
         zbuf, ibuf = buffers
     else:
         zbuf = np.empty((height, width))
         ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
+    return ox, oy, bounds, plane, zbuf, ibuf
+
+
+def raster_numpy(tris, width, height, cull, buffers, alloc):
+    """:func:`set_up` with :func:`setup_numpy`, then :func:`scan_numpy`: (zbuf, ibuf) as
+    :func:`brdfviz.raster.kernels.rasterize_triangles` gives them; None beyond the scan's
+    budget."""
+    ox, oy, bounds, plane, zbuf, ibuf = set_up(tris, width, height, cull, buffers, alloc,
+                                               setup_numpy)
     return (zbuf, ibuf) if scan_numpy(ox, oy, bounds, plane, zbuf, ibuf) else None
 
 
