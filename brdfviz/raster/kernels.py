@@ -40,10 +40,10 @@ loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a
 variant and smaller ones a serial one. A small image's first frame of each strategy (a
 one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy twins
 (:mod:`brdfviz.raster.twins`: the same outputs bit for bit), so it neither compiles nor
-loads them, nor imports numba. The light passes (vertices, setup, counting pixels, scatter) run on the calling
-thread, since on a shared machine every parallel region can cost a scheduling delay of its
-own. :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS``
-pixels on one thread.
+loads them, nor imports numba. The light passes (vertices, setup, counting pixels,
+scatter) run on the calling thread, since on a shared machine every parallel region can cost
+a scheduling delay of its own. :class:`brdfviz.raster.RasterScene` renders images of fewer
+than ``PARALLEL_PIXELS`` (:mod:`brdfviz.raster.twins`) pixels on one thread.
 
 After rasterization, :func:`resolve_kernel` turns each covered pixel into a fragment: the
 perspective-correct barycentric coordinates b_k = λ_k w_k / Σ λ_m w_m with w = 1/W (λ the

@@ -59,11 +59,11 @@ def raster_numpy(tris, width, height, cull, buffers, alloc):
 
 
 def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
-    """numpy twin of :func:`brdfviz.raster.kernels.setup_kernel`: the same arithmetic in the same order on every
-    triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and ``plane``
-    also for the triangles not drawn, which the kernel leaves as they were), for
-    :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
-    (or loads) no kernel for it."""
+    """numpy twin of :func:`brdfviz.raster.kernels.setup_kernel`: the same arithmetic in the same
+    order on every triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and
+    ``plane`` also for the triangles not drawn, which the kernel leaves as they were), for
+    :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles (or
+    loads) no kernel for it."""
     x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
     area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
     flip = (area < 0.0)[:, None]                          # wind with positive area
@@ -89,15 +89,15 @@ SCAN_CANDIDATES = 8
 
 
 def scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
-    """numpy twin of :func:`brdfviz.raster.kernels.raster_kernel` (without ``counts``): the same z-buffer and
-    triangle buffer bit for bit, for :class:`brdfviz.raster.RasterScene`'s first frame of a
-    small image, which then compiles (or loads) no scan kernel. Every pixel centre of each
-    drawn triangle's bounding box is tested with the exact edge functions and the top-left
-    rule (the pixels the kernel's spans are corrected to); the depth is the kernel's: from the
-    plane at each pixel of a narrow triangle (fewer than ``SMALL_SPAN`` columns), and for the
-    others at a span's first pixel, then ``z += dz/dx`` pixel by pixel in the same order; the
-    nearest stays, of equal depths the first triangle. Returns False, and writes nothing,
-    when the candidate pixels exceed :data:`SCAN_CANDIDATES` per image pixel."""
+    """numpy twin of :func:`brdfviz.raster.kernels.raster_kernel` (without ``counts``): the same
+    z-buffer and triangle buffer bit for bit, for :class:`brdfviz.raster.RasterScene`'s first frame
+    of a small image, which then compiles (or loads) no scan kernel. Every pixel centre of each
+    drawn triangle's bounding box is tested with the exact edge functions and the top-left rule (the
+    pixels the kernel's spans are corrected to); the depth is the kernel's: from the plane at each
+    pixel of a narrow triangle (fewer than ``SMALL_SPAN`` columns), and for the others at a span's
+    first pixel, then ``z += dz/dx`` pixel by pixel in the same order; the nearest stays, of equal
+    depths the first triangle. Returns False, and writes nothing, when the candidate pixels exceed
+    :data:`SCAN_CANDIDATES` per image pixel."""
     height, width = zbuf.shape
     r0, r1, c0, c1 = bounds[:, 0], bounds[:, 1], bounds[:, 2], bounds[:, 3]
     drawn = np.flatnonzero((r0 <= r1) & (c0 <= c1))
@@ -154,9 +154,9 @@ def _edge_np(xa, ya, xb, yb, px, py):
 
 
 def _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, one_division):
-    """numpy twin of :func:`brdfviz.raster.kernels._resolved` (``one_division``: of :func:`brdfviz.raster.kernels._point_and_normal`'s
-    weights times one reciprocal) at every drawn pixel of ``ibuf``: (flat pixel indices,
-    triangles, original faces, barycentrics (F, 3))."""
+    """numpy twin of :func:`brdfviz.raster.kernels._resolved` (``one_division``: of
+    :func:`brdfviz.raster.kernels._point_and_normal`'s weights times one reciprocal) at every drawn
+    pixel of ``ibuf``: (flat pixel indices, triangles, original faces, barycentrics (F, 3))."""
     flat = ibuf.ravel()
     pixels = np.flatnonzero(flat >= 0)
     tri = flat[pixels].astype(np.int64)
@@ -187,14 +187,14 @@ def _interpolated(values, f, b):
 
 def fragment_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
                    eye, back, up, perspective, lights, channels):
-    """numpy twin of :func:`brdfviz.raster.kernels.fragment_kernel`, the same arithmetic in the same order on every
-    fragment at once (the same outputs bit for bit), with the lights' own numpy code
-    (``Light.illuminate`` of each of ``lights``, the lights of the kernel's ``table`` in its
-    order, which :mod:`brdfviz.kernels.lights` is the twin of): for
-    :class:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
-    (or loads) no fragment kernel. Returns (pixels, tri, wo (F, 3), wi (K, F, 3),
-    e (K, F, C)); ``e[k]`` of a directional light is its irradiance (the kernel leaves it
-    unwritten: :func:`brdfviz.raster.shade.shade_into` reads the table's)."""
+    """numpy twin of :func:`brdfviz.raster.kernels.fragment_kernel`, the same arithmetic in the same
+    order on every fragment at once (the same outputs bit for bit), with the lights' own numpy code
+    (``Light.illuminate`` of each of ``lights``, the lights of the kernel's ``table`` in its order,
+    which :mod:`brdfviz.kernels.lights` is the twin of): for :class:`brdfviz.raster.RasterScene`'s
+    first frame of a small image, which then compiles (or loads) no fragment kernel. Returns
+    (pixels, tri, wo (F, 3), wi (K, F, 3), e (K, F, C)); ``e[k]`` of a directional light is its
+    irradiance (the kernel leaves it unwritten: :func:`brdfviz.raster.shade.shade_into` reads the
+    table's)."""
     pixels, tri, face, b = _resolved_numpy(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
                                            True)
     f = faces[face]
@@ -227,8 +227,8 @@ def point_numpy(vertices, normals, faces, eye, back, up, perspective, lights, ch
 
 
 def _directions_numpy(p, n, eye, back, up, perspective, lights, channels):
-    """numpy twin of :func:`brdfviz.raster.kernels._directions` at points p (N, 3) with unit normals n: (wo (N, 3),
-    wi (K, N, 3), e (K, N, C)) in the tangent frames."""
+    """numpy twin of :func:`brdfviz.raster.kernels._directions` at points p (N, 3) with unit normals
+    n: (wo (N, 3), wi (K, N, 3), e (K, N, C)) in the tangent frames."""
     if perspective:
         v = eye - p
         v = v * (1.0 / np.sqrt(dot(v, v)))[:, None]
@@ -261,8 +261,8 @@ def _frame_numpy(n, up):
 
 
 def add_scatter_numpy(image, pixels, fc, e, base):
-    """numpy twin of :func:`brdfviz.raster.kernels.add_scatter_kernel` (the same sums, in float64, stored as
-    float32)."""
+    """numpy twin of :func:`brdfviz.raster.kernels.add_scatter_kernel` (the same sums, in float64,
+    stored as float32)."""
     v = fc * e
     image[pixels] = (base + v) if base.shape[0] > 0 else (image[pixels] + v)
 
