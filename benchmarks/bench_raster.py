@@ -24,7 +24,8 @@ frames, ours and VTK's timed in turn frame by frame (the machine is shared: a ch
 then hits both alike); the raster and shade columns split the timed per-pixel frame whose
 sum of the two is the median (``RasterScene.render``'s ``timings``), one of the frames of the
 total. numba's first-call time (cache load, or compilation when the cache is cold) is reported
-apart, and ``--cold`` measures a full compilation in a fresh process with an empty numba cache.
+apart, and ``--cold`` measures a full compilation in a fresh process with an empty numba cache
+(two frames of a 256² image: the first runs numpy's twins, the second the kernels).
 
 Also printed: the fraction of pixels that only one of the two renderers covers (a check that
 both draw the same thing), and the load average before and after (the machine is shared).
@@ -200,11 +201,14 @@ def vtk(mesh, size, threads, kind):
 
 
 def cold_compile_s(size):
-    """Seconds of the first render in a fresh process with an empty numba cache."""
+    """Seconds of the first two frames of a RasterScene in a fresh process with an empty numba
+    cache: the first of a small image runs numpy's twins (brdfviz.raster.twins), the second
+    numba's kernels, compiled."""
     here = os.path.dirname(os.path.abspath(__file__))
     code = ("import time, sys; sys.path[:0] = [%r, %r]; t = time.perf_counter(); "
-            "from bench_raster import scene; from brdfviz.raster import rasterize; "
-            "rasterize(scene(%d), 'phong', tessellation=32); print(time.perf_counter() - t)"
+            "from bench_raster import scene; from brdfviz.raster import RasterScene; "
+            "rs = RasterScene(scene(%d), tessellation=32); rs.render('phong'); "
+            "rs.render('phong'); print(time.perf_counter() - t)"
             % (os.path.dirname(here), here, size))
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -295,7 +299,7 @@ def main(argv=None):
     print(f"first call (numba cache load or compile; not in the figures): {first_o}; VTK "
           f"first screenshot {first_v}")
     if args.cold:
-        print(f"cold numba compilation (fresh process, empty cache, 256x256 first render): "
+        print(f"cold numba compilation (fresh process, empty cache, two 256x256 frames): "
               f"{result['cold_compile_s']:.1f} s")
     print(f"load average before {load0[0]:.2f}, after {load1[0]:.2f} (2 cores, shared)")
     if args.json:
