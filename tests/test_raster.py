@@ -7,6 +7,7 @@ import pytest
 from brdfviz.raster.kernels import rasterize_numpy, rasterize_triangles, resolve, resolve_numpy
 from brdfviz.raster.mesh import icosphere, uv_sphere, vertex_normals
 from brdfviz.raster.transform import SUBPIXEL, face_of, prepare_triangles, winding_number
+from brdfviz.brdf import make_brdf
 from brdfviz.scene_file import scene_from_dict
 
 
@@ -120,6 +121,39 @@ def test_numba_kernel_equals_numpy_reference(rng):
         zt, _, _ = rasterize_numpy(soup(x[t:t + 1], y[t:t + 1], z[t:t + 1]), w, h, cull=False)
         zmin = np.minimum(zmin, zt)
     np.testing.assert_allclose(zb[over], zmin[over], rtol=1e-12)
+
+
+@pytest.mark.parametrize("cull", [True, False])
+def test_scan_numpy_equals_the_kernel(cull, rng):
+    """scan_numpy against the scan kernel, the z-buffer and the triangle buffer to the bit:
+    narrow and wide triangles on a half-pixel grid (pixel centres on edges), overlapping ones
+    with their own depth planes and with one shared plane (equal depths: the first stays),
+    triangles across and beyond the image; and the budget, beyond which it declines."""
+    from brdfviz.raster.kernels import raster_kernel
+    from brdfviz.raster.twins import scan_numpy, setup_numpy
+    w, h, n = 64, 48, 300
+    x = np.round((rng.uniform(-10, w + 5, (n, 1)) + rng.uniform(0, 30, (n, 3))) * 2) / 2
+    y = np.round((rng.uniform(-10, h + 5, (n, 1)) + rng.uniform(0, 20, (n, 3))) * 2) / 2
+    x[::3] = x[::3, :1] + np.round(rng.uniform(0, 2.5, (len(x[::3]), 3)) * 2) / 2   # narrow
+    z = rng.uniform(1, 2, (n, 3))
+    z[n // 2:] = 1.25 + 0.01 * x[n // 2:] - 0.02 * y[n // 2:]      # one plane: equal depths
+    arrays = [np.empty((n, 3)) for _ in range(3)] + [np.empty((n, 4), dtype=np.int64),
+                                                      np.empty((n, 3))]
+    setup_numpy(x, y, z, w, h, cull, *arrays)
+    ox, oy, _, bounds, plane = arrays
+    want = np.empty((h, w)), np.empty((h, w), dtype=np.int32), np.zeros((h, w), dtype=np.int64)
+    raster_kernel(ox, oy, bounds, plane, *want, 3)
+    got = np.full((h, w), np.nan), np.full((h, w), 7, dtype=np.int32)
+    assert scan_numpy(ox, oy, bounds, plane, *got)
+    assert (want[2] > 1).sum() > 200 and (want[1] >= 0).mean() > 0.5
+    ties = want[2] > 1
+    ties &= np.isin(want[1], np.arange(n // 2, n))
+    assert ties.sum() > 50                          # pixels where equal depths competed
+    np.testing.assert_array_equal(got[1], want[1])
+    np.testing.assert_array_equal(got[0].view(np.uint64), want[0].view(np.uint64))
+    big = np.tile([[0, h - 1, 0, w - 1]], (n, 1))   # every triangle's box the whole image
+    assert not scan_numpy(ox, oy, big, plane, *got)
+    np.testing.assert_array_equal(got[1], want[1])  # untouched
 
 
 def test_bands_and_threads_do_not_change_the_picture():
@@ -248,7 +282,8 @@ def test_vertex_stage_numba_equals_numpy(kind, rng):
 def test_setup_numpy_equals_the_kernel(cull, rng):
     """setup_numpy against setup_kernel: both windings, zero-area triangles (a repeated
     vertex, collinear vertices), triangles beyond every edge of the image and across it."""
-    from brdfviz.raster.kernels import setup_kernel, setup_numpy
+    from brdfviz.raster.kernels import setup_kernel
+    from brdfviz.raster.twins import setup_numpy
     x = np.round(rng.uniform(-40, 100, (400, 3)) * 256) / 256
     y = np.round(rng.uniform(-40, 90, (400, 3)) * 256) / 256
     z = rng.uniform(-1, 0, (400, 3))
@@ -269,27 +304,186 @@ def test_setup_numpy_equals_the_kernel(cull, rng):
         np.testing.assert_array_equal(a[drawn].view(np.uint8), b[drawn].view(np.uint8))
 
 
-def test_first_small_frame_takes_the_numpy_twins(monkeypatch):
-    """A RasterScene's first frame of a small image runs the vertex stage and the setup in
-    numpy, the frames after it in numba: the same picture to the bit."""
+PLASTIC = {"model": "sum", "components": [     # the default scene's material
+    {"model": "lambert", "reflectance": [0.6, 0.08, 0.05]},
+    {"model": "cook-torrance", "distribution": "ggx", "alpha": 0.15, "fresnel": "dielectric",
+     "eta": 1.5}]}
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
+    """A RasterScene's first frame of a strategy in a small image runs the vertex stage, the
+    setup, the scan, the fragments or points, the BRDF (the default scene's material here) and
+    the image pass in numpy, the frames after it in numba: the same picture to the bit."""
     import brdfviz.raster.kernels as k
-    import brdfviz.raster.transform as t
+    from brdfviz.brdf.base import BRDF
     from brdfviz.raster import RasterScene
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 2.2]},
                              "objects": [{"type": "sphere", "material": "m"}],
-                             "materials": {"m": {"model": "lambert"}},
+                             "materials": {"m": PLASTIC},
                              "lights": [{"type": "point", "position": [-2, 2, 3],
-                                         "intensity": 20}]})
+                                         "intensity": 20}], "ambient": {"color": 0.05}})
     rs = RasterScene(scene, tessellation=24)
     calls = []
-    for module, name in ((t, "project_kernel"), (t, "classify_kernel"), (k, "setup_kernel")):
-        monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
+    for name in ("project_kernel", "classify_kernel", "setup_kernel", "raster_kernel",
+                 "fragment_kernel", "point_kernel", "add_scatter_kernel", "gouraud_image_kernel",
+                 "flat_image_kernel"):
+        monkeypatch.setattr(k, name, lambda *a, _f=getattr(k, name), _n=name:
                             calls.append(_n) or _f(*a))
-    first = rs.render("phong")
+    monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
+                        calls.append(self.name) or _f(self, *a))
+    other = "flat" if shading != "flat" else "phong"
+    first = rs.render(shading)
+    rs.render(other)                    # another strategy's first frame: numpy too
     assert calls == [] and (first > 0).mean() > 0.3
-    second = rs.render("phong")
-    assert calls == ["project_kernel", "classify_kernel", "setup_kernel"]
+    second = rs.render(shading)
+    stage = {"phong": ["fragment_kernel"], "gouraud": ["point_kernel"],
+             "flat": ["point_kernel"]}[shading]
+    image = {"phong": [], "gouraud": ["gouraud_image_kernel"],
+             "flat": ["flat_image_kernel"]}[shading]
+    assert calls == ["project_kernel", "classify_kernel", "setup_kernel", "raster_kernel",
+                     *stage, "lambert", "cook-torrance", "add_scatter_kernel", *image]
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_nothing_in_view_and_ambient_only(shading):
+    """A camera looking away from the mesh draws a black image with every strategy (flat
+    raised a shape mismatch when no face was drawn); with ambient light only, the ambient
+    term everywhere the sphere is drawn. Numpy's first frame and numba's second agree."""
+    from brdfviz.raster import RasterScene
+    base = {"objects": [{"type": "sphere", "material": "m"}],
+            "materials": {"m": {"model": "blinn-phong", "ka": 0.2}}}
+    away = scene_from_dict({**base, "camera": {"width": 40, "height": 30, "eye": [0, 0, 3],
+                                               "target": [0, 0, 6]},
+                            "lights": [{"type": "point", "position": [0, 0, 5]}]})
+    rs = RasterScene(away, tessellation=16)
+    for _ in range(2):
+        assert not rs.render(shading).any()
+    ambient = scene_from_dict({**base, "camera": {"width": 40, "height": 30, "eye": [0, 0, 6]},
+                               "ambient": {"color": 0.5}})
+    rs = RasterScene(ambient, tessellation=16)
+    first, second = rs.render(shading), rs.render(shading)
+    drawn = first.max(axis=-1) > 0
+    assert 0.2 < drawn.mean() < 0.9
+    np.testing.assert_array_equal(first[drawn], np.float32(0.1))
+    np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
+
+
+def test_point_and_image_twins_equal_the_kernels():
+    """point_numpy, gouraud_image_numpy and flat_image_numpy against their kernels, to the
+    bit: every kind of light, vertices and face centroids (a degenerate face among them,
+    whose normal vanishes), the camera-up frame, clipped triangles in the image passes."""
+    from brdfviz.raster import RasterScene
+    from brdfviz.raster.kernels import flat_image_kernel, gouraud_image_kernel, point_kernel
+    from brdfviz.raster.twins import flat_image_numpy, gouraud_image_numpy, point_numpy
+    from brdfviz.raster.mesh import Mesh
+    from test_lights_kernels import EVERY_LIGHT
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0, 0, 0],
+                                        "target": [0, -0.3, -1], "fov_deg": 60},
+                             "materials": {"m": {"model": "lambert"}}, "lights": EVERY_LIGHT})
+    v, f = _plane_quad(z_near=+3.0, z_far=-12.0)
+    v = np.concatenate([v, [[0.5, -1, -2], [0.7, -1, -2]]])
+    f = np.concatenate([f, [[4, 5, 4]]])                     # zero area
+    n = np.tile([0.1, 1.0, 0.2], (6, 1)) / np.sqrt(1.05)
+    rs = RasterScene(scene, meshes=[(Mesh(v, f, n), make_brdf("lambert"))])
+    plan, cam = rs.plans[0], rs.camera
+    table, intensity = plan.light_table()
+    lit = table[:, 0] != 0
+    for up in (np.zeros(3), cam.basis[1]):
+        for faces in (np.zeros((0, 3), dtype=np.int64), f):
+            m = len(faces) or len(v)
+            want = [np.empty((m, 3)), np.empty((len(table), m, 3)),
+                    np.empty((len(table), m, 3)), np.empty(m, dtype=bool)]
+            point_kernel(v, n, faces, cam.eye, -cam.basis[2], up, True, table, intensity,
+                         *want)
+            got = point_numpy(v, n, faces, cam.eye, -cam.basis[2], up, True, plan.lights, 3)
+            assert got[3].tolist() == want[3].tolist() == [True] * (m - 1) + [len(faces) == 0]
+            # wo, wi, and e of the lights that are not directional (the kernel's only)
+            for a, b in ((want[0], got[0]), (want[1], got[1]), (want[2][lit], got[2][lit])):
+                np.testing.assert_array_equal(a.view(np.uint8), b.view(np.uint8))
+    tris, ibuf = rs._raster()
+    assert len(tris["clipped_face"]) > 0 and (ibuf >= 0).mean() > 0.2
+    rng = np.random.default_rng(3)
+    for kernel, twin, colour in (
+            (gouraud_image_kernel, gouraud_image_numpy, rng.uniform(0, 1, (len(v), 3))),
+            (flat_image_kernel, flat_image_numpy, rng.uniform(0, 1, (len(f), 3)))):
+        args = ((ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                 tris["clipped_face"], f, colour) if kernel is gouraud_image_kernel else
+                (ibuf, tris["n_faces"], tris["clipped_face"], colour))
+        want = np.full((ibuf.size, 3), np.nan, dtype=np.float32)
+        got = np.full((ibuf.size, 3), np.nan, dtype=np.float32)
+        kernel(*args, want)
+        twin(*args, got)
+        np.testing.assert_array_equal(want.view(np.uint32), got.view(np.uint32))
+
+
+def test_first_frame_within_a_float32_ulp_where_the_numpy_brdf_differs():
+    """Gold (Cook-Torrance with the conductor's Fresnel), whose numpy reference differs from
+    its kernel in the last bits of float64 (rtol 1e-12 is what tests/test_kernels.py holds;
+    1.3e-15 measured): the first frame (numpy) is the second (numba) within one float32 ulp."""
+    from brdfviz.raster import RasterScene
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 3]},
+                             "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "cook-torrance", "alpha": 0.2,
+                                                 "fresnel": "conductor",
+                                                 "eta": [0.143036, 0.375307, 1.44205],
+                                                 "k": [3.983, 2.38556, 1.60336]}},
+                             "lights": [{"type": "point", "position": [-2, 2, 3],
+                                         "intensity": 20},
+                                        {"type": "directional", "direction": [1, 0, -1]}]})
+    rs = RasterScene(scene, tessellation=24)
+    first, second = rs.render(), rs.render()
+    assert (first > 0).mean() > 0.3
+    assert np.all(np.abs(first - second) <= np.spacing(np.maximum(first, second)))
+
+
+def _fragments_both(rs):
+    """The fragment pass of a RasterScene's frame by the kernel and by its numpy twin."""
+    tris, ibuf = rs._raster()
+    got = {b: [a.copy() for a in rs._phong_fragments(tris, ibuf, b)] for b in ("numba", "numpy")}
+    return got, rs.plans[0].light_table()[0]
+
+
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "near-plane", "tangent-up",
+                                  "no-normals"])
+def test_fragment_numpy_equals_the_kernel(case):
+    """fragment_numpy against the fragment kernel, to the bit: every kind of light, both
+    cameras, triangles clipped at the near plane, the camera-up tangent frame (anisotropic
+    materials) and a mesh whose vertex normals vanish (the face normals then)."""
+    from brdfviz.raster import RasterScene
+    from brdfviz.raster.mesh import Mesh
+    from test_lights_kernels import EVERY_LIGHT
+    cam = {"width": 64, "height": 48, "eye": [0.3, 0.2, 5]}
+    if case == "orthographic":
+        cam.update(type="orthographic", view_width=2.5)
+    if case == "near-plane":
+        cam.update(eye=[0, 0, 0], target=[0, -0.3, -1], fov_deg=60)
+    scene = scene_from_dict({"camera": cam, "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": {"model": "lambert"}},
+                             "lights": EVERY_LIGHT})
+    meshes = None
+    if case == "no-normals":
+        m = uv_sphere(10)
+        meshes = [(Mesh(m.vertices, m.faces, np.zeros_like(m.normals)), make_brdf("lambert"))]
+    if case == "near-plane":                    # a floor from behind the camera to far ahead
+        v, f = _plane_quad(z_near=+3.0, z_far=-12.0)
+        n = np.tile([0.1, 1.0, 0.2], (4, 1)) / np.sqrt(1.05)
+        meshes = [(Mesh(v, f, n), make_brdf("lambert"))]
+    rs = RasterScene(scene, tessellation=12, meshes=meshes)
+    if case == "tangent-up":
+        rs.frame_up = np.asarray(rs.camera.basis[1], dtype=np.float64)
+    got, table = _fragments_both(rs)
+    tris = rs._raster()[0]
+    if case == "near-plane":
+        assert len(tris["clipped_face"]) > 0
+    assert len(got["numba"][0]) > 300 and np.any(rs.frame_up) == (case == "tangent-up")
+    lit = table[:, 0] != 0                      # the kernel leaves a directional light's e
+    for i, (a, b) in enumerate(zip(got["numba"], got["numpy"])):
+        if i == 4:
+            a, b = a[lit], b[lit]
+        assert a.dtype == b.dtype and a.shape == b.shape, i
+        np.testing.assert_array_equal(a.view(np.uint8), b.view(np.uint8), err_msg=str(i))
 
 
 class TestInBands:
@@ -356,14 +550,15 @@ def several_threads(monkeypatch):
     :func:`test_fragment_pass_serial_equals_parallel_bit_for_bit`, the one test that
     compiles it."""
     import brdfviz.raster.kernels as k
-    monkeypatch.setattr(k, "PARALLEL_PIXELS", 0)
+    import brdfviz.raster.twins as tw
+    monkeypatch.setattr(tw, "PARALLEL_PIXELS", 0)
     monkeypatch.setattr(k, "_fragment_parallel", k._fragment_serial)
 
 
 def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
     """The fragment pass's serial variant (small images) and its parallel one: the same
     fragments, wo, wi and irradiance, to the bit, with every kind of light."""
-    import brdfviz.raster.kernels as k
+    import brdfviz.raster.twins as tw
     from brdfviz.raster import RasterScene
     from test_lights_kernels import EVERY_LIGHT
     scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 5]},
@@ -374,7 +569,7 @@ def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
     tris, ibuf = rs._raster()
     got = {}
     for name, limit in (("serial", ibuf.size + 1), ("parallel", 0)):
-        monkeypatch.setattr(k, "PARALLEL_PIXELS", limit)
+        monkeypatch.setattr(tw, "PARALLEL_PIXELS", limit)
         got[name] = [a.copy() for a in rs._phong_fragments(tris, ibuf)]
     assert len(got["serial"][0]) > 500
     for a, b in zip(got["serial"], got["parallel"]):

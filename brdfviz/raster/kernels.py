@@ -37,11 +37,13 @@ and the fused kernels) are the exception: their ``prange`` bodies run about 1.6x
 the same serial loop (35 against 58 ms for the default scene's 1024² fragments on one thread,
 measured; numba marks a gufunc's array arguments ``noalias``, which lets LLVM keep their
 loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a parallel
-variant and smaller ones a serial one, which is what a first ``brdfviz raster`` (256²)
-compiles. The light passes (vertices, setup, counting pixels, scatter) run on the calling
-thread, since on a shared machine every parallel region can cost a scheduling delay of its
-own. :class:`brdfviz.raster.RasterScene` renders images of fewer than ``PARALLEL_PIXELS``
-pixels on one thread.
+variant and smaller ones a serial one. A small image's first frame of each strategy (a
+one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy twins
+(:mod:`brdfviz.raster.twins`: the same outputs bit for bit), so it neither compiles nor
+loads them, nor imports numba. The light passes (vertices, setup, counting pixels,
+scatter) run on the calling thread, since on a shared machine every parallel region can cost
+a scheduling delay of its own. :class:`brdfviz.raster.RasterScene` renders images of fewer
+than ``PARALLEL_PIXELS`` (:mod:`brdfviz.raster.twins`) pixels on one thread.
 
 After rasterization, :func:`resolve_kernel` turns each covered pixel into a fragment: the
 perspective-correct barycentric coordinates b_k = λ_k w_k / Σ λ_m w_m with w = 1/W (λ the
@@ -66,7 +68,6 @@ from functools import partial
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from ..errors import ParameterError
 from ..kernels import brdf as kb
 from ..kernels.brdf import (
     COOK_TORRANCE,
@@ -92,14 +93,14 @@ from ..kernels.lights import (
     spot_profile,
     toward,
 )
+from . import twins
+from .twins import SMALL_SPAN, _covers_numpy, _edge_np, setup_numpy
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)
 LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
-SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
-PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
 
 
 def in_bands(kernel, n, *args, tasks=None):
@@ -149,31 +150,6 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[t, 0] = z0
         plane[t, 1] = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area
         plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
-
-
-def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
-    """numpy twin of :func:`setup_kernel`: the same arithmetic in the same order on every
-    triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and ``plane``
-    also for the triangles not drawn, which the kernel leaves as they were), for
-    :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles
-    (or loads) no kernel for it."""
-    x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
-    area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
-    flip = (area < 0.0)[:, None]                          # wind with positive area
-    for o, a in ((ox, sx), (oy, sy), (oz, depth)):
-        o[:, 0] = a[:, 0]
-        o[:, 1:] = np.where(flip, a[:, :0:-1], a[:, 1:])
-    area = np.abs(area)
-    with np.errstate(invalid="ignore", divide="ignore"):   # area 0: not drawn (bounds 1, 0)
-        bounds[:, 0] = np.maximum(0, np.ceil(oy.min(axis=1) - 0.5))
-        bounds[:, 1] = np.minimum(height - 1, np.ceil(oy.max(axis=1) - 0.5) - 1)
-        bounds[:, 2] = np.maximum(0, np.ceil(ox.min(axis=1) - 0.5))
-        bounds[:, 3] = np.minimum(width - 1, np.floor(ox.max(axis=1) - 0.5))
-        plane[:, 0] = z0
-        plane[:, 1] = ((oz[:, 1] - z0) * (oy[:, 2] - y0) - (oz[:, 2] - z0) * (oy[:, 1] - y0)) / area
-        plane[:, 2] = ((ox[:, 1] - x0) * (oz[:, 2] - z0) - (ox[:, 2] - x0) * (oz[:, 1] - z0)) / area
-    skip = (area == 0.0) | (bool(cull) & ~flip[:, 0])
-    bounds[skip, 0], bounds[skip, 1] = 1, 0
 
 
 @jit
@@ -375,8 +351,11 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
         (e.g. one kept from frame to frame; default ``numpy.empty``).
     backend : {"numba", "numpy"}, optional
-        The per-triangle setup by :func:`setup_kernel` (default) or its twin
-        :func:`setup_numpy` (the same outputs); the scan is numba's either way.
+        The per-triangle setup and the scan by :func:`setup_kernel` and
+        :func:`raster_kernel` (default) or their twins
+        :func:`brdfviz.raster.twins.raster_numpy` (the same outputs; numba's scan after the
+        numpy setup with ``counts`` or beyond the
+        numpy scan's budget).
 
     Returns
     -------
@@ -384,21 +363,13 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
-    sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
-    if len(sx) >= 2 ** 31:
-        raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
-    n = sx.shape[0]
-    alloc = alloc or (lambda name, shape, dtype: np.empty(shape, dtype=dtype))
-    ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
-    bounds = alloc("setup_bounds", (n, 4), np.int64)
-    plane = alloc("setup_plane", (n, 3), np.float64)
-    setup = setup_numpy if backend == "numpy" else setup_kernel
-    setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
-    if buffers is not None and buffers[0].shape == (height, width):
-        zbuf, ibuf = buffers
-    else:
-        zbuf = np.empty((height, width))
-        ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
+    if backend == "numpy" and not counts:
+        out = twins.raster_numpy(tris, width, height, cull, buffers, alloc)
+        if out is not None:
+            return out
+    ox, oy, bounds, plane, zbuf, ibuf = twins.set_up(
+        tris, width, height, cull, buffers, alloc,
+        setup_numpy if backend == "numpy" else setup_kernel)
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()
@@ -444,10 +415,6 @@ def covered_pixels(ibuf, alloc=None):
 
 
 # -- the numpy reference --------------------------------------------------------------------
-
-def _covers_numpy(e, dx, dy):
-    return (e > 0) | ((e == 0) & ((dy < 0) | ((dy == 0) & (dx > 0))))
-
 
 def rasterize_numpy(tris, width, height, *, cull=True):
     """Plain numpy reference of :func:`rasterize_triangles`: for each triangle, the edge
@@ -511,10 +478,6 @@ def resolve_numpy(pixels, tri, tris, width):
         b[clipped] = np.einsum("fk,fkm->fm", b[clipped], tris["bary"][tri[clipped] -
                                                                        tris["n_faces"]])
     return b
-
-
-def _edge_np(xa, ya, xb, yb, px, py):
-    return (xb - xa) * (py - ya) - (yb - ya) * (px - xa)
 
 
 # -- the vertex stage (numpy reference: brdfviz.raster.transform, backend="numpy") ----------
@@ -695,7 +658,7 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
     (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Buffers
     of fewer than :data:`PARALLEL_PIXELS` pixels on the calling thread (a serial variant:
     see the module docstring), larger ones rows in parallel."""
-    kernel = _fragment_serial if ibuf.size < PARALLEL_PIXELS else _fragment_parallel
+    kernel = _fragment_serial if ibuf.size < twins.PARALLEL_PIXELS else _fragment_parallel
     kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
            eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
 
@@ -851,10 +814,6 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, in
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
-#: images of fewer pixels take the staged per-pixel path: the fused kernel is one more compiled
-#: function per BRDF (~10 s on this machine against ~8 s for the staged kernels it replaces,
-#: most of which other commands compile too), and saves ~1-3 ms a frame there
-FUSED_PIXELS = PARALLEL_PIXELS
 #: rows of the image per task of the fused kernel (each task allocates its row scratch once)
 FUSED_ROWS = 8
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and

@@ -44,13 +44,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..shading import f_cos_into
-from .kernels import (
-    add_scatter_kernel,
-    first_light_image_kernel,
-    interpolate_kernel,
-    point_kernel,
-    scatter_kernel,
-)
+from .twins import add_scatter_numpy, point_numpy
 
 __all__ = ["STRATEGIES", "shade_flat", "shade_gouraud", "shade_phong", "shade_fragments",
            "shade_local", "shade_into", "shade_points", "view_directions",
@@ -109,6 +103,7 @@ def shade_gouraud(mesh, plan, camera, face, bary):
     which = np.flatnonzero(used)
     colour = np.zeros((len(mesh.vertices), plan.channels))
     colour[which] = _shade(plan, camera, mesh.vertices[which], mesh.normals[which])
+    from .kernels import interpolate_kernel
     out = np.empty((len(face), plan.channels))
     interpolate_kernel(colour, mesh.faces, np.ascontiguousarray(face, dtype=np.int64),
                        np.ascontiguousarray(bary, dtype=np.float64), out)
@@ -142,12 +137,12 @@ def shade_fragments(strategy, mesh, plan, camera, face, bary):
     return shader(mesh, plan, camera, face, bary)
 
 
-def shade_local(plan, wi, e, wo_local):
+def shade_local(plan, wi, e, wo_local, *, backend="numba"):
     """Σ_i f_cos(wi_i, wo) E_i + k_a c_a (N, C) float64 of points whose wo and lights are in
     their tangent frames (:func:`brdfviz.raster.kernels.fragment_kernel`): :func:`shade_into`
     into a fresh array."""
     out = np.empty((len(wo_local), plan.channels))
-    shade_into(out, np.arange(len(wo_local)), plan, wi, e, wo_local)
+    shade_into(out, np.arange(len(wo_local)), plan, wi, e, wo_local, backend=backend)
     return out
 
 
@@ -162,32 +157,37 @@ def frame_up(plans, camera):
     return np.asarray(camera.basis[1], dtype=np.float64)
 
 
-def shade_points(plan, camera, vertices, normals, faces=None):
+def shade_points(plan, camera, vertices, normals, faces=None, *, backend="numba"):
     """Radiance (N, C) float64 as ``ShadingPlan.shade`` with the tangents camera-up x n
     (:func:`_shade`) through the fused kernels (:func:`brdfviz.raster.kernels.point_kernel`,
     :func:`shade_into`): at the vertices with their normals (Gouraud), or with ``faces`` at
     the faces' centroids with their face normals (flat). Points whose normal vanishes
-    (degenerate faces, never drawn) get 0."""
+    (degenerate faces, never drawn) get 0. ``backend`` "numpy": the kernel's twin
+    :func:`brdfviz.raster.twins.point_numpy` and the BRDF's numpy reference."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     faces = np.zeros((0, 3), dtype=np.int64) if faces is None else \
         np.ascontiguousarray(faces, dtype=np.int64)
     n = len(faces) if len(faces) else len(vertices)
     right, up, forward = camera.basis
-    table, intensity = plan.light_table()
-    wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
-    e = np.empty((len(table), n, plan.channels))
-    ok = np.empty(n, dtype=np.bool_)
-    bad = point_kernel(vertices, normals, faces, np.asarray(camera.eye, dtype=np.float64),
-                       -forward, up, camera.type == "perspective", table, intensity, wo, wi,
-                       e, ok)
-    out = shade_local(plan, wi, e, wo)
-    if bad:
-        out[~ok] = 0.0
+    eye, perspective = np.asarray(camera.eye, dtype=np.float64), camera.type == "perspective"
+    if backend == "numpy":
+        wo, wi, e, ok = point_numpy(vertices, normals, faces, eye, -forward, up, perspective,
+                                    plan.lights, plan.channels)
+    else:
+        from .kernels import point_kernel
+        table, intensity = plan.light_table()
+        wo, wi = np.empty((n, 3)), np.empty((len(table), n, 3))
+        e = np.empty((len(table), n, plan.channels))
+        ok = np.empty(n, dtype=np.bool_)
+        point_kernel(vertices, normals, faces, eye, -forward, up, perspective, table,
+                     intensity, wo, wi, e, ok)
+    out = shade_local(plan, wi, e, wo, backend=backend)
+    out[~ok] = 0.0
     return out
 
 
-def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
+def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, backend="numba"):
     """Write Σ_i f_cos(wi_i, wo) E_i + k_a c_a (as :meth:`ShadingPlan.shade`) of fragments
     into the float32 image rows ``pixels`` (the one light loop of the fused paths). ``wi``
     (K, F, 3) and ``e`` (K, F, C) are the lights of :meth:`ShadingPlan.light_table` in the
@@ -198,12 +198,23 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None):
     covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
     (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
-    zeroed one."""
-    from ..kernels.lights import DIRECTIONAL
-
+    zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
+    :func:`brdfviz.raster.twins.add_scatter_numpy` (a first frame's, which compiles no
+    kernel; ``rows`` then only zeroes the image first)."""
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
+    if backend == "numpy":              # e[k] of a directional light: its irradiance too
+        if rows is not None:
+            image[...] = 0.0
+        for k in range(len(plan.lights)):
+            add_scatter_numpy(image, pixels, plan.brdf.f_cos(wi[k], wo_local, backend="numpy"),
+                              e[k], base if k == 0 else base[:0])
+        if not plan.lights:
+            image[pixels] = base
+        return
+    from ..kernels.lights import DIRECTIONAL
+    from .kernels import add_scatter_kernel, first_light_image_kernel, scatter_kernel
     table, intensity = plan.light_table()
     for k in range(len(table)):
         ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
