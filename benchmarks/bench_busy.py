@@ -84,8 +84,9 @@ def child(args):
             time.sleep(0.3)            # the loop holds its core
         load = os.getloadavg()[0]
         rates, picks = measure(args.n, args.repeat, not args.no_peer)
+        from brdfviz.kernels.cores import layer
         print(json.dumps({"condition": args.condition, "rates": rates, "picks": picks,
-                          "load": [load, os.getloadavg()[0]]}))
+                          "load": [load, os.getloadavg()[0]], "layer": layer()}))
     finally:
         if busy is not None:
             busy.kill()
@@ -114,7 +115,8 @@ def main(argv=None):
         results.append(res)
         r = res["rates"]
         print(f"{condition}: load average {res['load'][0]:.2f} before, {res['load'][1]:.2f} "
-              f"after; the library took {res['picks']} (threads: calls)")
+              f"after; numba's {res['layer'][0]} layer (chosen by {res['layer'][1]}); the "
+              f"library took {res['picks']} (threads: calls)")
         for key, rate in r.items():
             mitsuba = r.get("mitsuba 3 llvm")
             versus = f" {rate / mitsuba:6.2f}x Mitsuba" if mitsuba else ""

@@ -152,6 +152,7 @@ def main(argv=None):
     if args.asm:
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="brdfviz-bench-")
     import numba
+    from brdfviz.kernels.cores import layer     # chooses numba's layer before its threads start
     from brdfviz import make_brdf
     from brdfviz.bench.precision import directions, rate
     from brdfviz.bench.timing import machine
@@ -204,12 +205,12 @@ def main(argv=None):
         print(f"\ntarget, {label} in {dtype}: >= {target_rate:.2g} ev/s and >= "
               f"{target_ratio:g}x numpy; got {row['numba']:.3e} ev/s, {row['ratio']:.1f}x: "
               f"{'met' if met else 'NOT met'}")
-    print(f"numba threading layer {numba.threading_layer()}; load average "
+    print(f"numba threading layer {'{} (chosen by {})'.format(*layer())}; load average "
           f"{load_before[0]:.2f} before, {load_after[0]:.2f} after (each busy cpu adds 1)")
     out = dict(n=args.n, repeat=args.repeat, threads=numba.get_num_threads(), cpu=cpu_name,
                numba=numba.__version__, numpy=np.__version__, load=[load_before, load_after],
                results=results, target_met=met, peer=rates, peer_difference=diff,
-               peer_load=load_peer, peer_launch=launch)
+               peer_load=load_peer, peer_launch=launch, layer=layer())
     if args.asm:
         print("\nfloating-point instructions of the compiled kernels (packed ps/pd by register):")
         rows = simd_summary()

@@ -180,6 +180,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     import numba
+    from brdfviz.kernels.cores import layer    # chooses numba's layer before its threads start
     if args.threads:
         numba.set_num_threads(args.threads)
     from brdfviz.scene import default_scene_path
@@ -188,8 +189,8 @@ def main(argv=None):
     import dataclasses
 
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"numba {numba.__version__} ({numba.get_num_threads()} threads), "
-          f"load average {os.getloadavg()[0]:.2f}")
+          f"numba {numba.__version__} ({numba.get_num_threads()} threads, "
+          f"{'{} layer, chosen by {}'.format(*layer())}), load average {os.getloadavg()[0]:.2f}")
     rows = []
 
     def row(part, case, ms, note=""):

@@ -223,7 +223,10 @@ def test_threads_study(report):
     choice), each setting measured beside the one-thread row; the crossover table per N."""
     s = study(report, "threads")
     rows = [r for r in s["threads"] if r["rate"] is not None]
-    assert {r["layer"] for r in rows} >= {"workqueue"}
+    assert {r["layer"] for r in rows} >= {"workqueue (the library's)", "omp"}
+    from brdfviz.kernels.cores import layer
+    assert (s["layer"], s["chosen_by"]) == layer()      # this process's (tests/test_cores.py
+    #                                                     holds the layer a fresh one takes)
     for layer in {r["layer"] for r in rows}:
         mine = {r["setting"]: r for r in rows if r["layer"] == layer}
         assert "library" in mine and mine["1 thread"]["vs_one_thread"] == 1.0
@@ -235,6 +238,7 @@ def test_threads_study(report):
     assert all(t > 0 for t in cross["numpy_s"] + cross["numba_s"])
     md = (report["_out"] / "report.md").read_text()
     assert "× one thread" in md and "crossover" in md and s["verdict"] in md
+    assert f"numba's `{s['layer']}` threading layer (chosen by {s['chosen_by']})" in md
 
 
 def test_stability_table(report):

@@ -210,3 +210,122 @@ def test_bench_busy_runs(tmp_path):
     assert all(r > 0 for r in res["rates"].values())
     assert sum(res["picks"].values()) >= 3
     assert all(1 <= int(t) <= (os.cpu_count() or 1) for t in res["picks"])
+
+
+# ---- numba's threading layer and the one-launch-at-a-time lock ------------------------------
+
+def _python(code, **env):
+    """Run ``code`` in a fresh interpreter with ``env`` added to the environment and without
+    the user's layer variables unless ``env`` gives them: (return code, stdout, stderr). An
+    abort of the process (SIGABRT) fails the caller's test, not pytest."""
+    base = {k: v for k, v in os.environ.items() if k not in cores.USER_LAYER}
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, env={**base, **env})
+    return p.returncode, p.stdout, p.stderr
+
+
+#: two Python threads, started together, each evaluate a model large enough for a parallel
+#: launch (and the ray-sphere intersection) several times; prints the layer and the largest
+#: difference from the numpy references. argv[1] == "unguarded" drops the lock.
+_TWO_THREADS = r"""
+import sys, threading
+from contextlib import nullcontext
+import numpy as np
+from brdfviz import make_brdf
+from brdfviz.kernels import cores
+from brdfviz.kernels.sphere import intersect_kernel
+from brdfviz.sphere import intersect_numpy
+if sys.argv[1:] == ["unguarded"]:
+    cores._GUARD[:] = [nullcontext()]
+n = 2 * cores.PARALLEL_ROWS + 7
+rng = np.random.default_rng(3)
+def unit(a):
+    return a / np.linalg.norm(a, axis=-1, keepdims=True)
+wi, wo = (unit(np.abs(rng.normal(size=(n, 3)))) for _ in range(2))
+m = make_brdf("cook-torrance", distribution="ggx", alpha=0.3, fresnel="schlick", f0=0.9)
+want = m.f(wi, wo, backend="numpy")
+origins = rng.normal(size=(n, 3)) * 0.1 + [0.0, 0.0, -5.0]
+dirs = unit(rng.normal(size=(n, 3)) * 0.2 + [0.0, 0.0, 1.0])
+centers, radii = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 1.0]]), np.array([1.0, 0.5])
+t_want, i_want = intersect_numpy(origins, dirs, centers, radii)
+m.f(wi, wo, backend="numba")                     # compiled or loaded before the race
+intersect_kernel(origins, dirs, centers, radii)
+start, errors = threading.Barrier(2), []
+def work():
+    start.wait()
+    for _ in range(25):
+        errors.append(float(np.max(np.abs(m.f(wi, wo, backend="numba") - want))))
+        t, i = intersect_kernel(origins, dirs, centers, radii)
+        hit = np.isfinite(t_want)
+        errors.append(float(np.max(np.abs(t - t_want)[hit])) + float(np.any(i != i_want)))
+threads = [threading.Thread(target=work) for _ in range(2)]
+for t in threads:
+    t.start()
+for t in threads:
+    t.join()
+print(cores.layer()[0], len(errors), max(errors))
+"""
+
+
+def test_two_threads_launch_at_once_with_right_values():
+    """Two Python threads launching parallel kernels at once (the explorer's render pools,
+    a user's thread pool) finish with the numpy references' values; without the lock the
+    workqueue layer aborts the process, which shows that the launches did meet."""
+    code, out, err = _python(_TWO_THREADS)
+    assert code == 0, err[-2000:]
+    layer, count, worst = out.split()
+    assert (layer, int(count)) == ("workqueue", 100)
+    assert float(worst) < 1e-9
+    code, out, err = _python(_TWO_THREADS.replace("sys.argv[1:]", "['unguarded']"))
+    assert code != 0 and "workqueue threading layer is not threadsafe" in err
+
+
+_LAYER = "from brdfviz.kernels import cores; print(*cores.layer(), type(cores.guard()).__name__)"
+
+
+def test_the_layer_is_the_documented_one():
+    """brdfviz's processes run numba's LAYER, named in the module docstring, with the lock."""
+    assert cores.LAYER == "workqueue" and "``workqueue``" in cores.__doc__
+    code, out, err = _python(_LAYER)
+    assert code == 0, err
+    assert out.split() == ["workqueue", "brdfviz", "RLock"]
+
+
+@pytest.mark.parametrize("env, code, want", [
+    ({"NUMBA_THREADING_LAYER": "omp"}, _LAYER, ["omp", "user", "nullcontext"]),
+    ({"NUMBA_THREADING_LAYER": "workqueue"}, _LAYER, ["workqueue", "user", "RLock"]),
+    ({"NUMBA_THREADING_LAYER_PRIORITY": "omp workqueue tbb"}, _LAYER,
+     ["omp", "user", "nullcontext"]),
+    ({}, "import numba; numba.config.THREADING_LAYER = 'omp'; " + _LAYER,
+     ["omp", "user", "nullcontext"]),
+    ({}, "import numba; numba.get_num_threads(); " + _LAYER,      # threads already running
+     [None, "started", "nullcontext"]),
+])
+def test_a_users_layer_wins(env, code, want):
+    """A layer the user chose (environment or numba.config) or that numba already started
+    is kept; the lock is taken only under workqueue."""
+    rc, out, err = _python(code, **env)
+    assert rc == 0, err
+    got = out.split()
+    if want[0] is None:             # numba's own default: whichever it started, not ours
+        want = [got[0], *want[1:]] if got[0] != "workqueue" else want
+    assert got == want
+
+
+class TestChooseLayer:
+    def test_sets_the_layer_on_a_default_config(self, monkeypatch):
+        from types import SimpleNamespace
+
+        from numba.np.ufunc import parallel
+        monkeypatch.setattr(parallel, "_is_initialized", False)
+        config = SimpleNamespace(THREADING_LAYER="default")
+        assert cores.choose_layer({}, config) == "brdfviz"
+        assert config.THREADING_LAYER == cores.LAYER
+
+    @pytest.mark.parametrize("environ, layer", [({"NUMBA_THREADING_LAYER": "tbb"}, "default"),
+                                                ({}, "omp"), ({}, "threadsafe")])
+    def test_never_overwrites_the_users(self, environ, layer):
+        from types import SimpleNamespace
+        config = SimpleNamespace(THREADING_LAYER=layer)
+        assert cores.choose_layer(environ, config) == "user"
+        assert config.THREADING_LAYER == layer

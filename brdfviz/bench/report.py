@@ -305,7 +305,11 @@ def _threads_md(study):
     lines = [f"## {study['title']} (`{study['name']}`)", ""]
     if study["status"] != "ok":
         return lines + [_status_text(study), ""]
-    lines += [_md(study["description"]), "", f"**{study['verdict']}**", "",
+    layer = (f"The library runs numba's `{study['layer']}` threading layer (chosen by "
+             f"{study['chosen_by']}), one parallel launch at a time in a process where the "
+             f"layer needs it ({'yes' if study['layer'] == 'workqueue' else 'no'} here)."
+             if study.get("layer") else "")
+    lines += [_md(study["description"]), "", layer, "", f"**{study['verdict']}**", "",
               "| layer | machine | setting | evaluations/s | × one thread | load |",
               "|---|---|---|---|---|---|"]
     for r in study["threads"]:

@@ -2,8 +2,9 @@
 the numpy references and the numba kernels against the number of pairs per call.
 
 Threads: Cook-Torrance GGX (Schlick) f_r in float32 on ``n`` direction pairs, the issue's
-throughput case, with each threading layer numba has here (``omp``, also with GNU OpenMP's
-passive wait, ``workqueue``, and ``tbb`` when the ``tbb`` package is installed), on one thread
+throughput case, with each threading layer numba has here (``workqueue``, the library's,
+``omp``, also with GNU OpenMP's passive wait, and ``tbb`` when the ``tbb`` package is
+installed; the report names the layer of the process that ran the study), on one thread
 and on all threads, with numba's static schedule (chunk size 0) and with dynamic chunks of a
 few of the kernels' blocks (``numba.set_parallel_chunksize``), and the library's own choice
 (:func:`brdfviz.kernels.cores.launch_choice`: the thread count and chunk size it takes, and how
@@ -94,13 +95,16 @@ print(json.dumps({"layer": numba.threading_layer(), "threads": top,
 
 
 def layers():
-    """(label, layer, environment) of the threading layers to measure: omp as the library runs
-    it (GNU OpenMP's default wait: threads spin a while, then sleep), omp with
-    ``OMP_WAIT_POLICY=PASSIVE`` (threads sleep at once, a wake-up per launch), workqueue, and
-    tbb if its package imports."""
-    out = [("omp", "omp", {}),
-           ("omp, passive wait", "omp", {"OMP_WAIT_POLICY": "PASSIVE"}),
-           ("workqueue", "workqueue", {})]
+    """(label, layer, environment) of the threading layers to measure: workqueue, the one the
+    library runs (:data:`brdfviz.kernels.cores.LAYER`), omp (numba's default here: GNU
+    OpenMP's default wait, threads spin a while, then sleep), omp with
+    ``OMP_WAIT_POLICY=PASSIVE`` (threads sleep at once, a wake-up per launch), and tbb if its
+    package imports. The child sets numba's layer before it imports brdfviz, which then keeps
+    it (a user's choice wins)."""
+    from ..kernels.cores import LAYER
+    out = [(f"{LAYER} (the library's)", LAYER, {}),
+           ("omp", "omp", {}),
+           ("omp, passive wait", "omp", {"OMP_WAIT_POLICY": "PASSIVE"})]
     try:
         import tbb  # noqa: F401
         out.append(("tbb", "tbb", {}))
@@ -180,15 +184,23 @@ def run(settings, tick):
     t0 = time.perf_counter()
     threads = thread_rows(settings, tick)
     cross = crossover_rows(settings, tick)
+    layer, chosen_by = cores_layer()
     return {"title": TITLE, "kind": "threads", "description": __doc__.split("\n\n", 1)[1],
-            "threads": threads, "crossover": cross,
+            "threads": threads, "crossover": cross, "layer": layer, "chosen_by": chosen_by,
             "verdict": verdict(threads), "wall_s": time.perf_counter() - t0}
 
 
+def cores_layer():
+    """(numba's layer in this process, who chose it), :func:`brdfviz.kernels.cores.layer`."""
+    from ..kernels.cores import layer
+    return layer()
+
+
 def verdict(rows):
-    """Whether the library's choice stays at or above the one-thread rate in every layer and
-    condition measured (within 10 %, the timing noise of a shared machine)."""
-    mine = [r for r in rows if r["setting"] == "library" and r["rate"]]
+    """Whether the library's choice, in the library's layer, stays at or above the one-thread
+    rate in every condition measured (within 10 %, the timing noise of a shared machine)."""
+    label = layers()[0][0]
+    mine = [r for r in rows if r["setting"] == "library" and r["rate"] and r["layer"] == label]
     if not mine:
         return "no measurement"
     worst = min(mine, key=lambda r: r["vs_one_thread"])

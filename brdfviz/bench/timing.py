@@ -107,7 +107,9 @@ def machine():
             "load_average": [round(x, 2) for x in os.getloadavg()]}
     try:
         import numba
+        from ..kernels import cores     # it chooses numba's layer before the threads start
         info["numba"] = numba.__version__
+        info["numba_layer"] = "{} (chosen by {})".format(*cores.layer())
         info["numba_threads"] = numba.get_num_threads()
     except ImportError:                                     # pragma: no cover
         pass

@@ -142,6 +142,8 @@ def kernel_threads():
     import os
     if "NUMBA_NUM_THREADS" not in os.environ:
         import numba
+
+        from ..kernels import cores  # noqa: F401 (it chooses numba's layer before its threads start)
         numba.set_num_threads(1)
 
 

@@ -22,13 +22,33 @@ The idle time is exact (the kernel's idle accounting, not ticks) and printed in 
 second summed over all CPUs, so a window of 0.1 s places the others' use within 0.1 core;
 I/O wait counts as taken, which errs toward one thread. Where ``/proc/uptime`` is missing
 (not Linux), every core counts as free.
+
+numba's threading layer is ``workqueue`` (:data:`LAYER`, set when this module is imported,
+before numba starts its threads; a user's ``NUMBA_THREADING_LAYER`` or
+``NUMBA_THREADING_LAYER_PRIORITY``, or ``numba.config.THREADING_LAYER`` set in code, wins).
+Under numba's default here, GNU OpenMP, calls that pause between them while the thread count
+changes (as the library's do: small calls on one thread, large ones on two, a user who pauses)
+ran two threads slower than one: GGX float32 on 10^6 pairs, 1 and 2 threads alternating 50 ms
+apart, the two-thread rate over the one-thread rate in fresh processes was 0.69-0.74 in 5 of
+6 (load 1.3-1.5, 2 cores; the woken worker shares the caller's core), with
+``GOMP_SPINCOUNT=0`` 0.97-1.11 (no loss, no gain), ``GOMP_SPINCOUNT=20000`` 0.82-1.14, and
+under workqueue 1.71-1.77 in all 6 (its caller sleeps while workers on both cores run).
+A one-thread launch costs more under workqueue (the work goes to a worker: 50-89 us for one
+pair against 4.4 us); calls that small take numpy below the crossover
+(``brdfviz bench --only threads``). numba's cache serves both layers (a kernel compiled under
+one loads under the other), and a cold compile takes the same time (3.9 s for GGX, both).
+workqueue aborts the process when two threads launch parallel kernels at once, even on one
+thread each, so every parallel launch holds one lock (:func:`guard`, taken by
+:func:`launched`); the layers that allow it (omp, tbb) take none.
 """
 
 import os
-from contextlib import contextmanager
+import threading
+from contextlib import contextmanager, nullcontext
 from time import monotonic, process_time
 
-from numba import get_num_threads, set_num_threads, set_parallel_chunksize
+import numba
+from numba import get_num_threads, set_num_threads, set_parallel_chunksize, threading_layer
 
 PARALLEL_ROWS = 1 << 14  # below this many rows a kernel runs on the calling thread
 #: blocks per chunk of a parallel launch: threads take chunks as they finish, so a thread that
@@ -37,6 +57,51 @@ CHUNK = 4
 #: seconds: the shortest window over which the others' CPU time is averaged; launches closer
 #: than this to the last reading take its verdict, so readings take under 0.1 % of the time
 WINDOW = 0.1
+#: numba's threading layer in brdfviz's processes, unless the user chose one (:func:`choose_layer`)
+LAYER = "workqueue"
+#: what says the user chose numba's layer: these variables in the environment
+USER_LAYER = ("NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY")
+
+
+def choose_layer(environ=os.environ, config=numba.config):
+    """Make :data:`LAYER` numba's threading layer, unless the user chose one (a variable of
+    :data:`USER_LAYER` in ``environ``, or ``config.THREADING_LAYER`` set in code) or numba's
+    threads already run (its layer is then fixed). Returns who chose: ``"brdfviz"``,
+    ``"user"`` or ``"started"``. Called once, when this module is imported; the module
+    docstring says why workqueue."""
+    from numba.np.ufunc import parallel
+    if any(name in environ for name in USER_LAYER) or config.THREADING_LAYER != "default":
+        return "user"
+    if getattr(parallel, "_is_initialized", False):
+        return "started"
+    config.THREADING_LAYER = LAYER
+    return "brdfviz"
+
+
+#: who chose numba's layer in this process (:func:`choose_layer`)
+CHOSEN_BY = choose_layer()
+#: held by every parallel launch under the workqueue layer (an RLock: a launch inside a launch
+#: of the same thread is numba's own business)
+_LOCK = threading.RLock()
+_GUARD = []
+
+
+def guard():
+    """What a parallel launch holds while it runs: the process's one lock under numba's
+    workqueue layer, which aborts the process when two threads launch at once (even on one
+    thread each: measured), and a null context under the layers that allow it (omp, tbb).
+    The first call starts numba's threads, which fixes the layer."""
+    if not _GUARD:
+        get_num_threads()                   # starts numba's threads: the layer is fixed
+        _GUARD.append(_LOCK if threading_layer() == "workqueue" else nullcontext())
+    return _GUARD[0]
+
+
+def layer():
+    """(numba's threading layer in this process, who chose it: :data:`CHOSEN_BY`); starts
+    numba's threads if they were not running."""
+    guard()
+    return threading_layer(), CHOSEN_BY
 
 
 def snapshot():
@@ -111,13 +176,15 @@ def launch_choice(rows):
 @contextmanager
 def launched(launch):
     """Within: the parallel kernels of this thread run as ``launch`` of :func:`launch_choice`
-    says (its thread count and chunk size); both are restored after. Every parallel pass that
-    takes its threads from :func:`launch_choice` runs inside this."""
-    before = get_num_threads()
-    set_num_threads(launch["threads"])     # numba's thread count is per calling thread
-    chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than numba's context manager)
-    try:
-        yield
-    finally:
-        set_parallel_chunksize(chunk)
-        set_num_threads(before)
+    says (its thread count and chunk size), alone in the process where the layer needs it
+    (:func:`guard`); both are restored after. Every parallel pass that takes its threads
+    from :func:`launch_choice` runs inside this."""
+    with guard():
+        before = get_num_threads()
+        set_num_threads(launch["threads"])     # numba's thread count is per calling thread
+        chunk = set_parallel_chunksize(launch["chunk"])   # (cheaper than numba's context manager)
+        try:
+            yield
+        finally:
+            set_parallel_chunksize(chunk)
+            set_num_threads(before)

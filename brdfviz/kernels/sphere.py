@@ -28,6 +28,7 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
+from .cores import guard
 from .lights import DIRECTIONAL, frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
@@ -92,8 +93,11 @@ def intersect_kernel(origins, directions, centers, radii):
     n = origins.shape[0]
     t = np.empty(n)
     idx = np.empty(n, dtype=np.int64)
-    kernel = _parallel if n >= PARALLEL_ROWS else _serial
-    kernel(origins, directions, centers, radii, t, idx)
+    if n < PARALLEL_ROWS:
+        _serial(origins, directions, centers, radii, t, idx)
+    else:
+        with guard():           # one parallel launch at a time where numba's layer needs it
+            _parallel(origins, directions, centers, radii, t, idx)
     return t, idx
 
 
