@@ -25,21 +25,32 @@ I/O wait counts as taken, which errs toward one thread. Where ``/proc/uptime`` i
 
 numba's threading layer is ``workqueue`` (:data:`LAYER`, set when this module is imported,
 before numba starts its threads; a user's ``NUMBA_THREADING_LAYER`` or
-``NUMBA_THREADING_LAYER_PRIORITY``, or ``numba.config.THREADING_LAYER`` set in code, wins).
-Under numba's default here, GNU OpenMP, calls that pause between them while the thread count
-changes (as the library's do: small calls on one thread, large ones on two, a user who pauses)
-ran two threads slower than one: GGX float32 on 10^6 pairs, 1 and 2 threads alternating 50 ms
-apart, the two-thread rate over the one-thread rate in fresh processes was 0.69-0.74 in 5 of
-6 (load 1.3-1.5, 2 cores; the woken worker shares the caller's core), with
-``GOMP_SPINCOUNT=0`` 0.97-1.11 (no loss, no gain), ``GOMP_SPINCOUNT=20000`` 0.82-1.14, and
-under workqueue 1.71-1.77 in all 6 (its caller sleeps while workers on both cores run).
-A one-thread launch costs more under workqueue (the work goes to a worker: 50-89 us for one
-pair against 4.4 us); calls that small take numpy below the crossover
-(``brdfviz bench --only threads``). numba's cache serves both layers (a kernel compiled under
-one loads under the other), and a cold compile takes the same time (3.9 s for GGX, both).
+``NUMBA_THREADING_LAYER_PRIORITY``, or ``numba.config.THREADING_LAYER`` set in code, wins;
+code that starts numba's threads itself imports this module first). Under numba's default
+here, GNU OpenMP, calls that pause between them while the thread count changes (as the
+library's do: small calls on one thread, large ones on two, a user who pauses) ran two
+threads slower than one. Measured on this 2-core machine, shared (load 1.3-2.1), in fresh
+processes, the two-thread rate as a multiple of the one-thread rate:
+
+- GGX float32 on 10^6 pairs, the kernel called directly, 1 and 2 threads alternating 50 ms
+  apart (6 processes each, load 1.3-1.5): omp 0.69-0.94 in 5 of 6 (1.72 in one);
+  ``GOMP_SPINCOUNT=0`` 0.97-1.11 (no loss, no gain: the woken worker shares the caller's
+  core); ``GOMP_SPINCOUNT=20000`` 0.82-1.14; workqueue 1.71-1.77 in all 6 (its caller
+  sleeps while a worker runs on each core). At load 2.0: omp 0.68-0.81 in all 6,
+  ``OMP_WAIT_POLICY=passive`` 0.64-1.04, workqueue 0.96-1.78;
+- ``benchmarks/bench_busy.py --repeat 21`` (``model.f`` as users call it; 2 threads taken):
+  the library at 1.68x one thread under workqueue against 0.85x under omp (load 2.0); with a
+  busy loop on one core (1 thread taken) 1.27x against 0.83x (the second one-thread row:
+  1.19x and 0.90x, the noise).
+
+A one-thread launch costs more under workqueue, since the work goes to a worker while the
+caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend took
+120-165 us for one pair against 48-69 us under omp, and 218-288 us against 133-178 us for
+8000 pairs (3 processes each). numba's cache serves both layers (a kernel compiled under one
+loads under the other), and a cold compile takes as long (GGX: 3.9 s under both).
 workqueue aborts the process when two threads launch parallel kernels at once, even on one
-thread each, so every parallel launch holds one lock (:func:`guard`, taken by
-:func:`launched`); the layers that allow it (omp, tbb) take none.
+thread each, so every parallel launch holds one lock (:func:`guard`, which :func:`launched`
+takes); under the layers that allow it (omp, tbb) there is none.
 """
 
 import os
