@@ -280,6 +280,54 @@ def test_two_threads_launch_at_once_with_right_values():
     assert code != 0 and "workqueue threading layer is not threadsafe" in err
 
 
+#: as _TWO_THREADS for the rasterizer's frames (512², its parallel and fused kernels)
+_TWO_RASTERS = r"""
+import dataclasses, sys, threading
+from contextlib import nullcontext
+import numpy as np
+from brdfviz.kernels import cores
+from brdfviz.raster import RasterScene
+from brdfviz.scene import default_scene_path
+from brdfviz.scene_file import load_scene
+if sys.argv[1:] == ["unguarded"]:
+    cores._GUARD[:] = [nullcontext()]
+s = load_scene(default_scene_path())
+s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=512, height=512))
+scene = RasterScene(s)
+want = {k: scene.render(k) for k in ("phong", "gouraud")}
+start, same = threading.Barrier(2), []
+def work():
+    start.wait()
+    for _ in range(6):
+        for k, image in want.items():
+            same.append(bool(np.array_equal(scene.render(k), image)))
+threads = [threading.Thread(target=work) for _ in range(2)]
+for t in threads:
+    t.start()
+for t in threads:
+    t.join()
+print(cores.layer()[0], len(same), all(same), float((want["phong"] > 0).mean()))
+"""
+
+
+def test_two_threads_render_rasters_at_once():
+    """The rasterizer's frames, whose parallel kernels run outside :func:`cores.launched`,
+    hold the lock too (:func:`cores.exclusive`): two threads get the frames of one."""
+    code, out, err = _python(_TWO_RASTERS)
+    assert code == 0, err[-2000:]
+    layer, count, same, covered = out.split()
+    assert (layer, int(count), same) == ("workqueue", 24, "True")
+    assert float(covered) > 0.1                        # not a blank frame
+    code, out, err = _python(_TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']"))
+    assert code != 0 and "workqueue threading layer is not threadsafe" in err
+
+
+def test_exclusive_holds_the_guard():
+    held = cores.exclusive(lambda x: (x, cores._LOCK._is_owned()))
+    assert held(3) == (3, cores.threading_layer() == "workqueue")
+    assert not cores._LOCK._is_owned()
+
+
 _LAYER = "from brdfviz.kernels import cores; print(*cores.layer(), type(cores.guard()).__name__)"
 
 

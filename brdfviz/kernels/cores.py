@@ -49,13 +49,16 @@ caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend t
 8000 pairs (3 processes each). numba's cache serves both layers (a kernel compiled under one
 loads under the other), and a cold compile takes as long (GGX: 3.9 s under both).
 workqueue aborts the process when two threads launch parallel kernels at once, even on one
-thread each, so every parallel launch holds one lock (:func:`guard`, which :func:`launched`
-takes); under the layers that allow it (omp, tbb) there is none.
+thread each, so every parallel launch holds one lock (:func:`guard`: :func:`launched` takes
+it, the ray-sphere intersection and the rasterizer's frame, :func:`exclusive`); under the
+layers that allow it (omp, tbb) there is none. Two threads that launch at once then take
+turns (the explorer runs every numba kernel on one thread anyway).
 """
 
 import os
 import threading
 from contextlib import contextmanager, nullcontext
+from functools import wraps
 from time import monotonic, process_time
 
 import numba
@@ -106,6 +109,17 @@ def guard():
         get_num_threads()                   # starts numba's threads: the layer is fixed
         _GUARD.append(_LOCK if threading_layer() == "workqueue" else nullcontext())
     return _GUARD[0]
+
+
+def exclusive(fn):
+    """``fn`` run holding :func:`guard`: for a function whose parallel launches are not all
+    inside :func:`launched` (the rasterizer's frame). The threads it starts must not launch
+    parallel kernels themselves (its own thread may: the lock is re-entrant)."""
+    @wraps(fn)
+    def run(*args, **kwargs):
+        with guard():
+            return fn(*args, **kwargs)
+    return run
 
 
 def layer():

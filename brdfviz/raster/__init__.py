@@ -29,6 +29,7 @@ import time
 import numpy as np
 
 from ..errors import ParameterError
+from ..kernels.cores import exclusive
 from ..scene import check_samples
 from ..shading import ShadingPlan
 from ..textures import Texture, read_texture, textured_plans
@@ -235,6 +236,7 @@ class RasterScene:
                         cam.type == "perspective", table, intensity, pixels, tri, wo, wi, e)
         return pixels, tri, wo, wi, e, start
 
+    @exclusive      # its parallel launches are numba's own (one frame at a time: kernels.cores)
     def render(self, shading="phong", *, timings=None):
         """The image, (H, W, C) float32 linear radiance (0 where no triangle is drawn).
 
