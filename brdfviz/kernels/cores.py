@@ -41,7 +41,13 @@ processes, the two-thread rate as a multiple of the one-thread rate:
 - ``benchmarks/bench_busy.py --repeat 21`` (``model.f`` as users call it; 2 threads taken):
   the library at 1.68x one thread under workqueue against 0.85x under omp (load 2.0); with a
   busy loop on one core (1 thread taken) 1.27x against 0.83x (the second one-thread row:
-  1.19x and 0.90x, the noise).
+  1.19x and 0.90x, the noise);
+- the renders, old and new in turns (load 1.8-3.0, so within the machine's noise): the
+  analytic sphere 512² (``benchmarks/bench_sphere.py``) 13.5 against 13.3 ms; the
+  rasterizer's 1024² frames (``NUMBA_NUM_THREADS=2 benchmarks/bench_raster.py``), ours over
+  VTK's: 0.62-1.74 against 0.52-0.84 at 2k-20k triangles in two pairs of runs (VTK itself
+  faster beside workqueue), 0.36-0.74 against 0.38-0.73 at 200k; with 20k triangles and
+  ``--stages`` at load 2.8-3.0, 20.1 and 26.4 ms against 29.1 and 28.2 ms.
 
 A one-thread launch costs more under workqueue, since the work goes to a worker while the
 caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend took
