@@ -339,6 +339,18 @@ def test_the_layer_is_the_documented_one():
     assert out.split() == ["workqueue", "brdfviz", "RLock"]
 
 
+@pytest.mark.parametrize("start", [
+    "from brdfviz.explorer.app import kernel_threads; kernel_threads()",
+    "from brdfviz.bench.timing import machine; machine()",
+])
+def test_code_that_starts_numba_takes_the_layer(start):
+    """The library's code that starts numba's threads itself (not through a kernel) chooses
+    the layer first."""
+    code, out, err = _python(f"{start}; {_LAYER}")
+    assert code == 0, err
+    assert out.split() == ["workqueue", "brdfviz", "RLock"]
+
+
 @pytest.mark.parametrize("env, code, want", [
     ({"NUMBA_THREADING_LAYER": "omp"}, _LAYER, ["omp", "user", "nullcontext"]),
     ({"NUMBA_THREADING_LAYER": "workqueue"}, _LAYER, ["workqueue", "user", "RLock"]),
