@@ -100,8 +100,8 @@ def choose_layer(environ=os.environ, config=numba.config):
 
 #: who chose numba's layer in this process (:func:`choose_layer`)
 CHOSEN_BY = choose_layer()
-#: held by every parallel launch under the workqueue layer (an RLock: a launch inside a launch
-#: of the same thread is numba's own business)
+#: held by every parallel launch under the workqueue layer; re-entrant, since a rasterizer frame
+#: (:func:`exclusive`) runs :func:`launched` passes on the same thread
 _LOCK = threading.RLock()
 _GUARD = []
 
