@@ -29,10 +29,13 @@ Parts (all by default, in this order):
   numba is already imported) is chosen well below it: the table shows what the budget costs
   in numpy time against numba's start-up.
 - ``compile``: ``brdfviz demo`` with an empty numba cache and then with the cache it filled,
-  each in a fresh process that records numba's compile events (the demo's parts run one
-  after another in that process, not in one spawned process per core): the number of compiled
-  variants (signatures of the dispatchers after the demo), compile time per kernel, cache
-  hits, and both wall times. Skipped by ``--quick`` (the cold demo compiles for minutes).
+  each in a fresh process that records numba's compile events, as does every Python process
+  it starts (a ``sitecustomize`` on their path: the stability study's worker compiles the
+  float32 variants of every model): the demo's parts run one after another in that process,
+  not in one spawned process per core. The number of compiled variants (signatures of the
+  dispatchers after the demo, over the processes), compile time per kernel, cache hits, the
+  variants compiled in more than one process, and both wall times. Only with ``--only
+  compile`` under ``--quick`` (the cold demo compiles for minutes).
 - ``peers``: the issue's rows that have a peer, each measured in this process in turns with
   it: GGX f_r in float32 on 10^6 pairs (the target row of ``bench_eval.py``) against Mitsuba 3
   llvm ``roughconductor``, on the machine as found and with one more core busy, ours also on
@@ -370,7 +373,11 @@ def crossing(ns, a, b):
 
 
 # -- compile budget -------------------------------------------------------------------------
-_RECORD = r"""
+#: sitecustomize.py of the recording runs: every Python process started with it on its path
+#: (the command and the processes it spawns, such as the stability study's worker and the
+#: parallel demo's) records numba's compile events and, at exit, writes them and its
+#: dispatchers' signatures to a file of its own in BENCH_STARTUP_OUT
+_SITE = r"""
 import atexit, gc, importlib.abc, importlib.machinery, json, os, sys, time
 stack, spans = [], []
 def listen():
@@ -399,7 +406,6 @@ class AfterNumba(importlib.abc.MetaPathFinder):
             listen()
         spec.loader.exec_module = exec_module
         return spec
-sys.meta_path.insert(0, AfterNumba())
 def name(d):
     f = d.py_func
     label = f"{f.__module__}.{f.__qualname__}"
@@ -408,30 +414,35 @@ def name(d):
     funcs = [getattr(c, "__name__", "") for c in cells if callable(c)]
     return label + (f"[{','.join(map(str, funcs + simple))}]" if cells else "")
 def dump():
-    if "numba" not in sys.modules:
-        json.dump({"kernels": {}, "dispatchers": {}, "wall_s": time.perf_counter() - T0},
-                  open(os.environ["BENCH_STARTUP_OUT"], "w"))
-        return
-    from numba.core.dispatcher import Dispatcher
-    kernels = {}
-    for d, dt, own in spans:
-        k = kernels.setdefault(name(d), {"seconds": 0.0, "own_seconds": 0.0, "events": 0})
-        k["seconds"] += dt; k["own_seconds"] += own; k["events"] += 1
-    disp = [o for o in gc.get_objects() if isinstance(o, Dispatcher)]
-    sigs = {}
-    for d in disp:
-        if d.signatures:
-            st = d.stats
-            sigs[name(d)] = {"signatures": len(d.signatures),
-                             "cache_hits": sum(st.cache_hits.values()),
-                             "cache_misses": sum(st.cache_misses.values())}
-    json.dump({"kernels": kernels, "dispatchers": sigs,
-               "wall_s": time.perf_counter() - T0}, open(os.environ["BENCH_STARTUP_OUT"], "w"))
-T0 = time.perf_counter()
-atexit.register(dump)
+    kernels, sigs = {}, {}
+    if "numba" in sys.modules:
+        from numba.core.dispatcher import Dispatcher
+        for d, dt, own in spans:
+            k = kernels.setdefault(name(d), {"seconds": 0.0, "own_seconds": 0.0, "events": 0})
+            k["seconds"] += dt; k["own_seconds"] += own; k["events"] += 1
+        for d in gc.get_objects():
+            if isinstance(d, Dispatcher) and d.signatures:
+                st = d.stats
+                sigs[name(d)] = {"signatures": [str(s) for s in d.signatures],
+                                 "cache_hits": sum(st.cache_hits.values()),
+                                 "cache_misses": sum(st.cache_misses.values()),
+                                 "missed": [str(s) for s, c in st.cache_misses.items() if c]}
+    path = os.path.join(os.environ["BENCH_STARTUP_OUT"], f"stats-{os.getpid()}.json")
+    json.dump({"kernels": kernels, "dispatchers": sigs, "wall_s": time.perf_counter() - T0,
+               "main": os.environ.get("BENCH_STARTUP_MAIN") == str(os.getpid())},
+              open(path, "w"))
+if os.environ.get("BENCH_STARTUP_OUT"):
+    T0 = time.perf_counter()
+    sys.meta_path.insert(0, AfterNumba())
+    atexit.register(dump)
+"""
+#: the recorded command, with _SITE on the path
+_RECORD = r"""
+import os, sys
+os.environ["BENCH_STARTUP_MAIN"] = str(os.getpid())
 if os.environ.get("BENCH_STARTUP_ONE_PROCESS"):
-    # the demo's parts in this process, one after another: compile events of spawned
-    # processes would not reach this listener
+    # the demo's parts in this process, one after another (a part's own worker processes,
+    # such as the stability study's, still record through _SITE)
     import brdfviz.demo
     brdfviz.demo.default_jobs = lambda: 1
 from brdfviz_cli.main import cli
@@ -441,28 +452,54 @@ cli.main(sys.argv[1:], prog_name="brdfviz", standalone_mode=False)
 
 
 def compile_stats(cli_args, env, tmp):
-    """Compile events and dispatcher signatures of one brdfviz run (in a fresh process)."""
-    path = os.path.join(tmp, "compile-stats.json")
-    env = dict(env, BENCH_STARTUP_OUT=path)
+    """Compile events and dispatcher signatures of one brdfviz run (in a fresh process) and of
+    the Python processes it starts, summed over the processes: a variant's seconds are those
+    of every process that compiled it, and ``twice`` lists the variants (dispatcher and
+    signature) compiled, a cache miss, in more than one process."""
+    out = tempfile.mkdtemp(prefix="compile-stats-", dir=tmp)
+    site = os.path.join(out, "site")
+    os.mkdir(site)
+    with open(os.path.join(site, "sitecustomize.py"), "w") as fh:
+        fh.write(_SITE)
+    path = os.pathsep.join(p for p in (site, env.get("PYTHONPATH")) if p)
+    env = dict(env, BENCH_STARTUP_OUT=out, PYTHONPATH=path)
     t = time.perf_counter()
     subprocess.run([sys.executable, "-c", _RECORD, *cli_args], env=env, check=True,
                    stdout=subprocess.DEVNULL, cwd=tmp)
     wall_s = time.perf_counter() - t
-    with open(path) as fh:
-        raw = json.load(fh)
+    runs = []
+    for f in sorted(os.listdir(out)):
+        if f.startswith("stats-"):
+            with open(os.path.join(out, f)) as fh:
+                runs.append(json.load(fh))
+    seconds, disp = {}, {}
+    for raw in runs:
+        for k, v in raw["kernels"].items():
+            s = seconds.setdefault(k, {"seconds": 0.0, "inclusive_s": 0.0})
+            s["seconds"] += v["own_seconds"]
+            s["inclusive_s"] += v["seconds"]
+        for k, v in raw["dispatchers"].items():
+            d = disp.setdefault(k, {"signatures": set(), "cache_hits": 0, "cache_misses": 0,
+                                    "missed": {}})
+            d["signatures"].update(v["signatures"])
+            d["cache_hits"] += v["cache_hits"]
+            d["cache_misses"] += v["cache_misses"]
+            for sig in v["missed"]:
+                d["missed"][sig] = d["missed"].get(sig, 0) + 1
     kernels = []
-    for k, v in raw["kernels"].items():
-        sig = raw["dispatchers"].get(k, {})
-        kernels.append({"name": k, "seconds": v["own_seconds"], "inclusive_s": v["seconds"],
-                        "variants": sig.get("signatures", 0),
-                        "cache_hits": sig.get("cache_hits", 0),
-                        "cache_misses": sig.get("cache_misses", 0)})
+    for k, v in seconds.items():
+        d = disp.get(k, {"signatures": (), "cache_hits": 0, "cache_misses": 0})
+        kernels.append({"name": k, **v, "variants": len(d["signatures"]),
+                        "cache_hits": d["cache_hits"], "cache_misses": d["cache_misses"]})
     kernels.sort(key=lambda k: -k["seconds"])
-    variants = sum(d["signatures"] for d in raw["dispatchers"].values())
-    return {"wall_s": wall_s, "variants": variants, "dispatchers": len(raw["dispatchers"]),
-            "compile_s": sum(k["seconds"] for k in kernels),
-            "cache_hits": sum(d["cache_hits"] for d in raw["dispatchers"].values()),
-            "cache_misses": sum(d["cache_misses"] for d in raw["dispatchers"].values()),
+    misses = sum(d["cache_misses"] for d in disp.values())
+    variants = sum(len(d["signatures"]) for d in disp.values())
+    return {"wall_s": wall_s, "processes": len(runs), "variants": variants,
+            "dispatchers": len(disp), "compile_s": sum(k["seconds"] for k in kernels),
+            "cache_hits": sum(d["cache_hits"] for d in disp.values()),
+            "cache_misses": misses,
+            "twice": sorted(f"{k}{sig}" for k, d in disp.items()
+                            for sig, n in d["missed"].items() if n > 1),
             "kernels": kernels}
 
 
@@ -479,7 +516,9 @@ def part_compile(args, env, result, tmp):
     la1 = say_load("after")
     print(f"  cold: {fmt_s(cold['wall_s'])}, {cold['variants']} compiled variants in "
           f"{cold['dispatchers']} dispatchers, {cold['compile_s']:.0f} s compiling "
-          f"({cold['cache_misses']} cache misses)")
+          f"({cold['cache_misses']} cache misses) in {cold['processes']} processes")
+    if cold["twice"]:
+        print(f"  compiled in more than one process: {', '.join(cold['twice'])}")
     print(f"  warm: {fmt_s(warm['wall_s'])} with compile events recorded, {fmt_s(plain)} "
           f"without; {warm['compile_s']:.1f} s loading {warm['cache_hits']} variants from "
           f"the cache, {warm['cache_misses']} misses")
