@@ -61,15 +61,20 @@ one thread (float32 Phong 5.1e7 against 7.9e7 pairs/s, float64 2.9-4.2e7 against
 load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept the throughput
 and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
 f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
-The terms that cost more than a call (Beckmann's erf and exp,
-the dielectric Fresnel term) are out of line (``@jit`` without ``inline``):
-numba's inline="always" retypes an inlined body at every call site, and Cook-Torrance with
-every option inlined took 2.5x the compile time of the same with these out of line.
-The conductor term was out of line too, in complex arithmetic (Smith's division and a complex
-square root), and its variant ran unvectorized at 4e6 pairs/s; inlining that form vectorized
-it but took 55 s to compile. Its real-arithmetic form (``fresnel_conductor``: two square roots,
-no branch) is inlined: float32 GGX conductor 1.0e8 pairs/s on one thread, compiled in 4-7 s
-(issue #13).
+Only the row functions (``*_row``, which other kernels inline too) and nothing else are inlined
+by numba (``inline="always"``): every helper they call (the half vector, D, G1, the Fresnel
+terms, the masked cosine, the row loads and stores) is an ordinary ``@jit`` function, compiled
+once per dtype and shared by every variant, and LLVM inlines it into each variant's row loop,
+which it vectorizes as before. numba's inline="always" copies and retypes a body at every call
+site, and its parallel passes then walk (and deep-copy) the grown loop body: with the helpers
+inlined by numba, the 22 variants of the demo's models and options in both dtypes compiled in
+63.7 s, with only the rows inlined in 38.5 s (0.60x; load 1.3-1.7), the values bit for bit the
+same and the throughput unchanged (0.97-1.2x on one thread, old and new in turns in one
+process; issue #13). The row functions themselves as ordinary functions are not inlined by
+LLVM: their variants ran at 0.23-0.3x. The conductor term was out of line in complex arithmetic
+(Smith's division and a complex square root) once, and its variant ran unvectorized at 4e6
+pairs/s; its real-arithmetic form (``fresnel_conductor``: two square roots, no branch)
+vectorizes: float32 GGX conductor 1.0e8 pairs/s on one thread (issue #13).
 
 In float32, GGX with Schlick's term (the issue's throughput row against Mitsuba) runs
 :func:`ggx_schlick_row_float32`, the same f_r in 3 divisions and 3 square roots per pair
@@ -111,7 +116,7 @@ BANDS_PER_THREAD = 4         # bands per thread of in_bands: a thread on a busy 
 
 # ---- rows, directions and the horizon --------------------------------------------------
 
-@jit(inline="always")
+@jit
 def load3(a, i):
     """Row i of a flat (3N,) view. Unsigned indices keep numba's negative-index wraparound out
     of the loop, so LLVM sees stride-3 accesses it can vectorize (signed ones become gathers)."""
@@ -119,13 +124,13 @@ def load3(a, i):
     return a[j], a[j + DY], a[j + DZ]
 
 
-@jit(inline="always")
+@jit
 def put(o, i, C, c, value):
     """Channel c of row i of the flat (C N,) output."""
     o[np.uint64(C) * np.uint64(i) + np.uint64(c)] = value
 
 
-@jit(inline="always")
+@jit
 def count_non_finite(a, b, lo, hi):
     """Non-finite components in rows lo..hi of the flat a and b (x - x is 0 only for finite x)."""
     zero, bad = a.dtype.type(0), 0
@@ -134,7 +139,7 @@ def count_non_finite(a, b, lo, hi):
     return bad
 
 
-@jit(inline="always")
+@jit
 def masked_cosine(iz, oz, cosine, T):
     """The factor every value is multiplied by: 0 unless both directions are above the
     horizon (geometry.both_above), else max(cos θi, 0) for f_cos and 1 for f (BRDF._numpy)."""
@@ -142,7 +147,7 @@ def masked_cosine(iz, oz, cosine, T):
     return w if (iz > T(0)) & (oz > T(0)) else T(0)
 
 
-@jit(inline="always")
+@jit
 def half_vector(ix, iy, iz, ox, oy, oz, T):
     """geometry.half_vector: wi + wo divided by its largest component, then normalized; the
     normal where the sum is zero."""
@@ -156,7 +161,7 @@ def half_vector(ix, iy, iz, ox, oy, oz, T):
     return sx / r, sy / r, sz / r
 
 
-@jit(inline="always")
+@jit
 def sq(x):
     return x * x
 
@@ -324,7 +329,7 @@ def lambert_row(o, i, C, iz, oz, cosine, colours, T):
 # normalized versions (:mod:`brdfviz.brdf.normalized`): the lobe is max(0, min(x, 1))^n of
 # x = R·wo (Phong) or h·n (Blinn), the result either the lecture's cosine form or a BRDF.
 
-@jit(inline="always")
+@jit
 def clamped_pow(x, p, T):
     """base.clamped_pow: max(0, min(x, 1))^p, and 0 where that base is 0 (also for p = 0)."""
     x = min(max(x, T(0)), T(1))
@@ -358,13 +363,13 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
 # numpy reference (``d_ggx``, ``d_beckmann``, ``g1_over_cos_*``, ``fresnel_*`` of
 # :mod:`brdfviz.brdf.microfacet`), compiled per distribution and Fresnel term.
 
-@jit(inline="always")
+@jit
 def projected_alpha(x, y, ax, ay):
     """microfacet._projected_alpha: sqrt(αx² wx² + αy² wy²) = α(φ) sin θ."""
     return math.sqrt(sq(ax * x) + sq(ay * y))
 
 
-@jit(inline="always")
+@jit
 def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
     """G1(w)/cos θ: g1_over_cos_ggx, or g1_over_cos_beckmann with the exact Λ."""
     s = projected_alpha(x, y, ax, ay)
@@ -375,15 +380,12 @@ def g1_over_cos(distribution, x, y, c, ax, ay, tiny, T):
 
 @jit
 def g1_over_cos_beckmann(c, s, tiny, T):
-    """Beckmann's G1/cos θ of s = α(φ) sin θ. Out of line, as d_beckmann and the dielectric
-    Fresnel term: erf and exp cost more than the call, and numba's
-    inline="always" retypes an inlined body at every call site, so each inlined copy costs
-    compile time."""
+    """Beckmann's G1/cos θ of s = α(φ) sin θ (facets.g1_over_cos_beckmann)."""
     a = c / max(s, tiny)
     return T(1) / (c * (T(1) + math.erf(a)) / T(2) + s * math.exp(-a * a) / T(TWO_SQRT_PI))
 
 
-@jit(inline="always")
+@jit
 def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
     """D(h), the density of microfacet normals: d_ggx (Cartesian form) or d_beckmann (slope
     form); pa = π αx αy."""
@@ -395,14 +397,14 @@ def normal_distribution(distribution, hx, hy, hz, ax, ay, pa, T):
 
 @jit
 def d_beckmann(hx, hy, hz, ax, ay, pa, T):
-    """facets.d_beckmann in slope form (out of line, see g1_over_cos_beckmann)."""
+    """facets.d_beckmann in slope form."""
     tx, ty = hx / hz, hy / hz
     e = math.exp(-(sq(tx / ax) + sq(ty / ay)))
     t2 = tx * tx + ty * ty
     return (e * sq(T(1) + t2) if e > T(0) else T(0)) / pa
 
 
-@jit(inline="always")
+@jit
 def fresnel_schlick(c, f0, T):
     """facets.fresnel_schlick: f0 + (1 - f0)(1 - c)^5."""
     m = T(1) - c
@@ -421,7 +423,7 @@ def fresnel_dielectric(c, eta, T):
     return T(0.5) * a * a * (T(1) + b * b) if g2 > T(0) else T(1)
 
 
-@jit(inline="always")
+@jit
 def fresnel_conductor(c, eta, k, T):
     """facets.fresnel_conductor in real arithmetic (Born & Wolf 1999, Sec. 14.4.1; pbrt-v3's
     FrConductor, Pharr et al. 2016, Sec. 8.2.1): with t = η² - k² - sin²θ and
@@ -429,8 +431,8 @@ def fresnel_conductor(c, eta, k, T):
     b² = (s - t)/2, each taken in the form without cancellation, (2η²k²)/(s ∓ t), where t's
     sign cancels it. Then |r⊥|² = ((a - c)² + b²) / ((a + c)² + b²) and |r∥|² = |r⊥|²
     ((ac - sin²θ)² + c²b²) / ((ac + sin²θ)² + c²b²). No complex numbers and no branch: LLVM
-    vectorizes it, inlined, where the complex form's out-of-line calls kept the row loop
-    scalar (issue #13); it agrees with the complex form to rounding (tests/test_kernels.py)."""
+    vectorizes it, where the complex form's calls kept the row loop scalar (issue #13); it
+    agrees with the complex form to rounding (tests/test_kernels.py)."""
     sin2 = T(1) - c * c
     t = eta * eta - k * k - sin2
     e2k2 = T(2) * (eta * k) * (eta * k)
@@ -443,7 +445,7 @@ def fresnel_conductor(c, eta, k, T):
     return T(0.5) * (r_perp + r_parl)
 
 
-@jit(inline="always")
+@jit
 def fresnel(kind, cos_d, colours, c, tiny, T):
     """F(cos θd) of channel c (CookTorrance.fresnel_term); colours = (f0, η, k, ρ_d/π)."""
     if kind == SCHLICK:
@@ -539,7 +541,7 @@ def ward_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, ax, ay, tiny, T):
 # + mix(C_spec0, 1, F(cos θd)) D G1 G1 / 4 + 0.25 clearcoat D_GTR1 mix(0.04, 1, F(cos θd)) G1 G1 / 4,
 # each factor as in Principled._terms (the colour rows are made once, by Principled.colors).
 
-@jit(inline="always")
+@jit
 def schlick_weight(c, T):
     """principled.schlick_weight: (1 - c)^5, c clamped to [0, 1]."""
     m = min(max(T(1) - c, T(0)), T(1))
@@ -547,13 +549,13 @@ def schlick_weight(c, T):
     return m2 * m2 * m
 
 
-@jit(inline="always")
+@jit
 def mix(a, b, t, T):
     """principled.mix: a (1 - t) + b t."""
     return a * (T(1) - t) + b * t
 
 
-@jit(inline="always")
+@jit
 def gtr1_distribution(hx, hy, hz, a2, T):
     """facets.d_gtr1: (α² - 1) / (π ln α² (hx² + hy² + α² hz²)) (Burley 2012, App. B,
     eq. 4)."""
