@@ -626,6 +626,28 @@ def test_table_and_sampling_drivers_compile_one_signature():
                    np.tile([0.3, 0.7], (len(big), 1)), pdf)
     assert np.array_equal(pdfs[0], pdfs[1])
     assert np.array_equal(pdf, np.tile(pdfs[0], len(big) // len(wi)))
-    # (float32 directions, which other tests may pass, would be a signature of their own)
     assert len([sig for sig in kt._band.signatures if str(sig[2].dtype) == "float64"]) == 1
     assert len(ks._MIXTURE.signatures) == 1
+
+
+@pytest.mark.parametrize("trilinear", [False, True])
+@pytest.mark.parametrize("cosine", [False, True])
+def test_table_lookup_of_float32_directions_is_the_float64_lookup_rounded(trilinear, cosine):
+    """float32 directions are widened and the float64 lookup rounded to float32 once, bit for
+    bit what the loop's own store into a float32 output gave: no float32 signature, with
+    values spread over many binades (so the rounding is seen), hard pairs and a NaN row."""
+    from brdfviz.kernels import tabulated as kt
+    wi, wo = (w.astype(np.float32) for w in direction_pairs(g=1e-30, n=500))   # hard ones too
+    wi[7, 1] = np.nan
+    rng = np.random.default_rng(5)
+    nh, nd, nf = 4, 5, 6
+    values = np.exp(rng.uniform(-30, 30, (nh * nd * nf, 3)))
+    valid = rng.random(nh * nd * nf) > 0.2
+    values.flags.writeable = valid.flags.writeable = False
+    out32, out64 = np.empty((len(wi), 3), np.float32), np.empty((len(wi), 3))
+    bad = kt.lookup_kernel(wi, wo, cosine, out32, values, valid, nh, nd, nf, trilinear)
+    assert bad == kt.lookup_kernel(wi.astype(np.float64), wo.astype(np.float64), cosine, out64,
+                                   values, valid, nh, nd, nf, trilinear) == 1
+    assert np.array_equal(out32.view(np.uint32), out64.astype(np.float32).view(np.uint32))
+    assert (out32 > 0).sum() > 100 and np.isfinite(out32).all()
+    assert {str(sig[2].dtype) for sig in kt._band.signatures} == {"float64"}

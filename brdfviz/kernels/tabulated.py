@@ -116,6 +116,18 @@ def _band(first, last, wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear
 
 def lookup_kernel(wi, wo, cosine, out, values, valid, nh, nd, nf, trilinear):
     """Fill ``out`` (N, C) with the table's f_r (times cos θi when ``cosine``) at the (N, 3)
-    pairs, as ``lookup_numpy`` does; returns the count of rows with a non-finite component."""
+    pairs, as ``lookup_numpy`` does; returns the count of rows with a non-finite component.
+
+    The loop computes in float64 whatever the directions' dtype (the table is float64), so
+    float32 directions are widened (exactly) and the float64 result rounded to ``out``'s
+    dtype once, as the loop's own store into a float32 ``out`` rounded it: the same values,
+    bit for bit, from the one float64 signature (a float32 one compiled in 1.1 s more, for
+    the stability table of the demo and the tests; issue #13)."""
+    if out.dtype != np.float64:
+        full = np.empty(out.shape)
+        bad = lookup_kernel(wi.astype(np.float64), wo.astype(np.float64), cosine, full,
+                            values, valid, nh, nd, nf, trilinear)
+        out[...] = full
+        return bad
     return in_bands(_band, len(wi), writable(wi), writable(wo), cosine, out, values, valid,
                     nh, nd, nf, trilinear)
