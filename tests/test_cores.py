@@ -312,7 +312,8 @@ print(cores.layer()[0], len(same), all(same), float((want["phong"] > 0).mean()))
 
 def test_two_threads_render_rasters_at_once():
     """The rasterizer's frames, whose parallel kernels run outside :func:`cores.launched`,
-    hold the lock too (:func:`cores.exclusive`): two threads get the frames of one."""
+    hold the lock too (a frame of numba's kernels takes :func:`cores.guard`): two threads
+    get the frames of one."""
     code, out, err = _python(_TWO_RASTERS)
     assert code == 0, err[-2000:]
     layer, count, same, covered = out.split()
@@ -320,12 +321,6 @@ def test_two_threads_render_rasters_at_once():
     assert float(covered) > 0.1                        # not a blank frame
     code, out, err = _python(_TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']"))
     assert code != 0 and "workqueue threading layer is not threadsafe" in err
-
-
-def test_exclusive_holds_the_guard():
-    held = cores.exclusive(lambda x: (x, cores._LOCK._is_owned()))
-    assert held(3) == (3, cores.threading_layer() == "workqueue")
-    assert not cores._LOCK._is_owned()
 
 
 _LAYER = "from brdfviz.kernels import cores; print(*cores.layer(), type(cores.guard()).__name__)"

@@ -56,7 +56,7 @@ caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend t
 loads under the other), and a cold compile takes as long (GGX: 3.9 s under both).
 workqueue aborts the process when two threads launch parallel kernels at once, even on one
 thread each, so every parallel launch holds one lock (:func:`guard`: :func:`launched` takes
-it, the ray-sphere intersection and the rasterizer's frame, :func:`exclusive`); under the
+it, and so do the ray-sphere intersection and a rasterizer's frame of numba's kernels); under the
 layers that allow it (omp, tbb) there is none. Two threads that launch at once then take
 turns (the explorer runs every numba kernel on one thread anyway).
 """
@@ -64,7 +64,6 @@ turns (the explorer runs every numba kernel on one thread anyway).
 import os
 import threading
 from contextlib import contextmanager, nullcontext
-from functools import wraps
 from time import monotonic, process_time
 
 import numba
@@ -101,7 +100,7 @@ def choose_layer(environ=os.environ, config=numba.config):
 #: who chose numba's layer in this process (:func:`choose_layer`)
 CHOSEN_BY = choose_layer()
 #: held by every parallel launch under the workqueue layer; re-entrant, since a rasterizer frame
-#: (:func:`exclusive`) runs :func:`launched` passes on the same thread
+#: (:meth:`brdfviz.raster.RasterScene.render`) runs :func:`launched` passes on the same thread
 _LOCK = threading.RLock()
 _GUARD = []
 
@@ -115,17 +114,6 @@ def guard():
         get_num_threads()                   # starts numba's threads: the layer is fixed
         _GUARD.append(_LOCK if threading_layer() == "workqueue" else nullcontext())
     return _GUARD[0]
-
-
-def exclusive(fn):
-    """``fn`` run holding :func:`guard`: for a function whose parallel launches are not all
-    inside :func:`launched` (the rasterizer's frame). The threads it starts must not launch
-    parallel kernels themselves (its own thread may: the lock is re-entrant)."""
-    @wraps(fn)
-    def run(*args, **kwargs):
-        with guard():
-            return fn(*args, **kwargs)
-    return run
 
 
 def layer():

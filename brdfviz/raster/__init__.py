@@ -29,7 +29,6 @@ import time
 import numpy as np
 
 from ..errors import ParameterError
-from ..kernels.cores import exclusive
 from ..scene import check_samples
 from ..shading import ShadingPlan
 from ..textures import Texture, read_texture, textured_plans
@@ -257,7 +256,6 @@ class RasterScene:
                         cam.type == "perspective", table, intensity, pixels, tri, wo, wi, e)
         return pixels, tri, wo, wi, e, start
 
-    @exclusive      # its parallel launches are numba's own (one frame at a time: kernels.cores)
     def render(self, shading="phong", *, timings=None):
         """The image, (H, W, C) float32 linear radiance (0 where no triangle is drawn).
 
@@ -268,17 +266,22 @@ class RasterScene:
         """
         cam = self.camera
         small = cam.width * cam.height < twins.PARALLEL_PIXELS
-        if not small or (self._backend(shading) == "numpy" and not self.textured):
-            return self._render(shading, timings)
+        if small and self._backend(shading) == "numpy" and not self.textured:
+            return self._render(shading, timings)        # numpy's twins: numba not imported
         import numba
-        if numba.get_num_threads() == 1:
-            return self._render(shading, timings)
-        threads = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
-            return self._render(shading, timings)
-        finally:
-            numba.set_num_threads(threads)
+
+        from ..kernels.cores import guard     # (numba's: imported only for a kernel's frame)
+        # the frame's parallel launches are numba's own, not all inside kernels.cores.launched:
+        # one frame at a time where numba's threading layer needs it (kernels.cores.guard)
+        with guard():
+            threads = numba.get_num_threads()
+            if not small or threads == 1:
+                return self._render(shading, timings)
+            numba.set_num_threads(1)
+            try:
+                return self._render(shading, timings)
+            finally:
+                numba.set_num_threads(threads)
 
     def _fused(self, shading):
         """The fused per-pixel kernel and its material's rows (:func:`.shade.fused_phong`)
