@@ -7,8 +7,9 @@ server renders, the page shows the image and sends the mouse back) and the state
 that loop's thread, which therefore computes little else. The views are computed in two
 lanes (:data:`LANES`), each on a worker thread of its own: the fast lane (the lit spheres,
 the lobe's geometry, the rasterizer) runs every numba kernel of the explorer, so numba's
-parallel kernels are never entered from two threads at once (its default threading layer
-does not allow it); the slow lane (the polar plot, the slices and the albedo curve, drawn by
+parallel kernels are never entered from two threads at once (the workqueue layer that
+:mod:`brdfviz.kernels.cores` chooses does not allow it, and its lock would make the lanes
+wait); the slow lane (the polar plot, the slices and the albedo curve, drawn by
 matplotlib, and the numbers, all with the models' numpy references) waits while the fast lane
 has work, so that a slow plot does not hold back the next sphere (a matplotlib figure with
 its constrained layout takes 0.1-0.5 s here; the albedo curve is computed three angles at a
