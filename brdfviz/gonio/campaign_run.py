@@ -360,8 +360,8 @@ class _Recorder:
 def start_local_cluster(workers):
     """A ``dask.distributed`` LocalCluster of ``workers`` single-threaded worker processes
     (numba and BLAS limited to one thread each by :data:`THREAD_VARIABLES`, so N workers on N
-    cores do not oversubscribe; distributed starts them by spawn, a fresh interpreter for
-    numba's threading layer, :mod:`brdfviz.kernels.cores`) and a Client on it: ``(cluster, client)``; close both when done."""
+    cores do not oversubscribe; distributed starts them by spawn, so no worker inherits
+    numba's threads through a fork) and a Client on it: ``(cluster, client)``; close both when done."""
     import logging
 
     import signal
