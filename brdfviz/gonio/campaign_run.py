@@ -361,7 +361,8 @@ def start_local_cluster(workers):
     """A ``dask.distributed`` LocalCluster of ``workers`` single-threaded worker processes
     (numba and BLAS limited to one thread each by :data:`THREAD_VARIABLES`, so N workers on N
     cores do not oversubscribe; distributed starts them by spawn, so no worker inherits
-    numba's threads through a fork) and a Client on it: ``(cluster, client)``; close both when done."""
+    numba's threads through a fork) and a Client on it: ``(cluster, client)``; close both when
+    done."""
     import logging
 
     import signal
