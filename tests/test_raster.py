@@ -346,6 +346,30 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     np.testing.assert_array_equal(first.view(np.uint32), second.view(np.uint32))
 
 
+def test_first_frame_beyond_the_numpy_scans_budget(monkeypatch):
+    """A small first frame whose triangles' boxes exceed the numpy scan's budget: the numpy
+    setup once, then numba's scan (no numpy scan written), and the picture of the second
+    frame to the bit."""
+    import brdfviz.raster.kernels as k
+    import brdfviz.raster.twins as twins
+    from brdfviz.raster import RasterScene
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0.3, 0.2, 2.2]},
+                             "objects": [{"type": "sphere", "material": "m"}],
+                             "materials": {"m": PLASTIC},
+                             "lights": [{"type": "point", "position": [-2, 2, 3],
+                                         "intensity": 20}]})
+    rs = RasterScene(scene, tessellation=24)
+    calls = []
+    monkeypatch.setattr(twins, "SCAN_CANDIDATES", 0)
+    for module, name in ((twins, "setup_numpy"), (k, "setup_numpy"), (k, "raster_kernel")):
+        monkeypatch.setattr(module, name, lambda *a, _f=getattr(module, name), _n=name:
+                            calls.append(_n) or _f(*a))
+    first = rs.render("phong")
+    assert calls == ["setup_numpy", "setup_numpy", "raster_kernel"]   # twins', then kernels'
+    assert (first > 0).mean() > 0.3
+    np.testing.assert_array_equal(first.view(np.uint32), rs.render("phong").view(np.uint32))
+
+
 @pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 def test_nothing_in_view_and_ambient_only(shading):
     """A camera looking away from the mesh draws a black image with every strategy (flat

@@ -160,7 +160,8 @@ class RasterScene:
 
     def _raster(self, backend="numba"):
         """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)), the
-        vertex stage and the setup in ``backend`` (:meth:`_backend`)."""
+        vertex stage and the setup in ``backend`` (:meth:`_backend`), and with "numpy" the scan
+        too, unless beyond its budget (:func:`brdfviz.raster.twins.scan_numpy`)."""
         cam = self.camera
         buffers = getattr(self, "_buffers", None)
         tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend)
@@ -266,7 +267,7 @@ class RasterScene:
         """
         cam = self.camera
         small = cam.width * cam.height < twins.PARALLEL_PIXELS
-        if small and self._backend(shading) == "numpy" and not self.textured:
+        if self._backend(shading) == "numpy" and not self.textured:
             return self._render(shading, timings)        # numpy's twins: numba not imported
         import numba
 

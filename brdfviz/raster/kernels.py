@@ -351,11 +351,11 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
         (e.g. one kept from frame to frame; default ``numpy.empty``).
     backend : {"numba", "numpy"}, optional
-        The per-triangle setup and the scan by :func:`setup_kernel` and
-        :func:`raster_kernel` (default) or their twins
-        :func:`brdfviz.raster.twins.raster_numpy` (the same outputs; numba's scan after the
-        numpy setup with ``counts`` or beyond the
-        numpy scan's budget).
+        The per-triangle setup by :func:`setup_kernel` (default) or its twin
+        :func:`brdfviz.raster.twins.setup_numpy` (the same outputs), then the scan by
+        :func:`raster_kernel`. The numpy scan as well is
+        :func:`brdfviz.raster.twins.raster_numpy`, which a small first frame tries before
+        this (:meth:`brdfviz.raster.RasterScene._raster`).
 
     Returns
     -------
@@ -363,10 +363,6 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
-    if backend == "numpy" and not counts:
-        out = twins.raster_numpy(tris, width, height, cull, buffers, alloc)
-        if out is not None:
-            return out
     ox, oy, bounds, plane, zbuf, ibuf = twins.set_up(
         tris, width, height, cull, buffers, alloc,
         setup_numpy if backend == "numpy" else setup_kernel)
