@@ -132,10 +132,9 @@ def stage_ms(rs, frames):
                 else np.ascontiguousarray(np.broadcast_to(plan.ambient_term, plan.channels)))
         image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
         out["fused"] = med(lambda: kernel(
-            ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
-            tris["clipped_face"], rs.faces, rs.vertices, rs.normals, cam.eye, -cam.basis[2],
-            rs.frame_up, cam.type == "perspective", table, intensity, base, colours, scalars,
-            image))
+            ibuf, rs._planes(tris), tris["n_faces"], tris["clipped_face"], rs.faces,
+            rs.vertices, cam.eye, -cam.basis[2], rs.frame_up, cam.type == "perspective", table,
+            intensity, base, colours, scalars, image))
     image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
     for strategy in ("gouraud", "flat"):
         out[f"{strategy}_points"] = med(lambda: rs._colours(strategy, tris))

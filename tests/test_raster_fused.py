@@ -1,7 +1,10 @@
 """The fused per-pixel kernel (fragments, lights, BRDF and image in one pass) against the
 staged path it replaces (fragment kernel, the BRDF kernel per light, the image writes): the
-same image bit for bit, for each model family, every light type, both cameras and the hard
-cases of the fragments (a vanishing vertex normal, a light too far for d²)."""
+same image bit for bit, for each model family, every light type, both cameras, triangles
+clipped at the near plane and the hard cases of the fragments (a vanishing vertex normal, a
+light too far for d²). The fused kernel interpolates through screen-space planes
+(``plane_kernel``), the staged path through barycentrics: the same sums regrouped, which
+differ in float64 by a few ulp (held below) and have given the same float32 image here."""
 
 import dataclasses
 
@@ -9,10 +12,11 @@ import numpy as np
 import pytest
 
 from brdfviz.raster import RasterScene
-from brdfviz.raster.mesh import icosphere
+from brdfviz.raster.kernels import PLANE_COLUMNS, plane_kernel, resolve
+from brdfviz.raster.mesh import Mesh, icosphere
 from brdfviz.scene_file import scene_from_dict
 from test_lights_kernels import EVERY_LIGHT
-from test_raster import several_threads
+from test_raster import _plane_quad, several_threads
 
 MODELS = {
     "lambert": {"model": "lambert", "reflectance": [0.6, 0.3, 0.1]},
@@ -117,3 +121,75 @@ def test_a_sum_takes_the_staged_path():
     rs = RasterScene(_scene(sum_, EVERY_LIGHT[:1], {"eye": [0, 0, 5]}), tessellation=12)
     assert rs._fused("phong") is None
     assert rs.render("phong").max() > 0
+
+
+def _floor_through_the_near_plane():
+    """A RasterScene of a floor from behind the camera to far ahead: faces clipped at the
+    near plane, every light."""
+    scene = scene_from_dict({"camera": {"width": 64, "height": 48, "eye": [0, 0, 0],
+                                        "target": [0, -0.3, -1], "fov_deg": 60},
+                             "materials": {"m": MODELS["phong-normalized"]},
+                             "lights": EVERY_LIGHT})
+    v, f = _plane_quad(z_near=+3.0, z_far=-12.0)
+    n = np.tile([0.1, 1.0, 0.2], (4, 1)) / np.sqrt(1.05)
+    return RasterScene(scene, meshes=[(Mesh(v, f, n), scene.materials["m"])])
+
+
+def test_clipped_triangles():
+    rs = _floor_through_the_near_plane()
+    fused, staged = _both(rs)
+    assert len(rs._raster()[0]["clipped_face"]) > 0 and (fused > 0).mean() > 0.2
+    np.testing.assert_array_equal(_bits(fused), _bits(staged))
+
+
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "near-plane"])
+def test_planes_interpolate_as_the_barycentrics(case):
+    """Each covered pixel's point and normal from its triangle's planes (evaluated here in
+    numpy) against the barycentric interpolation of resolve (face, b) in the original face:
+    within 1e-14 of the attributes' scale (measured: 1.6e-15 at most)."""
+    if case == "near-plane":
+        rs = _floor_through_the_near_plane()
+    else:
+        camera = ({"type": "orthographic", "view_width": 2.6, "eye": [0, 0.5, 5]}
+                  if case == "orthographic" else {"eye": [0.4, 0.3, 5]})
+        rs = RasterScene(_scene(MODELS["lambert"], EVERY_LIGHT, camera), tessellation=14)
+    tris, ibuf = rs._raster()
+    planes = np.full((len(tris["sx"]), PLANE_COLUMNS), np.nan)   # every row gets written
+    plane_kernel(tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                 tris["clipped_face"], rs.faces, rs.vertices, rs.normals, ibuf.shape[1],
+                 ibuf.shape[0], planes)
+    assert np.isfinite(planes).all()
+    i, j = np.nonzero(ibuf >= 0)
+    t = ibuf[i, j]
+    assert len(t) > 1000 and (case != "near-plane" or (t >= tris["n_faces"]).any())
+    P = planes[t]
+    u, v = j + 0.5 - P[:, 0], i + 0.5 - P[:, 1]
+    value = P[:, 2:23].reshape(-1, 7, 3)
+    value = value[:, :, 0] + value[:, :, 1] * u[:, None] + value[:, :, 2] * v[:, None]
+    got = value[:, 1:] / value[:, :1]
+    face, b = resolve(i * ibuf.shape[1] + j, t, tris, ibuf.shape[1])
+    corners = rs.faces[face]
+    for a, attribute in ((0, rs.vertices), (3, rs.normals)):
+        want = np.einsum("fk,fkc->fc", b, attribute[corners])
+        scale = np.abs(attribute).max()
+        assert np.abs(got[:, a:a + 3] - want).max() <= 1e-14 * scale, a
+    assert not planes[t, 23].any()               # smooth normals: none may vanish
+
+
+def test_triangles_whose_normal_may_vanish_are_marked():
+    """The planes' last column: 1 for a face with a zero vertex normal or corner normals at
+    an obtuse angle (whose interpolation can pass through 0), 0 for smooth ones."""
+    v = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0], [1, 1, 0]], float)
+    f = np.array([[0, 1, 2], [1, 3, 2], [0, 1, 2]])
+    up, tilted = [0, 0, 1], np.array([0.6, 0, 0.8])
+    for normals, want in (([up, up, up, up], [0, 0, 0]),
+                          ([up, [0, 0, 0], up, up], [1, 1, 1]),
+                          ([up, -tilted, tilted, up], [1, 1, 1]),
+                          ([up, tilted, up, tilted], [0, 0, 0])):
+        n = np.asarray(normals, float)
+        planes = np.empty((3, PLANE_COLUMNS))
+        sx = np.array([[0, 10, 5], [10, 12, 5], [0, 10, 5]], float)
+        sy = np.array([[0, 0, 8], [0, 8, 8], [0, 0, 8]], float)
+        plane_kernel(sx, sy, np.ones((3, 3)), 3, np.zeros((0, 3, 3)),
+                     np.zeros(0, dtype=np.int64), f, v, n, 16, 16, planes)
+        assert planes[:, 23].tolist() == want, normals

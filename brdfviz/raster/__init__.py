@@ -295,6 +295,16 @@ class RasterScene:
             self._fused_phong = fused_phong(self.plans[0])
         return self._fused_phong
 
+    def _planes(self, tris):
+        """The screen-space planes of the prepared triangles ``tris``
+        (:func:`brdfviz.raster.kernels.plane_kernel`), in an array kept from frame to frame."""
+        from .kernels import PLANE_COLUMNS, plane_kernel
+        planes = self._scratch("planes", (len(tris["sx"]), PLANE_COLUMNS))
+        plane_kernel(tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
+                     tris["clipped_face"], self.faces, self.vertices, self.normals,
+                     self.camera.width, self.camera.height, planes)
+        return planes
+
     def _render(self, shading, timings):
         if shading not in STRATEGIES:
             raise ParameterError(f"shading={shading!r} is not one of {', '.join(STRATEGIES)}")
@@ -335,10 +345,9 @@ class RasterScene:
                     else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
             base = np.ascontiguousarray(np.broadcast_to(base, (c,)), dtype=np.float64)
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
-            kernel(ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
-                   tris["clipped_face"], self.faces, self.vertices, self.normals, cam.eye,
-                   -cam.basis[2], self.frame_up, cam.type == "perspective", table, intensity,
-                   base, colours, scalars, out)
+            kernel(ibuf, self._planes(tris), tris["n_faces"], tris["clipped_face"], self.faces,
+                   self.vertices, cam.eye, -cam.basis[2], self.frame_up,
+                   cam.type == "perspective", table, intensity, base, colours, scalars, out)
         elif one_pass:
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
         else:

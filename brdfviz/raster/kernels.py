@@ -86,11 +86,13 @@ from ..kernels.lights import (
     DIRECTIONAL,
     SPOT,
     TINY,
+    duff_frame,
     frame,
     irradiance,
     lights_into,
     local,
     spot_profile,
+    tangent_frame,
     toward,
 )
 from . import twins
@@ -806,12 +808,125 @@ def point_kernel(vertices, normals, faces, eye, back, up, perspective, table, in
     return int(ok.size - np.count_nonzero(ok))
 
 
+# -- per pixel, fused: screen-space planes of the attributes -----------------------------------
+# Over a triangle the edge functions are affine in the pixel centre, so each perspective-
+# corrected attribute's numerator Σ_k E_k(p) w_k A_k and the denominator Σ_k E_k(p) w_k of the
+# barycentrics (:func:`_weights`) are planes a + a_u u + a_v v in (u, v) = p - (x_0, y_0), and
+# an attribute is their ratio (Heckbert & Moreton 1991, perspective-correct interpolation as a
+# ratio of screen-space linear functions). The planes' origin o is vertex 0 clamped to the
+# image: a clipped triangle's vertex 0 can lie thousands of pixels away, and from there the
+# sums cancel (1e-12 relative where the floor of the tests recedes, against 1e-15 from o).
+#: the columns of a triangle's row of planes: their origin o on screen, then (a, a_u, a_v) of the
+#: denominator W and of the numerators of the point p and the normal m, then 1 where the
+#: interpolated normal may vanish, else 0 (:func:`_may_vanish`)
+_X0, _Y0, _W = 0, 1, 2
+_MEND = 2 + 3 * 7
+PLANE_COLUMNS = _MEND + 1
+
+
+@jit(inline="always")
+def _corner(t, k, col, n_faces, bary, clipped_face, faces, source):
+    """Column ``col`` of a vertex attribute ``source`` (V, 3) at vertex k of rasterized
+    triangle t: at a vertex of its face, or for a clipped triangle the face's attribute at
+    that vertex's barycentrics (:func:`_in_face`'s map)."""
+    if t < n_faces:
+        return source[faces[t, k], col]
+    c = t - n_faces
+    fc = clipped_face[c]
+    return (bary[c, k, 0] * source[faces[fc, 0], col] + bary[c, k, 1] * source[faces[fc, 1], col]
+            + bary[c, k, 2] * source[faces[fc, 2], col])
+
+
+@jit(inline="always")
+def _attribute_planes(t, source, first, n_faces, bary, clipped_face, faces, c0, c1, c2, u0,
+                      u1, u2, v0, v1, v2, out):
+    """The planes of the three columns of ``source`` into columns first.. of ``out[t]``."""
+    for a in range(3):
+        a0 = _corner(t, 0, a, n_faces, bary, clipped_face, faces, source)
+        a1 = _corner(t, 1, a, n_faces, bary, clipped_face, faces, source)
+        a2 = _corner(t, 2, a, n_faces, bary, clipped_face, faces, source)
+        c = first + 3 * a
+        out[t, c] = c0 * a0 + c1 * a1 + c2 * a2
+        out[t, c + 1] = u0 * a0 + u1 * a1 + u2 * a2
+        out[t, c + 2] = v0 * a0 + v1 * a1 + v2 * a2
+
+
+@jit(inline="always")
+def _corners(t, k, n_faces, bary, clipped_face, faces, source):
+    """The three columns of ``source`` at vertex k of rasterized triangle t (:func:`_corner`)."""
+    return (_corner(t, k, 0, n_faces, bary, clipped_face, faces, source),
+            _corner(t, k, 1, n_faces, bary, clipped_face, faces, source),
+            _corner(t, k, 2, n_faces, bary, clipped_face, faces, source))
+
+
+@jit(inline="always")
+def _may_vanish(t, n_faces, bary, clipped_face, faces, normals):
+    """False where the normal interpolated over rasterized triangle t cannot fall below
+    :func:`_point_and_normal`'s 1e-24 in squared length: its corner normals m_k pairwise at
+    acute angles and each of squared length above 1e-22, since with convex weights b,
+    |Σ b_k m_k|² >= Σ b_k² |m_k|² >= min |m_k|² / 3."""
+    ax, ay, az = _corners(t, 0, n_faces, bary, clipped_face, faces, normals)
+    bx, by, bz = _corners(t, 1, n_faces, bary, clipped_face, faces, normals)
+    cx, cy, cz = _corners(t, 2, n_faces, bary, clipped_face, faces, normals)
+    d01, d02, d12 = ax * bx + ay * by + az * bz, ax * cx + ay * cy + az * cz, \
+        bx * cx + by * cy + bz * cz
+    shortest = min(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz,
+                   cx * cx + cy * cy + cz * cz)
+    return not (d01 > 0.0 and d02 > 0.0 and d12 > 0.0 and shortest > 1e-22)
+
+
+@jit
+def _plane_rows(lo, hi, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
+                width, height, out):
+    for t in range(lo, hi):
+        x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
+        y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
+        q0, q1, q2 = inv_w[t, 0], inv_w[t, 1], inv_w[t, 2]
+        ox, oy = min(max(x0, 0.0), width), min(max(y0, 0.0), height)   # on the grid: exact E
+        c0, c1, c2 = (_edge(x1, y1, x2, y2, ox, oy) * q0, _edge(x2, y2, x0, y0, ox, oy) * q1,
+                      _edge(x0, y0, x1, y1, ox, oy) * q2)              # E_k(o) w_k
+        u0, u1, u2 = (y1 - y2) * q0, (y2 - y0) * q1, (y0 - y1) * q2   # ∂(E_k w_k)/∂u
+        v0, v1, v2 = (x2 - x1) * q0, (x0 - x2) * q1, (x1 - x0) * q2   # ∂(E_k w_k)/∂v
+        out[t, _X0], out[t, _Y0] = ox, oy
+        out[t, _W], out[t, _W + 1], out[t, _W + 2] = c0 + c1 + c2, u0 + u1 + u2, v0 + v1 + v2
+        if _edge(x0, y0, x1, y1, x2, y2) == 0.0:   # zero area: never drawn
+            for col in range(_W + 3, PLANE_COLUMNS):
+                out[t, col] = 0.0
+            continue
+        _attribute_planes(t, vertices, _W + 3, n_faces, bary, clipped_face, faces, c0, c1, c2,
+                          u0, u1, u2, v0, v1, v2, out)
+        _attribute_planes(t, normals, _W + 12, n_faces, bary, clipped_face, faces, c0, c1, c2,
+                          u0, u1, u2, v0, v1, v2, out)
+        out[t, _MEND] = 1.0 if _may_vanish(t, n_faces, bary, clipped_face, faces, normals) \
+            else 0.0
+
+
+def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, width,
+                 height, out):
+    """The screen-space planes (``out`` (T, :data:`PLANE_COLUMNS`)) of every rasterized
+    triangle of :func:`brdfviz.raster.transform.prepare_triangles` for an image of ``width``
+    x ``height`` pixels: their origin o (vertex 0 clamped to the image), then (a, a_u, a_v)
+    of W = Σ_k E_k w_k and of Σ_k E_k w_k A_k for the point's and the vertex normal's three
+    components A, so that at a pixel centre o + (u, v) an attribute is
+    (a + a_u u + a_v v) / (a_W + a_W,u u + a_W,v v) — the perspective-correct interpolation
+    of :func:`_point_and_normal`, regrouped (within 1e-14 of the attributes' scale, tested);
+    last the mark of :func:`_may_vanish`. A triangle of zero area, never drawn, gets only
+    its origin and W (the rest 0). Fewer than :data:`brdfviz.kernels.brdf.PARALLEL_ROWS`
+    triangles on the calling thread (a thread started for the call costs more than their
+    planes)."""
+    kb.in_bands(_plane_rows, sx.shape[0], sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                vertices, normals, float(width), float(height), out)
+
+
 # -- per pixel, fused: fragments, lights, BRDF and the image in one pass ----------------------
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
 #: rows of the image per task of the fused kernel (each task allocates its row scratch once)
 FUSED_ROWS = 8
+#: columns of a row the fused kernel shades at a time: its scratch for them (~28 KB) stays in
+#: a core's L1 cache, where a whole row's (~170 KB at 1024 columns) went to L2 between passes
+FUSED_COLUMNS = 128
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and
 # its squared length before normalizing), the tangent frame, wo and wi in it, a light's
 # angular factor and d²
@@ -821,24 +936,54 @@ SCRATCH_ROWS = 21
 
 
 @jit(inline="always")
-def fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-                 eye, back, up, perspective, g, pix):
-    """The fragments of image row i (as :func:`_fragment`) into the columns of the scratch
-    ``g`` (:data:`SCRATCH_ROWS`, W): point, unit normal, tangent frame and wo in it; their
-    pixel columns into ``pix``. Returns their number. One scalar loop gathers the points and
-    normals; the loop after it (normals, view directions, frames) branches on uniform values
-    only, so LLVM runs it on vector lanes. Inlined: called, as one compiled function for
-    every BRDF, the fused frame ran no faster than the staged path (measured, issue #13)."""
-    n = 0
-    for j in range(ibuf.shape[1]):
+def _span_row(i, lo, hi, ibuf, planes, g, pix):
+    """The point, the normal m (not normalized) and |m|² of the fragments of columns lo..hi of
+    image row i into the scratch ``g`` from their triangles' planes (:func:`plane_kernel`),
+    their columns into ``pix``; returns their number and whether a normal may have vanished
+    there (:func:`_may_vanish`). Each run of pixels drawn by one triangle is a loop whose
+    coefficients are uniform, so LLVM runs it on vector lanes."""
+    n, j, mend = 0, lo, False
+    while j < hi:
         t = ibuf[i, j]
         if t < 0:
+            j += 1
             continue
-        (g[_PX, n], g[_PY, n], g[_PZ, n], g[_NX, n], g[_NY, n], g[_NZ, n],
-         g[_L2, n]) = _point_and_normal(i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face,
-                                        faces, vertices, normals)
-        pix[n] = j
-        n += 1
+        end = j + 1
+        while end < hi and ibuf[i, end] == t:
+            end += 1
+        mend |= planes[t, _MEND] != 0.0
+        v = i + 0.5 - planes[t, _Y0]
+        x0 = planes[t, _X0]
+        w, wu = planes[t, _W] + planes[t, _W + 2] * v, planes[t, _W + 1]
+        c = _W + 3
+        pa, pu = planes[t, c] + planes[t, c + 2] * v, planes[t, c + 1]
+        qa, qu = planes[t, c + 3] + planes[t, c + 5] * v, planes[t, c + 4]
+        ra, ru = planes[t, c + 6] + planes[t, c + 8] * v, planes[t, c + 7]
+        ma, mu = planes[t, c + 9] + planes[t, c + 11] * v, planes[t, c + 10]
+        na, nu = planes[t, c + 12] + planes[t, c + 14] * v, planes[t, c + 13]
+        oa, ou = planes[t, c + 15] + planes[t, c + 17] * v, planes[t, c + 16]
+        u0 = j + 0.5 - x0
+        # an int32 count: AVX2 converts int32 lanes to float64, not int64 ones
+        for k in range(np.int32(end - j)):
+            u = u0 + k
+            inv = 1.0 / (w + wu * u)
+            f = n + k
+            mx, my, mz = (ma + mu * u) * inv, (na + nu * u) * inv, (oa + ou * u) * inv
+            g[_PX, f], g[_PY, f], g[_PZ, f] = (pa + pu * u) * inv, (qa + qu * u) * inv, \
+                (ra + ru * u) * inv
+            g[_NX, f], g[_NY, f], g[_NZ, f] = mx, my, mz
+            g[_L2, f] = mx * mx + my * my + mz * mz
+            pix[f] = j + k
+        n += end - j
+        j = end
+    return n, mend
+
+
+@jit(inline="always")
+def _frames(n, g, eye, back, up, perspective, isotropic):
+    """The n fragments' unit normals, tangent frames (:func:`brdfviz.kernels.lights.frame`:
+    Duff's for ``isotropic``, i.e. ``up`` = 0) and wo in them (toward ``eye``, or ``back``
+    for an orthographic camera) into ``g``, from their points and normals."""
     for f in range(n):
         inv = 1.0 / math.sqrt(g[_L2, f])
         nx, ny, nz = g[_NX, f] * inv, g[_NY, f] * inv, g[_NZ, f] * inv
@@ -848,11 +993,48 @@ def fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, ver
             vx, vy, vz = vx * inv, vy * inv, vz * inv
         else:
             vx, vy, vz = back[0], back[1], back[2]
-        ax, ay, az, bx, by, bz = frame(nx, ny, nz, up)
+        if isotropic:
+            ax, ay, az, bx, by, bz = duff_frame(nx, ny, nz)
+        else:
+            ax, ay, az, bx, by, bz = tangent_frame(nx, ny, nz, up)
         g[_OX, f], g[_OY, f], g[_OZ, f] = local(vx, vy, vz, ax, ay, az, bx, by, bz, nx, ny, nz)
         g[_NX, f], g[_NY, f], g[_NZ, f] = nx, ny, nz
         g[_SX, f], g[_SY, f], g[_SZ, f] = ax, ay, az
         g[_TX, f], g[_TY, f], g[_TZ, f] = bx, by, bz
+
+
+@jit(inline="always")
+def fragment_row(i, lo, hi, ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back,
+                 up, perspective, g, pix):
+    """The fragments of columns lo..hi of image row i (as :func:`_fragment`, but interpolated
+    through the planes of :func:`plane_kernel`) into the columns of the scratch ``g``
+    (:data:`SCRATCH_ROWS`, at least hi - lo):
+    point, unit normal, tangent frame and wo in it; their pixel columns into ``pix``. Returns
+    their number. The loops after :func:`_span_row` (normals, view directions, frames) branch
+    on uniform values only, so LLVM runs them on vector lanes; the normal that vanishes
+    (the face normal instead, as :func:`_point_and_normal`) is mended in a scalar loop of its
+    own. Inlined: called, as one compiled function for every BRDF, the fused frame ran no
+    faster than the staged path (measured, issue #13)."""
+    n, mend = _span_row(i, lo, hi, ibuf, planes, g, pix)
+    if mend:
+        for f in range(n):
+            if not g[_L2, f] >= 1e-24:
+                t = ibuf[i, pix[f]]
+                fc = t if t < n_faces else clipped_face[t - n_faces]
+                mx, my, mz = _face_normal(vertices, faces[fc, 0], faces[fc, 1], faces[fc, 2])
+                g[_NX, f], g[_NY, f], g[_NZ, f] = mx, my, mz
+                g[_L2, f] = mx * mx + my * my + mz * mz
+    # the loop is written out for each camera and each frame so that it has no branch
+    isotropic = up[0] == 0.0 and up[1] == 0.0 and up[2] == 0.0
+    if perspective:
+        if isotropic:
+            _frames(n, g, eye, back, up, True, True)
+        else:
+            _frames(n, g, eye, back, up, True, False)
+    elif isotropic:
+        _frames(n, g, eye, back, up, False, True)
+    else:
+        _frames(n, g, eye, back, up, False, False)
     return n
 
 
@@ -914,12 +1096,12 @@ def add_row(first, n, fc, e, base, acc):
 
 
 @jit(inline="always")
-def write_row(i, n, pix, acc, image):
-    """Image row i (W columns of the flat (H W, C) image): acc at the fragments' columns
-    ``pix``, 0 elsewhere."""
-    width, C = pix.shape[0], acc.shape[0]
+def write_row(i, lo, hi, width, n, pix, acc, image):
+    """Columns lo..hi of image row i (of the flat (H W, C) image, W = ``width``): acc at the
+    fragments' columns ``pix``, 0 elsewhere."""
+    C = acc.shape[0]
     row = i * width
-    for j in range(width):
+    for j in range(lo, hi):
         for c in range(C):
             image[row + j, c] = 0.0
     for f in range(n):
@@ -933,8 +1115,8 @@ def _fused(model, choice, form, three):
     digest = BRDF_DIGEST
 
     @jit(parallel=True)
-    def kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, eye,
-               back, up, perspective, table, intensity, base, colours, scalars, image):
+    def kernel(ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
+               perspective, table, intensity, base, colours, scalars, image):
         if digest == "":            # never true; it keeps the digest in the closure
             return
         height, width = ibuf.shape
@@ -942,43 +1124,46 @@ def _fused(model, choice, form, three):
         T = base.dtype.type
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
+        S = min(width, FUSED_COLUMNS)
         for task in prange((height + FUSED_ROWS - 1) // FUSED_ROWS):
-            g = np.empty((SCRATCH_ROWS, width))
-            pix = np.empty(width, dtype=np.int64)
-            fc = np.empty(C * width)
-            e = np.empty((C, width))
-            acc = np.empty((C, width), dtype=np.float32)
+            g = np.empty((SCRATCH_ROWS, S))
+            pix = np.empty(S, dtype=np.int64)
+            fc = np.empty(C * S)
+            e = np.empty((C, S))
+            acc = np.empty((C, S), dtype=np.float32)
             for i in range(task * FUSED_ROWS, min(task * FUSED_ROWS + FUSED_ROWS, height)):
-                n = fragment_row(i, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                                 vertices, normals, eye, back, up, perspective, g, pix)
-                for k in range(table.shape[0]):
-                    light_row(k, n, table, intensity, g, e)
-                    for f in range(n):      # f_cos, the one loop compiled per BRDF
-                        ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
-                        ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
-                        if model == LAMBERT:
-                            lambert_row(fc, f, C, iz, oz, True, colours, T)
-                        elif model == PHONG:
-                            phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
-                                      colours, s0, s1, tiny, T)
-                        elif model == COOK_TORRANCE:
-                            cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
-                                              True, colours, s0, s1, tiny, T)
-                        elif model == OREN_NAYAR:
-                            oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                           s0, s1, tiny, T)
-                        elif model == WARD:
-                            ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
-                                     tiny, T)
-                        else:
-                            principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                           scalars, tiny, T)
-                    add_row(k == 0, n, fc, e, base, acc)
-                if table.shape[0] == 0:
-                    for c in range(C):
-                        for f in range(n):
-                            acc[c, f] = base[c]
-                write_row(i, n, pix, acc, image)
+                for lo in range(0, width, S):
+                    hi = min(lo + S, width)
+                    n = fragment_row(i, lo, hi, ibuf, planes, n_faces, clipped_face, faces,
+                                     vertices, eye, back, up, perspective, g, pix)
+                    for k in range(table.shape[0]):
+                        light_row(k, n, table, intensity, g, e)
+                        for f in range(n):      # f_cos, the one loop compiled per BRDF
+                            ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
+                            ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
+                            if model == LAMBERT:
+                                lambert_row(fc, f, C, iz, oz, True, colours, T)
+                            elif model == PHONG:
+                                phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
+                                          colours, s0, s1, tiny, T)
+                            elif model == COOK_TORRANCE:
+                                cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
+                                                  True, colours, s0, s1, tiny, T)
+                            elif model == OREN_NAYAR:
+                                oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                               s0, s1, tiny, T)
+                            elif model == WARD:
+                                ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
+                                         tiny, T)
+                            else:
+                                principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                               scalars, tiny, T)
+                        add_row(k == 0, n, fc, e, base, acc)
+                    if table.shape[0] == 0:
+                        for c in range(C):
+                            for f in range(n):
+                                acc[c, f] = base[c]
+                    write_row(i, lo, hi, width, n, pix, acc, image)
     return kernel
 
 
@@ -987,19 +1172,22 @@ FUSED = {}
 
 
 def fused_kernel(model, choice, form, three):
-    """The fused per-pixel kernel ``kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
-    faces, vertices, normals, eye, back, up, perspective, table, intensity, base, colours,
-    scalars, image)`` of one analytic BRDF variant (the ``model``, ``choice``, ``form`` of
+    """The fused per-pixel kernel ``kernel(ibuf, planes, n_faces, clipped_face, faces,
+    vertices, eye, back, up, perspective, table, intensity, base, colours, scalars, image)``
+    of one analytic BRDF variant (the ``model``, ``choice``, ``form`` of
     :func:`brdfviz.kernels.brdf.evaluate`; ``three``: C = 3): every pixel of the triangle
     buffer ``ibuf`` (H, W) gets the radiance base + Σ_k f_cos(wi_k, wo) E_k into the float32
     image (H W, C), 0 where nothing is drawn — what :func:`fragment_kernel`,
     :func:`brdfviz.kernels.brdf.evaluate` per light and :func:`first_light_image_kernel` /
-    :func:`add_scatter_kernel` compute, the same arithmetic in the same order (so the same
-    image bit for bit), in one pass with no per-fragment arrays. Tasks of ``FUSED_ROWS``
-    rows in parallel (``prange``: see the module docstring); per row :func:`fragment_row`, then per light :func:`light_row`, the
-    BRDF's row function over the row's fragments and :func:`add_row`, and :func:`write_row`.
-    :func:`light_row` is called, one compiled function shared by every variant; the others
-    are inlined into each."""
+    :func:`add_scatter_kernel` compute, in one pass with no per-fragment arrays. The
+    fragments come from the triangles' ``planes`` (:func:`plane_kernel`; the original faces
+    and vertices only for a normal that vanishes), within a few float64 ulp of
+    :func:`fragment_kernel`'s; after them the same arithmetic in the same order. Tasks of
+    ``FUSED_ROWS`` rows in parallel (``prange``: see the module docstring), each row in
+    pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
+    :func:`light_row`, the BRDF's row function over the piece's fragments and
+    :func:`add_row`, and :func:`write_row`. :func:`light_row` is called, one compiled
+    function shared by every variant; the others are inlined into each."""
     key = (int(model), int(choice), int(form), bool(three))
     if key not in FUSED:
         FUSED[key] = _fused(*key)
