@@ -651,3 +651,102 @@ def test_table_lookup_of_float32_directions_is_the_float64_lookup_rounded(trilin
     assert np.array_equal(out32.view(np.uint32), out64.astype(np.float32).view(np.uint32))
     assert (out32 > 0).sum() > 100 and np.isfinite(out32).all()
     assert {str(sig[2].dtype) for sig in kt._band.signatures} == {"float64"}
+
+
+class TestClampedPow:
+    """kernels.brdf.clamped_pow: max(0, min(x, 1))^p without libm's pow (pow01: 2^(p log2 x)
+    in double-double where it matters), within POW_ERROR of np.power in float64, exact where
+    the docstring says so, rounded once from float64 in float32."""
+
+    @staticmethod
+    def rows(x, p, dtype=np.float64):
+        from numba import njit
+        from brdfviz.kernels.brdf import clamped_pow
+
+        @njit
+        def run(x, p, T):
+            out = np.empty(len(x), x.dtype)
+            for i in range(len(x)):
+                out[i] = clamped_pow(x[i], p[i], T)
+            return out
+
+        x, p = np.asarray(x, dtype), np.broadcast_to(np.asarray(p, dtype), np.shape(x))
+        return run(x, np.ascontiguousarray(p), np.dtype(dtype).type)
+
+    @staticmethod
+    def bases(rng, n=20000):
+        """(0, 1]: every binade down to the smallest subnormal, 1 - 1e-16..1, around sqrt(1/2)
+        (the edge of log2's reduction, where its error peaks) and uniform."""
+        tiny = np.finfo(np.float64).tiny
+        return np.concatenate([10.0 ** rng.uniform(-323.5, 0, n), 1 - 10.0 ** rng.uniform(-16, 0, n),
+                               rng.uniform(0.69, 0.72, n), rng.uniform(0, 1, n),
+                               np.nextafter(1.0, 0) ** np.arange(1, 40),
+                               [1.0, 5e-324, tiny, np.nextafter(tiny, 0), 0.5, np.sqrt(0.5)]])
+
+    @pytest.mark.parametrize("p", [0, 1e-3, 0.5, 1, 2, 40, 40.5, 1e3, 1e6, "random", "edge"])
+    def test_error_against_numpy(self, p):
+        """|got - x^p| <= (a + b |p log2 x|) x^p, (a, b) = POW_ERROR, and one unit of 2^-1074
+        more where x^p is subnormal (its rounding and np.power's); "edge" spreads |p log2 x|
+        over [0, 1100], the whole range of normal and subnormal results."""
+        from brdfviz.kernels.brdf import POW_ERROR
+        rng = np.random.default_rng(7)
+        x = self.bases(rng)
+        edge = p == "edge"
+        if p == "random":
+            p = rng.uniform(0, 1, len(x)) * 10.0 ** rng.uniform(-3, 6, len(x))
+        elif p == "edge":
+            p = rng.uniform(0, 1100, len(x)) / np.maximum(-np.log2(x), 1e-300)
+        p = np.broadcast_to(np.asarray(p, np.float64), x.shape)
+        got, want = self.rows(x, p), np.power(x, p)
+        a, b = POW_ERROR
+        assert np.isfinite(got).all()
+        t = np.abs(p * np.log2(x))
+        subnormal = want < np.finfo(np.float64).tiny
+        bound = (a + b * t) * want + np.where(subnormal, 5e-324, 0)
+        assert (np.abs(got - want) <= bound).all()
+        if edge:    # the bound is not loose: the worst case uses a third of it at least
+            assert np.max(np.abs(got - want)[~subnormal] / bound[~subnormal]) > 0.3
+
+    def test_exact_cases(self):
+        """x = 1 gives 1, p = 0 gives 1 for x > 0 and 0 at x = 0, p = 1 gives x bit for bit;
+        x <= 0 gives 0 and x >= 1 gives 1 (the clamp)."""
+        x = self.bases(np.random.default_rng(8), 2000)
+        for p in (0.0, 1e-3, 0.5, 1.0, 40.5, 1e6, 1e300):
+            assert self.rows([1.0], p)[0] == 1.0
+        assert (self.rows(x, 0.0) == 1.0).all()
+        assert np.array_equal(self.rows(x, 1.0), x)
+        assert np.array_equal(self.rows([0.0, -0.0, -1e-300, -5.0, 1.0 + 1e-15, 7.0], 0.0),
+                              [0, 0, 0, 0, 1, 1])
+        assert np.array_equal(self.rows([-1e-300, 3.0], 40.0), [0, 1])
+
+    def test_huge_and_tiny_exponents_are_finite(self):
+        x = self.bases(np.random.default_rng(9), 2000)
+        for p in (1e-300, 5e-324, 1e20, 1e300, np.finfo(np.float64).max):
+            got = self.rows(x, p)
+            assert np.isfinite(got).all() and ((got >= 0) & (got <= 1)).all()
+        assert (self.rows(np.nextafter(1.0, 0) ** np.arange(1, 40), 1e300) == 0).all()
+
+    def test_float32_is_the_float64_value_rounded_once(self):
+        """float32 in and out: the float64 computation rounded once, so within one rounding of
+        np.power in float64 (also for subnormal float32 bases)."""
+        rng = np.random.default_rng(10)
+        x = np.concatenate([np.float32(10.0) ** rng.uniform(-45, 0, 20000).astype(np.float32),
+                            rng.uniform(0, 1, 5000).astype(np.float32), [np.float32(1e-45)]])
+        for p in (0.5, 2, 40.5, 1e3, 1e6):
+            p32 = np.float32(p)
+            got = self.rows(x, p32, np.float32)
+            want = np.power(x.astype(np.float64), np.float64(p32))
+            assert got.dtype == np.float32 and np.isfinite(got).all()
+            with np.errstate(under="ignore"):
+                ulp = np.spacing(want.astype(np.float32))
+            assert (np.abs(got - want) <= ulp).all()
+            assert np.mean(got == want.astype(np.float32)) > 0.999
+
+    def test_nan(self):
+        """A NaN base comes out finite (the clamp's max(nan, 0) is 0; the kernels count the
+        NaN input and raise): no NaN leaves clamped_pow for a finite exponent."""
+        got = self.rows([np.nan, 0.5], 40.0)
+        assert np.isfinite(got).all() and got[1] == np.float64(0.5) ** 40
+        with pytest.raises(InputError):
+            make_brdf("phong", p=40.5).f(np.array([[np.nan, 0, 1.0]]), np.array([[0, 0, 1.0]]),
+                                         backend="numba")

@@ -96,7 +96,9 @@ import threading
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 from .cores import CHUNK, PARALLEL_ROWS, launch_choice, launched  # noqa: F401 (callers use these)
 
@@ -329,11 +331,174 @@ def lambert_row(o, i, C, iz, oz, cosine, colours, T):
 # normalized versions (:mod:`brdfviz.brdf.normalized`): the lobe is max(0, min(x, 1))^n of
 # x = R·wo (Phong) or h·n (Blinn), the result either the lecture's cosine form or a BRDF.
 
-@jit
+@jit(inline="always")
 def clamped_pow(x, p, T):
-    """base.clamped_pow: max(0, min(x, 1))^p, and 0 where that base is 0 (also for p = 0)."""
+    """base.clamped_pow: max(0, min(x, 1))^p, and 0 where that base is 0 (also for p = 0).
+
+    Computed by :func:`pow01` in float64 and rounded once to ``T``: no call to libm's pow,
+    which kept LLVM from vectorizing the Phong family's row loops (there is no vector pow in
+    PyPI's llvmlite; issue #13). x = 1 gives 1 and p = 0 gives 1 (for x > 0) exactly; p = 1
+    gives x exactly (selected: 2^(log2 x) alone is within the bound of :func:`pow01`, not
+    exact). Otherwise within :data:`POW_ERROR` of x^p (float64; in float32 that plus the one
+    rounding)."""
     x = min(max(x, T(0)), T(1))
-    return x ** p if x > T(0) else T(0)
+    y = T(pow01(np.float64(x), np.float64(p)))
+    y = x if p == T(1) else y
+    return y if x > T(0) else T(0)
+
+
+# ---- x^p = 2^(p log2 x) without libm, for the loops LLVM vectorizes ----------------------
+# Bit casts (LLVM's bitcast between double and i64, a no-op on the register) split x into
+# its exponent and mantissa and build 2^n; llvm.fma gives the exact error of a product
+# (one vfmadd instruction on a CPU with FMA, as numba targets the host's). All three are
+# inlined into their callers' IR, so the loops that call them stay one vector loop.
+
+@intrinsic
+def bits_of(typingctx, x):
+    """The bits of the float64 x as a uint64."""
+    if x != types.float64:
+        return None
+    return types.uint64(types.float64), lambda ctx, b, sig, a: b.bitcast(a[0], ir.IntType(64))
+
+
+@intrinsic
+def float_of(typingctx, u):
+    """The float64 whose bits are the uint64 u."""
+    if u != types.uint64:
+        return None
+    return types.float64(types.uint64), lambda ctx, b, sig, a: b.bitcast(a[0], ir.DoubleType())
+
+
+def _fma(ctx, b, sig, args):
+    d = ir.DoubleType()
+    return b.call(b.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d])),
+                  args)
+
+
+@intrinsic
+def fma(typingctx, x, y, z):
+    """x y + z rounded once (so fma(x, y, -x y) is the rounding error of the product x y)."""
+    if not x == y == z == types.float64:
+        return None
+    return types.float64(types.float64, types.float64, types.float64), _fma
+
+
+def _series():
+    """Coefficients of :func:`log2_split` and :func:`exp2_split`, from ln 2 to 60 digits."""
+    from decimal import Decimal, localcontext
+    with localcontext() as ctx:
+        ctx.prec = 60
+        ln2 = Decimal(2).ln()
+        inv = 1 / ln2
+        inv_lo = float(inv - Decimal(float(inv)))
+        exp2 = tuple(float(ln2 ** k / math.factorial(k)) for k in range(14))
+    return (float(inv), inv_lo), exp2
+
+
+#: 1/ln 2 as a double-double; the Taylor coefficients (ln 2)^k / k! of 2^f, k = 0..13 (the
+#: first omitted term is below 0.04 ulp on |f| <= 1/2); 2/(2j + 1), j = 1..10, of
+#: 2 atanh s = 2s + s^3 sum_j 2 s^(2j-2)/(2j + 1) (the first omitted term is below 1e-19 of
+#: ln z on |s| <= 3 - 2 sqrt 2)
+(INV_LN2, INV_LN2_LO), EXP2 = _series()
+ATANH = tuple(2.0 / (2 * j + 1) for j in range(1, 11))
+MANTISSA, ONE_BITS = np.uint64((1 << 52) - 1), np.uint64(0x3FF0000000000000)
+SQRT_HALF_BITS = np.uint64(0x3FE6A09E667F3BCD)             # the bits of sqrt(1/2)
+EXPONENT_SHIFT = np.uint64(52)
+#: 1.5 2^52: t + MAGIC rounds t to an integer n, held in the low bits of the sum
+MAGIC, MAGIC_BITS = 6755399441055744.0, np.uint64(0x4338000000000000)
+TWO_52, TWO_52_BITS = 4503599627370496.0, np.uint64(0x4330000000000000)
+TWO_54 = 18014398509481984.0
+SMALLEST_NORMAL = 2.2250738585072014e-308
+#: the measured bound of :func:`pow01`: |x^p - pow01(x, p)| <= (a + b |p log2 x|) x^p
+#: (+ 2^-1075 where x^p is subnormal); tests/test_kernels.py holds it
+POW_ERROR = (4e-16, 1e-17)
+
+
+@jit(inline="always")
+def log2_split(x):
+    """log2 x = hi + lo (a double-double) for float64 x in (0, inf) (Tang 1990's reduction
+    without its table; Muller 2016). x = 2^k z with z in [sqrt(1/2), sqrt 2) (a
+    subnormal x first scaled by 2^54); then ln z = 2 atanh s = 2s + s^3 Q(s^2) with
+    s = (z - 1)/(z + 1), |s| <= 3 - 2 sqrt 2: 2s is carried as a double-double (s's rounding
+    error by fma), the small s^3 Q (at most 1% of ln z) in double; times 1/ln 2 and plus k
+    in double-double arithmetic (Dekker 1971's exact products and sums). The error of
+    hi + lo is that of s^3 Q: a few 1e-18 of log2 x."""
+    sub = x < SMALLEST_NORMAL
+    x = x * TWO_54 if sub else x
+    # adding 1 - sqrt(1/2) to the bits moves z's range [sqrt(1/2), sqrt 2) onto whole binades
+    u = bits_of(x) + (ONE_BITS - SQRT_HALF_BITS)
+    z = float_of((u & MANTISSA) + SQRT_HALF_BITS)
+    # the biased exponent (< 2^11) as a float64, exactly, by its bits: k = e - 1023
+    k = float_of((u >> EXPONENT_SHIFT) + TWO_52_BITS) - TWO_52 - 1023.0 - (54.0 if sub else 0.0)
+    f = z - 1.0                                       # exact (Sterbenz)
+    d = 2.0 + f
+    d_lo = f - (d - 2.0)                              # d + d_lo = 2 + f exactly
+    inv = 1.0 / d
+    s = f * inv
+    s_lo = (fma(-s, d, f) - s * d_lo) * inv           # s + s_lo = f / (2 + f)
+    w = s * s
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 = ATANH
+    q = c8 + w * c9                                   # Horner, by hand: no index to check
+    q = c0 + w * (c1 + w * (c2 + w * (c3 + w * (c4 + w * (c5 + w * (c6 + w * (c7 + w * q)))))))
+    hi, lo = two_sum_fast(2.0 * s, 2.0 * s_lo + s * w * q)                   # ln z
+    l_hi = hi * INV_LN2
+    l_lo = fma(hi, INV_LN2, -l_hi) + (lo * INV_LN2 + hi * INV_LN2_LO)      # log2 z
+    hi, lo = two_sum_fast(k, l_hi)                     # |k| >= 1 > |l_hi|, or k = 0
+    return hi, lo + l_lo
+
+
+@jit
+def two_sum_fast(a, b):
+    """(s, e) with s = fl(a + b), s + e = a + b exactly, for |a| >= |b| or a = 0 (Dekker
+    1971)."""
+    s = a + b
+    return s, b - (s - a)
+
+
+@jit(inline="always")
+def exp2_split(hi, lo):
+    """2^(hi + lo) for |lo| << |hi| (Cody & Waite 1980; Tang 1989): t = hi + lo
+    clamped to [-2000, 2000] (0 and inf beyond), n = round(hi) by :data:`MAGIC`, so
+    f = (hi - n) + lo in [-1/2, 1/2] (hi - n exact), 2^f by its Taylor series, and 2^n applied
+    as 2^n1 2^n2 with n1 = round(n/2): two factors that are normal numbers, so a subnormal
+    result is rounded once and an overflow gives inf."""
+    hi = min(max(hi, -2000.0), 2000.0)
+    lo = min(max(lo, -1.0), 1.0)                      # |lo| <= 1e-13 unless hi was clamped
+    y = hi + MAGIC
+    n = y - MAGIC
+    f = (hi - n) + lo
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13 = EXP2
+    q = c7 + f * (c8 + f * (c9 + f * (c10 + f * (c11 + f * (c12 + f * c13)))))
+    q = c0 + f * (c1 + f * (c2 + f * (c3 + f * (c4 + f * (c5 + f * (c6 + f * q))))))
+    y1 = n * 0.5 + MAGIC
+    y2 = (n - (y1 - MAGIC)) + MAGIC
+    bias = MAGIC_BITS - np.uint64(1023)
+    return (q * float_of((bits_of(y1) - bias) << EXPONENT_SHIFT)
+            * float_of((bits_of(y2) - bias) << EXPONENT_SHIFT))
+
+
+@jit(inline="always")
+def pow01(x, p):
+    """x^p = 2^(p log2 x) for float64 x in (0, 1] and p >= 0 (x in (0, inf) and any finite p
+    work: 0 or inf where x^p under- or overflows float64), without a call (so the loops that
+    use it vectorize). p log2 x is formed as a double-double (Dekker's exact product, by
+    fma), so its error is that of :func:`log2_split` times p: measured on x in (0, 1]
+    (subnormals, x near 1 and near sqrt(1/2)) and p from 0 to 1e6, the relative error against
+    x^p in extended precision is at most :data:`POW_ERROR`: 2.2e-16 for |p log2 x| <= 1,
+    4e-15 at |p log2 x| = 1000 (the extreme of a normal result); a subnormal result also
+    carries its own rounding.
+
+    References: Cody, W. J. & Waite, W. (1980). Software Manual for the Elementary
+    Functions. Prentice-Hall (the reduction of exp and log). Tang, P. T. P. (1989).
+    Table-driven implementation of the exponential function in IEEE floating-point
+    arithmetic. ACM TOMS 15(2), 144-157. Tang, P. T. P. (1990). Table-driven implementation
+    of the logarithm function in IEEE floating-point arithmetic. ACM TOMS 16(4), 378-400.
+    Muller, J.-M. (2016). Elementary Functions: Algorithms and Implementation, 3rd ed.
+    Birkhäuser. Dekker, T. J. (1971). A floating-point technique for extending the available
+    precision. Numer. Math. 18, 224-242."""
+    hi, lo = log2_split(x)
+    t = p * hi
+    return exp2_split(t, fma(p, hi, -t) + p * lo)
 
 
 @jit(inline="always")
@@ -342,20 +507,22 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
     """Lecture form (phong.Lecture): f_cos = (k_d max(cos θi, 0) + k_s lobe) masked, and
     f = f_cos / max(cos θi, tiny) (BRDF._numpy). Normalized (normalized.Normalized):
     f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos."""
-    # Both lobes and both forms are computed and one of each selected, without branches: with
-    # lobe and form constants (the raster's fused kernel) LLVM drops the other, and with lobe
-    # and form at run time (evaluate) the row loop stays one loop it vectorizes.
+    # Both lobes are computed and one selected, and both forms are one expression,
+    # (k_d a + k_s y) m / q, whose per-row factors are selected: (cos θi, up, d) gives the
+    # lecture's (k_d cos θi + k_s y) up / d and (1, w, 1) normalized's (k_d + k_s y) w, bit for
+    # bit (x 1 and / 1 are exact). With lobe and form constants (the raster's fused kernel)
+    # LLVM drops the other; with them at run time (evaluate) the row loop stays one loop it
+    # vectorizes. A choice between the two forms' values in the channel loop kept it scalar
+    # (LLVM unswitched the channel loop on the loop-invariant form; issue #13).
     half = half_vector(ix, iy, iz, ox, oy, oz, T)[2]         # cos_theta(half_vector(wi, wo))
     mirror = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
     y = norm * clamped_pow(half if lobe == HALF else mirror, exponent, T)
-    lecture = form == LECTURE
     up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
     cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
     w = masked_cosine(iz, oz, cosine, T)
+    a, m, q = (cos_i, up, d) if form == LECTURE else (T(1), w, T(1))
     for c in range(C):
-        kd, ks = colours[0, c], colours[1, c]
-        f_lecture, f_normalized = (kd * cos_i + ks * y) * up / d, (kd + ks * y) * w
-        put(o, i, C, c, f_lecture if lecture else f_normalized)
+        put(o, i, C, c, (colours[0, c] * a + colours[1, c] * y) * m / q)
 
 
 # ---- Cook-Torrance ---------------------------------------------------------------------
