@@ -342,7 +342,9 @@ def clamped_pow(x, p, T):
     exact). Otherwise within :data:`POW_ERROR` of x^p (float64; in float32 that plus the one
     rounding)."""
     x = min(max(x, T(0)), T(1))
-    y = T(pow01(np.float64(x), np.float64(p)))
+    # x = 0 computes 1^p instead: the lanes of a vector loop run every row, and 0^p's
+    # underflowing arithmetic would take the CPU's slow path for subnormal numbers
+    y = T(pow01(np.float64(x) if x > T(0) else 1.0, np.float64(p)))
     y = x if p == T(1) else y
     return y if x > T(0) else T(0)
 
@@ -437,9 +439,9 @@ def log2_split(x):
     s = f * inv
     s_lo = (fma(-s, d, f) - s * d_lo) * inv           # s + s_lo = f / (2 + f)
     w = s * s
-    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 = ATANH
-    q = c8 + w * c9                                   # Horner, by hand: no index to check
-    q = c0 + w * (c1 + w * (c2 + w * (c3 + w * (c4 + w * (c5 + w * (c6 + w * (c7 + w * q)))))))
+    q = ATANH[-1]
+    for c in ATANH[-2::-1]:                           # Horner, a multiply-add a step
+        q = fma(q, w, c)
     hi, lo = two_sum_fast(2.0 * s, 2.0 * s_lo + s * w * q)                   # ln z
     l_hi = hi * INV_LN2
     l_lo = fma(hi, INV_LN2, -l_hi) + (lo * INV_LN2 + hi * INV_LN2_LO)      # log2 z
@@ -457,24 +459,28 @@ def two_sum_fast(a, b):
 
 @jit(inline="always")
 def exp2_split(hi, lo):
-    """2^(hi + lo) for |lo| << |hi| (Cody & Waite 1980; Tang 1989): t = hi + lo
-    clamped to [-2000, 2000] (0 and inf beyond), n = round(hi) by :data:`MAGIC`, so
-    f = (hi - n) + lo in [-1/2, 1/2] (hi - n exact), 2^f by its Taylor series, and 2^n applied
-    as 2^n1 2^n2 with n1 = round(n/2): two factors that are normal numbers, so a subnormal
-    result is rounded once and an overflow gives inf."""
-    hi = min(max(hi, -2000.0), 2000.0)
-    lo = min(max(lo, -1.0), 1.0)                      # |lo| <= 1e-13 unless hi was clamped
+    """2^(hi + lo) for |lo| << |hi| (Cody & Waite 1980; Tang 1989): 0 for hi < -1076 (below
+    half the smallest subnormal), hi clamped at 2000 (inf beyond 1024), n = round(hi) by
+    :data:`MAGIC`, so f = (hi - n) + lo in [-1/2, 1/2] (hi - n exact), 2^f by its Taylor
+    series, and 2^n applied as 2^n1 2^n2 with n1 = round(n/2): two factors that are normal
+    numbers, so a subnormal result is rounded once and an overflow gives inf."""
+    # where the result is 0, the lane computes 2^-1 and discards it: an underflowing product
+    # would take the CPU's slow path for subnormal numbers (in every lane of a vector loop)
+    zero = hi < -1076.0
+    hi = -1.0 if zero else min(hi, 2000.0)
+    lo = 0.0 if zero else min(max(lo, -1.0), 1.0)     # |lo| <= 1e-13 unless hi was clamped
     y = hi + MAGIC
     n = y - MAGIC
     f = (hi - n) + lo
-    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13 = EXP2
-    q = c7 + f * (c8 + f * (c9 + f * (c10 + f * (c11 + f * (c12 + f * c13)))))
-    q = c0 + f * (c1 + f * (c2 + f * (c3 + f * (c4 + f * (c5 + f * (c6 + f * q))))))
+    q = EXP2[-1]
+    for c in EXP2[-2::-1]:
+        q = fma(q, f, c)
     y1 = n * 0.5 + MAGIC
     y2 = (n - (y1 - MAGIC)) + MAGIC
     bias = MAGIC_BITS - np.uint64(1023)
-    return (q * float_of((bits_of(y1) - bias) << EXPONENT_SHIFT)
-            * float_of((bits_of(y2) - bias) << EXPONENT_SHIFT))
+    r = (q * float_of((bits_of(y1) - bias) << EXPONENT_SHIFT)
+         * float_of((bits_of(y2) - bias) << EXPONENT_SHIFT))
+    return 0.0 if zero else r
 
 
 @jit(inline="always")
