@@ -678,7 +678,8 @@ class TestClampedPow:
         """(0, 1]: every binade down to the smallest subnormal, 1 - 1e-16..1, around sqrt(1/2)
         (the edge of log2's reduction, where its error peaks) and uniform."""
         tiny = np.finfo(np.float64).tiny
-        return np.concatenate([10.0 ** rng.uniform(-323.5, 0, n), 1 - 10.0 ** rng.uniform(-16, 0, n),
+        return np.concatenate([10.0 ** rng.uniform(-323.5, 0, n),
+                               1 - 10.0 ** rng.uniform(-16, 0, n),
                                rng.uniform(0.69, 0.72, n), rng.uniform(0, 1, n),
                                np.nextafter(1.0, 0) ** np.arange(1, 40),
                                [1.0, 5e-324, tiny, np.nextafter(tiny, 0), 0.5, np.sqrt(0.5)]])

@@ -54,16 +54,24 @@ float32 pairs/s on one thread (a branch in the row loop, around out-of-line call
 from vectorizing it); a runtime C alone turned Ward's channel loop into a vector loop over
 three lanes (``--asm`` of ``benchmarks/bench_eval.py``) and Lambert's ran at a third of its
 rate. The Phong family's lobe and form are run-time arguments (``lobe``, ``form`` of the
-kernel): ``phong_row`` computes both lobes and both forms and selects, without a branch, so
-the loop stays vectorized; one variant per dtype serves the four models and compiles in
-3-4 s, where four variants took 10-17 s for each dtype, for 0.65-0.75x their throughput on
-one thread (float32 Phong 5.1e7 against 7.9e7 pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7,
-load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept the throughput
-and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
+kernel): ``phong_row`` computes both lobes and selects one, and writes both forms as one
+expression whose per-row factors it selects, so the loop stays one loop; one variant per
+dtype serves the four models and compiles in 3-4 s, where four variants took 10-17 s for
+each dtype, for 0.65-0.75x their throughput on one thread (float32 Phong 5.1e7 against 7.9e7
+pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7, load 2.5; issue #13). A row loop of its own per
+option (4 inlined copies) kept the throughput and compiled in 10-12 s. That loop was in fact
+scalar (no packed arithmetic in its ``--asm`` report) for two reasons: libm's pow, which LLVM
+cannot vectorize (``clamped_pow`` now computes x^p without it, :func:`pow01`), and a choice
+between the two forms' values in the channel loop, on which LLVM unswitched it. Vectorized,
+it runs 1.8-3.3x as fast (10^6 pairs on one thread: float64 5.6-7.5e7, float32 8.7-9.7e7
+pairs/s, load 1.7; issue #13). Cook-Torrance without a Fresnel term runs the Schlick variant with
 f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
-Only the row functions (``*_row``, which other kernels inline too) and nothing else are inlined
-by numba (``inline="always"``): every helper they call (the half vector, D, G1, the Fresnel
-terms, the masked cosine, the row loads and stores) is an ordinary ``@jit`` function, compiled
+Only the row functions (``*_row``, which other kernels inline too) and, within
+``phong_row``, :func:`clamped_pow` and :func:`pow01` are inlined by numba
+(``inline="always"``; LLVM's inliner left pow01, once its two halves were inlined into it,
+as a call, which kept the row loop scalar): every other helper they call (the half vector,
+D, G1, the Fresnel terms, the masked cosine, the row loads and stores, the halves of pow01)
+is an ordinary ``@jit`` function, compiled
 once per dtype and shared by every variant, and LLVM inlines it into each variant's row loop,
 which it vectorizes as before. numba's inline="always" copies and retypes a body at every call
 site, and its parallel passes then walk (and deep-copy) the grown loop body: with the helpers
@@ -352,8 +360,9 @@ def clamped_pow(x, p, T):
 # ---- x^p = 2^(p log2 x) without libm, for the loops LLVM vectorizes ----------------------
 # Bit casts (LLVM's bitcast between double and i64, a no-op on the register) split x into
 # its exponent and mantissa and build 2^n; llvm.fma gives the exact error of a product
-# (one vfmadd instruction on a CPU with FMA, as numba targets the host's). All three are
-# inlined into their callers' IR, so the loops that call them stay one vector loop.
+# (one vfmadd instruction on a CPU with FMA, as numba targets the host's; elsewhere LLVM
+# calls libm's fma: the same numbers, but a scalar loop). All three are inlined into their
+# callers' IR, so the loops that call them stay one vector loop.
 
 @intrinsic
 def bits_of(typingctx, x):
@@ -398,8 +407,8 @@ def _series():
 
 
 #: 1/ln 2 as a double-double; the Taylor coefficients (ln 2)^k / k! of 2^f, k = 0..13 (the
-#: first omitted term is below 0.04 ulp on |f| <= 1/2); 2/(2j + 1), j = 1..10, of
-#: 2 atanh s = 2s + s^3 sum_j 2 s^(2j-2)/(2j + 1) (the first omitted term is below 1e-19 of
+#: first omitted term is below 6e-18 of 2^f on |f| <= 1/2); 2/(2j + 1), j = 1..10, of
+#: 2 atanh s = 2s + s^3 sum_j 2 s^(2j-2)/(2j + 1) (the first omitted term is below 1e-18 of
 #: ln z on |s| <= 3 - 2 sqrt 2)
 (INV_LN2, INV_LN2_LO), EXP2 = _series()
 ATANH = tuple(2.0 / (2 * j + 1) for j in range(1, 11))
@@ -412,11 +421,11 @@ TWO_52, TWO_52_BITS = 4503599627370496.0, np.uint64(0x4330000000000000)
 TWO_54 = 18014398509481984.0
 SMALLEST_NORMAL = 2.2250738585072014e-308
 #: the measured bound of :func:`pow01`: |x^p - pow01(x, p)| <= (a + b |p log2 x|) x^p
-#: (+ 2^-1075 where x^p is subnormal); tests/test_kernels.py holds it
+#: (+ 2^-1074, the last place, where x^p is subnormal); tests/test_kernels.py holds it
 POW_ERROR = (4e-16, 1e-17)
 
 
-@jit(inline="always")
+@jit
 def log2_split(x):
     """log2 x = hi + lo (a double-double) for float64 x in (0, inf) (Tang 1990's reduction
     without its table; Muller 2016). x = 2^k z with z in [sqrt(1/2), sqrt 2) (a
@@ -457,7 +466,7 @@ def two_sum_fast(a, b):
     return s, b - (s - a)
 
 
-@jit(inline="always")
+@jit
 def exp2_split(hi, lo):
     """2^(hi + lo) for |lo| << |hi| (Cody & Waite 1980; Tang 1989): 0 for hi < -1076 (below
     half the smallest subnormal), hi clamped at 2000 (inf beyond 1024), n = round(hi) by
@@ -488,11 +497,13 @@ def pow01(x, p):
     """x^p = 2^(p log2 x) for float64 x in (0, 1] and p >= 0 (x in (0, inf) and any finite p
     work: 0 or inf where x^p under- or overflows float64), without a call (so the loops that
     use it vectorize). p log2 x is formed as a double-double (Dekker's exact product, by
-    fma), so its error is that of :func:`log2_split` times p: measured on x in (0, 1]
-    (subnormals, x near 1 and near sqrt(1/2)) and p from 0 to 1e6, the relative error against
-    x^p in extended precision is at most :data:`POW_ERROR`: 2.2e-16 for |p log2 x| <= 1,
-    4e-15 at |p log2 x| = 1000 (the extreme of a normal result); a subnormal result also
-    carries its own rounding.
+    fma), so its error is that of :func:`log2_split` times p. Measured on 5e5 x in (0, 1]
+    (every binade down to the subnormals, x near 1 and near sqrt(1/2), where log2's error
+    peaks) for p in {0, 1e-3, 0.5, 1, 2, 40, 40.5, 1e3, 1e6}, random p and p spreading
+    |p log2 x| over [0, 1100], against x^p in extended precision (numpy's long double) and
+    np.power: within :data:`POW_ERROR`, whose worst case uses 0.65; 2.6e-16 relative at most
+    for p <= 40.5 and 6.2e-15 at worst (|p log2 x| near 1000, the extreme of a normal result);
+    a subnormal result is rounded once more.
 
     References: Cody, W. J. & Waite, W. (1980). Software Manual for the Elementary
     Functions. Prentice-Hall (the reduction of exp and log). Tang, P. T. P. (1989).
