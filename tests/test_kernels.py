@@ -5,7 +5,7 @@ horizon), pairs near each lobe's peak, and hard cases (cos θ = 0, -1e-17 and 1e
 at grazing; wi = wo = n). float32: finite, and within a per-model bound of float64.
 """
 
-from functools import partial
+from functools import lru_cache, partial
 
 import json
 import os
@@ -659,7 +659,9 @@ class TestClampedPow:
     the docstring says so, rounded once from float64 in float32."""
 
     @staticmethod
-    def rows(x, p, dtype=np.float64):
+    @lru_cache(maxsize=None)
+    def loop():
+        """clamped_pow over arrays, compiled once for the class."""
         from numba import njit
         from brdfviz.kernels.brdf import clamped_pow
 
@@ -669,9 +671,11 @@ class TestClampedPow:
             for i in range(len(x)):
                 out[i] = clamped_pow(x[i], p[i], T)
             return out
+        return run
 
+    def rows(self, x, p, dtype=np.float64):
         x, p = np.asarray(x, dtype), np.broadcast_to(np.asarray(p, dtype), np.shape(x))
-        return run(x, np.ascontiguousarray(p), np.dtype(dtype).type)
+        return self.loop()(x, np.ascontiguousarray(p), np.dtype(dtype).type)
 
     @staticmethod
     def bases(rng, n=20000):
@@ -742,6 +746,21 @@ class TestClampedPow:
                 ulp = np.spacing(want.astype(np.float32))
             assert (np.abs(got - want) <= ulp).all()
             assert np.mean(got == want.astype(np.float32)) > 0.999
+
+    def test_cached_with_its_intrinsics(self, tmp_path):
+        """A cache=True function inlining clamped_pow (its bit casts and fma are numba
+        intrinsics) is written to numba's cache and loaded from it by the next process."""
+        (tmp_path / "powmod.py").write_text(
+            "import numpy as np\nfrom numba import njit\n"
+            "from brdfviz.kernels.brdf import clamped_pow\n"
+            "@njit(cache=True)\ndef f(x, p):\n    return clamped_pow(x, p, np.float64)\n")
+        run = ("import sys; sys.path.insert(0, sys.argv[1]); import powmod; "
+               "v = powmod.f(0.3, 40.5); print(v.hex(), sum(powmod.f.stats.cache_hits.values()))")
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+        outs = [subprocess.run([sys.executable, "-c", run, str(tmp_path)], env=env, text=True,
+                               capture_output=True, check=True).stdout.split() for _ in range(2)]
+        assert [hits for _, hits in outs] == ["0", "1"]
+        assert outs[0][0] == outs[1][0] == self.rows([0.3], 40.5)[0].hex()
 
     def test_nan(self):
         """A NaN base comes out finite (the clamp's max(nan, 0) is 0; the kernels count the
