@@ -63,9 +63,10 @@ option (4 inlined copies) kept the throughput and compiled in 10-12 s. That loop
 scalar (no packed arithmetic in its ``--asm`` report) for two reasons: libm's pow, which LLVM
 cannot vectorize (``clamped_pow`` now computes x^p without it, :func:`pow01`), and a choice
 between the two forms' values in the channel loop, on which LLVM unswitched it. Vectorized,
-it runs 1.8-3.3x as fast (10^6 pairs on one thread: float64 5.6-7.5e7, float32 8.7-9.7e7
-pairs/s, load 1.7; issue #13). Cook-Torrance without a Fresnel term runs the Schlick variant with
-f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
+it runs 1.8-3.3x as fast as before, the two in turns in one process (10^6 pairs on one
+thread: float64 4.2-7.5e7, float32 6.5-9.7e7 pairs/s; load 1.7-2.2; issue #13).
+Cook-Torrance without a Fresnel term runs the Schlick variant with f0 = 1
+(``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
 Only the row functions (``*_row``, which other kernels inline too) and, within
 ``phong_row``, :func:`clamped_pow` and :func:`pow01` are inlined by numba
 (``inline="always"``; LLVM's inliner left pow01, once its two halves were inlined into it,
