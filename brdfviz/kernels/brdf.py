@@ -54,16 +54,25 @@ float32 pairs/s on one thread (a branch in the row loop, around out-of-line call
 from vectorizing it); a runtime C alone turned Ward's channel loop into a vector loop over
 three lanes (``--asm`` of ``benchmarks/bench_eval.py``) and Lambert's ran at a third of its
 rate. The Phong family's lobe and form are run-time arguments (``lobe``, ``form`` of the
-kernel): ``phong_row`` computes both lobes and both forms and selects, without a branch, so
-the loop stays vectorized; one variant per dtype serves the four models and compiles in
-3-4 s, where four variants took 10-17 s for each dtype, for 0.65-0.75x their throughput on
-one thread (float32 Phong 5.1e7 against 7.9e7 pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7,
-load 2.5; issue #13). A row loop of its own per option (4 inlined copies) kept the throughput
-and compiled in 10-12 s. Cook-Torrance without a Fresnel term runs the Schlick variant with
-f0 = 1 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
-Only the row functions (``*_row``, which other kernels inline too) and nothing else are inlined
-by numba (``inline="always"``): every helper they call (the half vector, D, G1, the Fresnel
-terms, the masked cosine, the row loads and stores) is an ordinary ``@jit`` function, compiled
+kernel): ``phong_row`` computes both lobes and selects one, and writes both forms as one
+expression whose per-row factors it selects, so the loop stays one loop; one variant per
+dtype serves the four models and compiles in 3-4 s, where four variants took 10-17 s for
+each dtype, for 0.65-0.75x their throughput on one thread (float32 Phong 5.1e7 against 7.9e7
+pairs/s, float64 2.9-4.2e7 against 4.3-5.4e7, load 2.5; issue #13). A row loop of its own per
+option (4 inlined copies) kept the throughput and compiled in 10-12 s. That loop was in fact
+scalar (no packed arithmetic in its ``--asm`` report) for two reasons: libm's pow, which LLVM
+cannot vectorize (``clamped_pow`` now computes x^p without it, :func:`pow01`), and a choice
+between the two forms' values in the channel loop, on which LLVM unswitched it. Vectorized,
+it runs 1.8-3.3x as fast as before, the two in turns in one process (10^6 pairs on one
+thread: float64 4.2-7.5e7, float32 6.5-9.7e7 pairs/s; load 1.7-2.2; issue #13).
+Cook-Torrance without a Fresnel term runs the Schlick variant with f0 = 1
+(``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
+Only the row functions (``*_row``, which other kernels inline too) and, within
+``phong_row``, :func:`clamped_pow` and :func:`pow01` are inlined by numba
+(``inline="always"``; LLVM's inliner left pow01, once its two halves were inlined into it,
+as a call, which kept the row loop scalar): every other helper they call (the half vector,
+D, G1, the Fresnel terms, the masked cosine, the row loads and stores, the halves of pow01)
+is an ordinary ``@jit`` function, compiled
 once per dtype and shared by every variant, and LLVM inlines it into each variant's row loop,
 which it vectorizes as before. numba's inline="always" copies and retypes a body at every call
 site, and its parallel passes then walk (and deep-copy) the grown loop body: with the helpers
@@ -96,7 +105,9 @@ import threading
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 from .cores import CHUNK, PARALLEL_ROWS, launch_choice, launched  # noqa: F401 (callers use these)
 
@@ -329,11 +340,183 @@ def lambert_row(o, i, C, iz, oz, cosine, colours, T):
 # normalized versions (:mod:`brdfviz.brdf.normalized`): the lobe is max(0, min(x, 1))^n of
 # x = R·wo (Phong) or h·n (Blinn), the result either the lecture's cosine form or a BRDF.
 
-@jit
+@jit(inline="always")
 def clamped_pow(x, p, T):
-    """base.clamped_pow: max(0, min(x, 1))^p, and 0 where that base is 0 (also for p = 0)."""
+    """base.clamped_pow: max(0, min(x, 1))^p, and 0 where that base is 0 (also for p = 0).
+
+    Computed by :func:`pow01` in float64 and rounded once to ``T``: no call to libm's pow,
+    which kept LLVM from vectorizing the Phong family's row loops (there is no vector pow in
+    PyPI's llvmlite; issue #13). x = 1 gives 1 and p = 0 gives 1 (for x > 0) exactly; p = 1
+    gives x exactly (selected: 2^(log2 x) alone is within the bound of :func:`pow01`, not
+    exact). Otherwise within :data:`POW_ERROR` of x^p (float64; in float32 that plus the one
+    rounding)."""
     x = min(max(x, T(0)), T(1))
-    return x ** p if x > T(0) else T(0)
+    # x = 0 computes 1^p instead: the lanes of a vector loop run every row, and 0^p's
+    # underflowing arithmetic would take the CPU's slow path for subnormal numbers
+    y = T(pow01(np.float64(x) if x > T(0) else 1.0, np.float64(p)))
+    y = x if p == T(1) else y
+    return y if x > T(0) else T(0)
+
+
+# ---- x^p = 2^(p log2 x) without libm, for the loops LLVM vectorizes ----------------------
+# Bit casts (LLVM's bitcast between double and i64, a no-op on the register) split x into
+# its exponent and mantissa and build 2^n; llvm.fma gives the exact error of a product
+# (one vfmadd instruction on a CPU with FMA, as numba targets the host's; elsewhere LLVM
+# calls libm's fma: the same numbers, but a scalar loop). All three are inlined into their
+# callers' IR, so the loops that call them stay one vector loop.
+
+@intrinsic
+def bits_of(typingctx, x):
+    """The bits of the float64 x as a uint64."""
+    if x != types.float64:
+        return None
+    return types.uint64(types.float64), lambda ctx, b, sig, a: b.bitcast(a[0], ir.IntType(64))
+
+
+@intrinsic
+def float_of(typingctx, u):
+    """The float64 whose bits are the uint64 u."""
+    if u != types.uint64:
+        return None
+    return types.float64(types.uint64), lambda ctx, b, sig, a: b.bitcast(a[0], ir.DoubleType())
+
+
+def _fma(ctx, b, sig, args):
+    d = ir.DoubleType()
+    return b.call(b.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d])),
+                  args)
+
+
+@intrinsic
+def fma(typingctx, x, y, z):
+    """x y + z rounded once (so fma(x, y, -x y) is the rounding error of the product x y)."""
+    if not x == y == z == types.float64:
+        return None
+    return types.float64(types.float64, types.float64, types.float64), _fma
+
+
+def _series():
+    """Coefficients of :func:`log2_split` and :func:`exp2_split`, from ln 2 to 60 digits."""
+    from decimal import Decimal, localcontext
+    with localcontext() as ctx:
+        ctx.prec = 60
+        ln2 = Decimal(2).ln()
+        inv = 1 / ln2
+        inv_lo = float(inv - Decimal(float(inv)))
+        exp2 = tuple(float(ln2 ** k / math.factorial(k)) for k in range(14))
+    return (float(inv), inv_lo), exp2
+
+
+#: 1/ln 2 as a double-double; the Taylor coefficients (ln 2)^k / k! of 2^f, k = 0..13 (the
+#: first omitted term is below 6e-18 of 2^f on |f| <= 1/2); 2/(2j + 1), j = 1..10, of
+#: 2 atanh s = 2s + s^3 sum_j 2 s^(2j-2)/(2j + 1) (the first omitted term is below 1e-18 of
+#: ln z on |s| <= 3 - 2 sqrt 2)
+(INV_LN2, INV_LN2_LO), EXP2 = _series()
+ATANH = tuple(2.0 / (2 * j + 1) for j in range(1, 11))
+MANTISSA, ONE_BITS = np.uint64((1 << 52) - 1), np.uint64(0x3FF0000000000000)
+SQRT_HALF_BITS = np.uint64(0x3FE6A09E667F3BCD)             # the bits of sqrt(1/2)
+EXPONENT_SHIFT = np.uint64(52)
+#: 1.5 2^52: t + MAGIC rounds t to an integer n, held in the low bits of the sum
+MAGIC, MAGIC_BITS = 6755399441055744.0, np.uint64(0x4338000000000000)
+TWO_52, TWO_52_BITS = 4503599627370496.0, np.uint64(0x4330000000000000)
+TWO_54 = 18014398509481984.0
+SMALLEST_NORMAL = 2.2250738585072014e-308
+#: the measured bound of :func:`pow01`: |x^p - pow01(x, p)| <= (a + b |p log2 x|) x^p
+#: (+ 2^-1074, the last place, where x^p is subnormal); tests/test_kernels.py holds it
+POW_ERROR = (4e-16, 1e-17)
+
+
+@jit
+def log2_split(x):
+    """log2 x = hi + lo (a double-double) for float64 x in (0, inf) (Tang 1990's reduction
+    without its table; Muller 2016). x = 2^k z with z in [sqrt(1/2), sqrt 2) (a
+    subnormal x first scaled by 2^54); then ln z = 2 atanh s = 2s + s^3 Q(s^2) with
+    s = (z - 1)/(z + 1), |s| <= 3 - 2 sqrt 2: 2s is carried as a double-double (s's rounding
+    error by fma), the small s^3 Q (at most 1% of ln z) in double; times 1/ln 2 and plus k
+    in double-double arithmetic (Dekker 1971's exact products and sums). The error of
+    hi + lo is that of s^3 Q: a few 1e-18 of log2 x."""
+    sub = x < SMALLEST_NORMAL
+    x = x * TWO_54 if sub else x
+    # adding 1 - sqrt(1/2) to the bits moves z's range [sqrt(1/2), sqrt 2) onto whole binades
+    u = bits_of(x) + (ONE_BITS - SQRT_HALF_BITS)
+    z = float_of((u & MANTISSA) + SQRT_HALF_BITS)
+    # the biased exponent (< 2^11) as a float64, exactly, by its bits: k = e - 1023
+    k = float_of((u >> EXPONENT_SHIFT) + TWO_52_BITS) - TWO_52 - 1023.0 - (54.0 if sub else 0.0)
+    f = z - 1.0                                       # exact (Sterbenz)
+    d = 2.0 + f
+    d_lo = f - (d - 2.0)                              # d + d_lo = 2 + f exactly
+    inv = 1.0 / d
+    s = f * inv
+    s_lo = (fma(-s, d, f) - s * d_lo) * inv           # s + s_lo = f / (2 + f)
+    w = s * s
+    q = ATANH[-1]
+    for c in ATANH[-2::-1]:                           # Horner, a multiply-add a step
+        q = fma(q, w, c)
+    hi, lo = two_sum_fast(2.0 * s, 2.0 * s_lo + s * w * q)                   # ln z
+    l_hi = hi * INV_LN2
+    l_lo = fma(hi, INV_LN2, -l_hi) + (lo * INV_LN2 + hi * INV_LN2_LO)      # log2 z
+    hi, lo = two_sum_fast(k, l_hi)                     # |k| >= 1 > |l_hi|, or k = 0
+    return hi, lo + l_lo
+
+
+@jit
+def two_sum_fast(a, b):
+    """(s, e) with s = fl(a + b), s + e = a + b exactly, for |a| >= |b| or a = 0 (Dekker
+    1971)."""
+    s = a + b
+    return s, b - (s - a)
+
+
+@jit
+def exp2_split(hi, lo):
+    """2^(hi + lo) for |lo| << |hi| (Cody & Waite 1980; Tang 1989): 0 for hi < -1076 (below
+    half the smallest subnormal), hi clamped at 2000 (inf beyond 1024), n = round(hi) by
+    :data:`MAGIC`, so f = (hi - n) + lo in [-1/2, 1/2] (hi - n exact), 2^f by its Taylor
+    series, and 2^n applied as 2^n1 2^n2 with n1 = round(n/2): two factors that are normal
+    numbers, so a subnormal result is rounded once and an overflow gives inf."""
+    # where the result is 0, the lane computes 2^-1 and discards it: an underflowing product
+    # would take the CPU's slow path for subnormal numbers (in every lane of a vector loop)
+    zero = hi < -1076.0
+    hi = -1.0 if zero else min(hi, 2000.0)
+    lo = 0.0 if zero else min(max(lo, -1.0), 1.0)     # |lo| <= 1e-13 unless hi was clamped
+    y = hi + MAGIC
+    n = y - MAGIC
+    f = (hi - n) + lo
+    q = EXP2[-1]
+    for c in EXP2[-2::-1]:
+        q = fma(q, f, c)
+    y1 = n * 0.5 + MAGIC
+    y2 = (n - (y1 - MAGIC)) + MAGIC
+    bias = MAGIC_BITS - np.uint64(1023)
+    r = (q * float_of((bits_of(y1) - bias) << EXPONENT_SHIFT)
+         * float_of((bits_of(y2) - bias) << EXPONENT_SHIFT))
+    return 0.0 if zero else r
+
+
+@jit(inline="always")
+def pow01(x, p):
+    """x^p = 2^(p log2 x) for float64 x in (0, 1] and p >= 0 (x in (0, inf) and any finite p
+    work: 0 or inf where x^p under- or overflows float64), without a call (so the loops that
+    use it vectorize). p log2 x is formed as a double-double (Dekker's exact product, by
+    fma), so its error is that of :func:`log2_split` times p. Measured on 5e5 x in (0, 1]
+    (every binade down to the subnormals, x near 1 and near sqrt(1/2), where log2's error
+    peaks) for p in {0, 1e-3, 0.5, 1, 2, 40, 40.5, 1e3, 1e6}, random p and p spreading
+    |p log2 x| over [0, 1100], against x^p in extended precision (numpy's long double) and
+    np.power: within :data:`POW_ERROR`, whose worst case uses 0.65; 2.6e-16 relative at most
+    for p <= 40.5 and 6.2e-15 at worst (|p log2 x| near 1000, the extreme of a normal result);
+    a subnormal result is rounded once more.
+
+    References: Cody, W. J. & Waite, W. (1980). Software Manual for the Elementary
+    Functions. Prentice-Hall (the reduction of exp and log). Tang, P. T. P. (1989).
+    Table-driven implementation of the exponential function in IEEE floating-point
+    arithmetic. ACM TOMS 15(2), 144-157. Tang, P. T. P. (1990). Table-driven implementation
+    of the logarithm function in IEEE floating-point arithmetic. ACM TOMS 16(4), 378-400.
+    Muller, J.-M. (2016). Elementary Functions: Algorithms and Implementation, 3rd ed.
+    Birkhäuser. Dekker, T. J. (1971). A floating-point technique for extending the available
+    precision. Numer. Math. 18, 224-242."""
+    hi, lo = log2_split(x)
+    t = p * hi
+    return exp2_split(t, fma(p, hi, -t) + p * lo)
 
 
 @jit(inline="always")
@@ -342,20 +525,22 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
     """Lecture form (phong.Lecture): f_cos = (k_d max(cos θi, 0) + k_s lobe) masked, and
     f = f_cos / max(cos θi, tiny) (BRDF._numpy). Normalized (normalized.Normalized):
     f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos."""
-    # Both lobes and both forms are computed and one of each selected, without branches: with
-    # lobe and form constants (the raster's fused kernel) LLVM drops the other, and with lobe
-    # and form at run time (evaluate) the row loop stays one loop it vectorizes.
+    # Both lobes are computed and one selected, and both forms are one expression,
+    # (k_d a + k_s y) m / q, whose per-row factors are selected: (cos θi, up, d) gives the
+    # lecture's (k_d cos θi + k_s y) up / d and (1, w, 1) normalized's (k_d + k_s y) w, bit for
+    # bit (x 1 and / 1 are exact). With lobe and form constants (the raster's fused kernel)
+    # LLVM drops the other; with them at run time (evaluate) the row loop stays one loop it
+    # vectorizes. A choice between the two forms' values in the channel loop kept it scalar
+    # (LLVM unswitched the channel loop on the loop-invariant form; issue #13).
     half = half_vector(ix, iy, iz, ox, oy, oz, T)[2]         # cos_theta(half_vector(wi, wo))
     mirror = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
     y = norm * clamped_pow(half if lobe == HALF else mirror, exponent, T)
-    lecture = form == LECTURE
     up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
     cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
     w = masked_cosine(iz, oz, cosine, T)
+    a, m, q = (cos_i, up, d) if form == LECTURE else (T(1), w, T(1))
     for c in range(C):
-        kd, ks = colours[0, c], colours[1, c]
-        f_lecture, f_normalized = (kd * cos_i + ks * y) * up / d, (kd + ks * y) * w
-        put(o, i, C, c, f_lecture if lecture else f_normalized)
+        put(o, i, C, c, (colours[0, c] * a + colours[1, c] * y) * m / q)
 
 
 # ---- Cook-Torrance ---------------------------------------------------------------------
