@@ -19,8 +19,9 @@ irradiance (directional, point, spot: :mod:`brdfviz.kernels.lights`) in one numb
 the triangle buffer (:func:`brdfviz.raster.kernels.fragment_kernel`), then the BRDF per light
 written into the image (:func:`shade_into`) — or, for one analytic material in an image of
 at least ``FUSED_PIXELS`` pixels, all of that and the BRDF's row function in one pass with no
-per-fragment arrays (:func:`fused_phong`, :func:`brdfviz.raster.kernels.fused_kernel`: the
-same image bit for bit); per vertex and per face, the same for the
+per-fragment arrays (:func:`fused_phong`, :func:`brdfviz.raster.kernels.fused_kernel`, which
+interpolates through screen-space planes, :func:`brdfviz.raster.kernels.plane_kernel`: within
+a few float64 ulp of the fragment kernel, the same float32 image in the tests); per vertex and per face, the same for the
 vertices or face centroids the scan conversion may draw (:func:`shade_points`), then one
 pass over the triangle buffer that interpolates or copies the colours
 (:func:`brdfviz.raster.kernels.gouraud_image_kernel`, ``flat_image_kernel``). The view
