@@ -156,7 +156,8 @@ def test_planes_interpolate_as_the_barycentrics(case):
     tris, ibuf = rs._raster()
     planes = np.full((len(tris["sx"]), PLANE_COLUMNS), np.nan)   # every row gets written
     plane_kernel(tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
-                 tris["clipped_face"], rs.faces, rs.vertices, rs.normals, ibuf.shape[1],
+                 tris["clipped_face"], rs.faces, rs.vertices, rs.normals,
+                 rs._scratch("setup_bounds", (len(planes), 4), np.int64), ibuf.shape[1],
                  ibuf.shape[0], planes)
     assert np.isfinite(planes).all()
     i, j = np.nonzero(ibuf >= 0)
@@ -191,5 +192,6 @@ def test_triangles_whose_normal_may_vanish_are_marked():
         sx = np.array([[0, 10, 5], [10, 12, 5], [0, 10, 5]], float)
         sy = np.array([[0, 0, 8], [0, 8, 8], [0, 0, 8]], float)
         plane_kernel(sx, sy, np.ones((3, 3)), 3, np.zeros((0, 3, 3)),
-                     np.zeros(0, dtype=np.int64), f, v, n, 16, 16, planes)
+                     np.zeros(0, dtype=np.int64), f, v, n, np.tile([0, 15, 0, 15], (3, 1)),
+                     16, 16, planes)
         assert planes[:, 23].tolist() == want, normals

@@ -296,12 +296,14 @@ class RasterScene:
         return self._fused_phong
 
     def _planes(self, tris):
-        """The screen-space planes of the prepared triangles ``tris``
-        (:func:`brdfviz.raster.kernels.plane_kernel`), in an array kept from frame to frame."""
+        """The screen-space planes of the prepared triangles ``tris`` as the last scan
+        conversion set them up (:func:`brdfviz.raster.kernels.plane_kernel`), in an array kept
+        from frame to frame."""
         from .kernels import PLANE_COLUMNS, plane_kernel
         planes = self._scratch("planes", (len(tris["sx"]), PLANE_COLUMNS))
         plane_kernel(tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
                      tris["clipped_face"], self.faces, self.vertices, self.normals,
+                     self._scratch("setup_bounds", (len(tris["sx"]), 4), np.int64),
                      self.camera.width, self.camera.height, planes)
         return planes
 

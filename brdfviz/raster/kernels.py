@@ -838,20 +838,6 @@ def _corner(t, k, col, n_faces, bary, clipped_face, faces, source):
 
 
 @jit(inline="always")
-def _attribute_planes(t, source, first, n_faces, bary, clipped_face, faces, c0, c1, c2, u0,
-                      u1, u2, v0, v1, v2, out):
-    """The planes of the three columns of ``source`` into columns first.. of ``out[t]``."""
-    for a in range(3):
-        a0 = _corner(t, 0, a, n_faces, bary, clipped_face, faces, source)
-        a1 = _corner(t, 1, a, n_faces, bary, clipped_face, faces, source)
-        a2 = _corner(t, 2, a, n_faces, bary, clipped_face, faces, source)
-        c = first + 3 * a
-        out[t, c] = c0 * a0 + c1 * a1 + c2 * a2
-        out[t, c + 1] = u0 * a0 + u1 * a1 + u2 * a2
-        out[t, c + 2] = v0 * a0 + v1 * a1 + v2 * a2
-
-
-@jit(inline="always")
 def _corners(t, k, n_faces, bary, clipped_face, faces, source):
     """The three columns of ``source`` at vertex k of rasterized triangle t (:func:`_corner`)."""
     return (_corner(t, k, 0, n_faces, bary, clipped_face, faces, source),
@@ -860,14 +846,11 @@ def _corners(t, k, n_faces, bary, clipped_face, faces, source):
 
 
 @jit(inline="always")
-def _may_vanish(t, n_faces, bary, clipped_face, faces, normals):
-    """False where the normal interpolated over rasterized triangle t cannot fall below
-    :func:`_point_and_normal`'s 1e-24 in squared length: its corner normals m_k pairwise at
-    acute angles and each of squared length above 1e-22, since with convex weights b,
-    |Σ b_k m_k|² >= Σ b_k² |m_k|² >= min |m_k|² / 3."""
-    ax, ay, az = _corners(t, 0, n_faces, bary, clipped_face, faces, normals)
-    bx, by, bz = _corners(t, 1, n_faces, bary, clipped_face, faces, normals)
-    cx, cy, cz = _corners(t, 2, n_faces, bary, clipped_face, faces, normals)
+def _may_vanish(ax, ay, az, bx, by, bz, cx, cy, cz):
+    """False where the normal interpolated between corner normals a, b, c cannot fall below
+    :func:`_point_and_normal`'s 1e-24 in squared length: they are pairwise at acute angles
+    and each of squared length above 1e-22, since with convex weights β,
+    |Σ β_k m_k|² >= Σ β_k² |m_k|² >= min |m_k|² / 3."""
     d01, d02, d12 = ax * bx + ay * by + az * bz, ax * cx + ay * cy + az * cz, \
         bx * cx + by * cy + bz * cz
     shortest = min(ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz,
@@ -875,34 +858,45 @@ def _may_vanish(t, n_faces, bary, clipped_face, faces, normals):
     return not (d01 > 0.0 and d02 > 0.0 and d12 > 0.0 and shortest > 1e-22)
 
 
+@jit(inline="always")
+def _put_plane(t, col, a0, a1, a2, c, u, v, out):
+    """(Σ c_k a_k, Σ u_k a_k, Σ v_k a_k) into columns col.. of ``out[t]``."""
+    out[t, col] = c[0] * a0 + c[1] * a1 + c[2] * a2
+    out[t, col + 1] = u[0] * a0 + u[1] * a1 + u[2] * a2
+    out[t, col + 2] = v[0] * a0 + v[1] * a1 + v[2] * a2
+
+
 @jit
 def _plane_rows(lo, hi, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-                width, height, out):
+                bounds, width, height, out):
     for t in range(lo, hi):
+        if bounds[t, 0] > bounds[t, 1] or bounds[t, 2] > bounds[t, 3]:
+            for col in range(PLANE_COLUMNS):    # not drawn (culled, outside, no area)
+                out[t, col] = 0.0
+            continue
         x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
         y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
         q0, q1, q2 = inv_w[t, 0], inv_w[t, 1], inv_w[t, 2]
         ox, oy = min(max(x0, 0.0), width), min(max(y0, 0.0), height)   # on the grid: exact E
-        c0, c1, c2 = (_edge(x1, y1, x2, y2, ox, oy) * q0, _edge(x2, y2, x0, y0, ox, oy) * q1,
-                      _edge(x0, y0, x1, y1, ox, oy) * q2)              # E_k(o) w_k
-        u0, u1, u2 = (y1 - y2) * q0, (y2 - y0) * q1, (y0 - y1) * q2   # ∂(E_k w_k)/∂u
-        v0, v1, v2 = (x2 - x1) * q0, (x0 - x2) * q1, (x1 - x0) * q2   # ∂(E_k w_k)/∂v
+        c = (_edge(x1, y1, x2, y2, ox, oy) * q0, _edge(x2, y2, x0, y0, ox, oy) * q1,
+             _edge(x0, y0, x1, y1, ox, oy) * q2)                       # E_k(o) w_k
+        u = ((y1 - y2) * q0, (y2 - y0) * q1, (y0 - y1) * q2)           # ∂(E_k w_k)/∂u
+        v = ((x2 - x1) * q0, (x0 - x2) * q1, (x1 - x0) * q2)           # ∂(E_k w_k)/∂v
         out[t, _X0], out[t, _Y0] = ox, oy
-        out[t, _W], out[t, _W + 1], out[t, _W + 2] = c0 + c1 + c2, u0 + u1 + u2, v0 + v1 + v2
-        if _edge(x0, y0, x1, y1, x2, y2) == 0.0:   # zero area: never drawn
-            for col in range(_W + 3, PLANE_COLUMNS):
-                out[t, col] = 0.0
-            continue
-        _attribute_planes(t, vertices, _W + 3, n_faces, bary, clipped_face, faces, c0, c1, c2,
-                          u0, u1, u2, v0, v1, v2, out)
-        _attribute_planes(t, normals, _W + 12, n_faces, bary, clipped_face, faces, c0, c1, c2,
-                          u0, u1, u2, v0, v1, v2, out)
-        out[t, _MEND] = 1.0 if _may_vanish(t, n_faces, bary, clipped_face, faces, normals) \
-            else 0.0
+        _put_plane(t, _W, 1.0, 1.0, 1.0, c, u, v, out)
+        for k, source in enumerate((vertices, normals)):
+            ax, ay, az = _corners(t, 0, n_faces, bary, clipped_face, faces, source)
+            bx, by, bz = _corners(t, 1, n_faces, bary, clipped_face, faces, source)
+            cx, cy, cz = _corners(t, 2, n_faces, bary, clipped_face, faces, source)
+            col = _W + 3 + 9 * k
+            _put_plane(t, col, ax, bx, cx, c, u, v, out)
+            _put_plane(t, col + 3, ay, by, cy, c, u, v, out)
+            _put_plane(t, col + 6, az, bz, cz, c, u, v, out)
+        out[t, _MEND] = 1.0 if _may_vanish(ax, ay, az, bx, by, bz, cx, cy, cz) else 0.0
 
 
-def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, width,
-                 height, out):
+def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals, bounds,
+                 width, height, out):
     """The screen-space planes (``out`` (T, :data:`PLANE_COLUMNS`)) of every rasterized
     triangle of :func:`brdfviz.raster.transform.prepare_triangles` for an image of ``width``
     x ``height`` pixels: their origin o (vertex 0 clamped to the image), then (a, a_u, a_v)
@@ -910,12 +904,12 @@ def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, no
     components A, so that at a pixel centre o + (u, v) an attribute is
     (a + a_u u + a_v v) / (a_W + a_W,u u + a_W,v v) — the perspective-correct interpolation
     of :func:`_point_and_normal`, regrouped (within 1e-14 of the attributes' scale, tested);
-    last the mark of :func:`_may_vanish`. A triangle of zero area, never drawn, gets only
-    its origin and W (the rest 0). Fewer than :data:`brdfviz.kernels.brdf.PARALLEL_ROWS`
-    triangles on the calling thread (a thread started for the call costs more than their
-    planes)."""
+    last the mark of :func:`_may_vanish`. A triangle that the setup's ``bounds``
+    (:func:`setup_kernel`) do not draw gets zeros. Fewer than
+    :data:`brdfviz.kernels.brdf.PARALLEL_ROWS` triangles on the calling thread (a thread
+    started for the call costs more than their planes)."""
     kb.in_bands(_plane_rows, sx.shape[0], sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                vertices, normals, float(width), float(height), out)
+                vertices, normals, bounds, float(width), float(height), out)
 
 
 # -- per pixel, fused: fragments, lights, BRDF and the image in one pass ----------------------
