@@ -918,8 +918,9 @@ def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, no
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
 #: rows of the image per task of the fused kernel (each task allocates its row scratch once)
 FUSED_ROWS = 8
-#: columns of a row the fused kernel shades at a time: its scratch for them (~28 KB) stays in
-#: a core's L1 cache, where a whole row's (~170 KB at 1024 columns) went to L2 between passes
+#: columns of a row the fused kernel shades at a time: its scratch for them (~28 KB) fits a
+#: core's L1 cache, where a whole row's (~170 KB at 1024 columns) did not; measured, it saved
+#: about 3 % of the kernel's time (64 and 256 columns no more; issue #13)
 FUSED_COLUMNS = 128
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and
 # its squared length before normalizing), the tangent frame, wo and wi in it, a light's
