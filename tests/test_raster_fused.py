@@ -18,6 +18,8 @@ from brdfviz.scene_file import scene_from_dict
 from test_lights_kernels import EVERY_LIGHT
 from test_raster import _plane_quad, several_threads
 
+MEND = PLANE_COLUMNS - 1      # the planes' column that marks a normal that may vanish
+
 MODELS = {
     "lambert": {"model": "lambert", "reflectance": [0.6, 0.3, 0.1]},
     "phong-normalized": {"model": "phong-normalized", "reflectance": 0.3, "specular": 0.4,
@@ -165,7 +167,7 @@ def test_planes_interpolate_as_the_barycentrics(case):
     assert len(t) > 1000 and (case != "near-plane" or (t >= tris["n_faces"]).any())
     P = planes[t]
     u, v = j + 0.5 - P[:, 0], i + 0.5 - P[:, 1]
-    value = P[:, 2:23].reshape(-1, 7, 3)
+    value = P[:, 2:MEND].reshape(-1, 7, 3)       # W, then the point's and normal's numerators
     value = value[:, :, 0] + value[:, :, 1] * u[:, None] + value[:, :, 2] * v[:, None]
     got = value[:, 1:] / value[:, :1]
     face, b = resolve(i * ibuf.shape[1] + j, t, tris, ibuf.shape[1])
@@ -174,17 +176,19 @@ def test_planes_interpolate_as_the_barycentrics(case):
         want = np.einsum("fk,fkc->fc", b, attribute[corners])
         scale = np.abs(attribute).max()
         assert np.abs(got[:, a:a + 3] - want).max() <= 1e-14 * scale, a
-    assert not planes[t, 23].any()               # smooth normals: none may vanish
+    assert not planes[t, MEND].any()             # smooth normals: none may vanish
 
 
 def test_triangles_whose_normal_may_vanish_are_marked():
     """The planes' last column: 1 for a face with a zero vertex normal or corner normals at
-    an obtuse angle (whose interpolation can pass through 0), 0 for smooth ones."""
+    an obtuse angle (whose interpolation can pass through 0), 0 for the others, face by face
+    (vertex 0 is in faces 0 and 2, vertex 3 in face 1 only)."""
     v = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0], [1, 1, 0]], float)
     f = np.array([[0, 1, 2], [1, 3, 2], [0, 1, 2]])
     up, tilted = [0, 0, 1], np.array([0.6, 0, 0.8])
     for normals, want in (([up, up, up, up], [0, 0, 0]),
-                          ([up, [0, 0, 0], up, up], [1, 1, 1]),
+                          ([[0, 0, 0], up, up, up], [1, 0, 1]),
+                          ([up, up, up, -tilted], [0, 1, 0]),
                           ([up, -tilted, tilted, up], [1, 1, 1]),
                           ([up, tilted, up, tilted], [0, 0, 0])):
         n = np.asarray(normals, float)
@@ -194,4 +198,4 @@ def test_triangles_whose_normal_may_vanish_are_marked():
         plane_kernel(sx, sy, np.ones((3, 3)), 3, np.zeros((0, 3, 3)),
                      np.zeros(0, dtype=np.int64), f, v, n, np.tile([0, 15, 0, 15], (3, 1)),
                      16, 16, planes)
-        assert planes[:, 23].tolist() == want, normals
+        assert planes[:, MEND].tolist() == want, normals
