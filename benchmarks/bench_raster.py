@@ -105,8 +105,9 @@ def stage_ms(rs, frames):
 
     def med(fn):
         return 1e3 * float(np.median(call_times(fn, frames)))
-    tris = transform.prepare_triangles(cam, rs.vertices, rs.faces)
-    out = {"vertex": med(lambda: transform.prepare_triangles(cam, rs.vertices, rs.faces)),
+    tris = transform.prepare_triangles(cam, rs.vertices, rs.faces, alloc=rs._scratch)
+    out = {"vertex": med(lambda: transform.prepare_triangles(cam, rs.vertices, rs.faces,
+                                                             alloc=rs._scratch)),
            "scan": med(lambda: k.rasterize_triangles(tris, cam.width, cam.height,
                                                      buffers=rs._buffers, alloc=rs._scratch))}
     ibuf = rs._buffers[1]

@@ -278,6 +278,33 @@ def test_vertex_stage_numba_equals_numpy(kind, rng):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+def test_vertex_stage_into_kept_arrays(rng):
+    """With ``alloc`` the numba backend writes into the arrays it hands out (a scene keeps
+    them from frame to frame), whatever they held before; a scene's ``triangles_and_pixels``
+    still gives the caller arrays of its own."""
+    from brdfviz.raster import RasterScene
+    cam = _camera()                                  # 4 units away: no face is clipped
+    v = rng.uniform(-1, 1, (300, 3))
+    f = rng.integers(0, 300, (500, 3))
+    kept = {}
+
+    def alloc(name, shape, dtype):
+        kept[name] = np.full(shape, 7, dtype=dtype)
+        return kept[name]
+    a = prepare_triangles(cam, v, f)
+    b = prepare_triangles(cam, v, f, alloc=alloc)
+    assert len(b["clipped_face"]) == 0 and b["sx"] is kept["sx"]
+    for key in ("sx", "sy", "depth", "inv_w", "clipped_face", "bary"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    rs = RasterScene(scene_from_dict({"camera": {"width": 32, "height": 24},
+                                      "objects": [{"type": "sphere", "material": "m"}],
+                                      "materials": {"m": {"model": "lambert"}}}),
+                     tessellation=8)
+    first, second = rs.triangles_and_pixels()[0], rs.triangles_and_pixels()[0]
+    assert not np.shares_memory(first["sx"], second["sx"])
+    np.testing.assert_array_equal(first["sx"], second["sx"])
+
+
 @pytest.mark.parametrize("cull", [True, False])
 def test_setup_numpy_equals_the_kernel(cull, rng):
     """setup_numpy against setup_kernel: both windings, zero-area triangles (a repeated

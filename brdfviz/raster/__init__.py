@@ -164,7 +164,8 @@ class RasterScene:
         too, unless beyond its budget (:func:`brdfviz.raster.twins.scan_numpy`)."""
         cam = self.camera
         buffers = getattr(self, "_buffers", None)
-        tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend)
+        tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend,
+                                 alloc=self._scratch)
         out = None if backend != "numpy" else twins.raster_numpy(
             tris, cam.width, cam.height, self.cull, buffers, self._scratch)
         if out is None:
@@ -180,7 +181,9 @@ class RasterScene:
         from .kernels import covered_pixels
         tris, ibuf = self._raster()
         pixels, tri = covered_pixels(ibuf)          # the caller's own arrays
-        return tris, pixels, tri
+        # and tris too: the next frame overwrites the scene's (:meth:`_scratch`)
+        return {k: np.copy(v) if isinstance(v, np.ndarray) else v
+                for k, v in tris.items()}, pixels, tri
 
     def fragments(self):
         """(flat pixel indices (F,), global faces (F,), perspective-correct barycentrics

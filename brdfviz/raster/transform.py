@@ -120,7 +120,7 @@ def _clip_polygon(h, bary, planes):
     return h, bary
 
 
-def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba"):
+def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba", alloc=None):
     """Screen-space triangles for the rasterizer: culled to the view, clipped, snapped.
 
     Parameters
@@ -132,6 +132,13 @@ def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba"):
         Near-plane distance (default :func:`near_distance`).
     backend : {"numba", "numpy"}, optional
         The vertex stage in :mod:`brdfviz.raster.kernels` (default) or this module's numpy.
+    alloc : callable, optional
+        ``alloc(name, shape, dtype)`` -> an uninitialized array for the numba backend's
+        per-vertex and per-face arrays (default ``numpy.empty``): a scene that renders frame
+        after frame keeps them (:meth:`brdfviz.raster.RasterScene._scratch`), since fresh
+        ones cost page faults on first touch whenever the allocator has given their memory
+        back to the system (measured at 200k triangles with VTK in the same process: 2.6-3.4
+        thousand faults and ~8 ms of a 13 ms vertex and scan stage; issue #13).
 
     Returns
     -------
@@ -152,14 +159,16 @@ def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba"):
         from . import kernels      # here: the numpy backend runs without numba (raster.twins)
         right, up, forward = camera.basis
         hx, hy = camera.half_extent
-        h = np.empty((len(vertices), 4))
-        code = np.empty(len(vertices), dtype=np.int64)
-        sxy = np.empty((len(vertices), 4))
+        alloc = alloc or (lambda name, shape, dtype: np.empty(shape, dtype=dtype))
+        h = alloc("vertex_h", (len(vertices), 4), np.float64)
+        code = alloc("vertex_code", (len(vertices),), np.int64)
+        sxy = alloc("vertex_sxy", (len(vertices), 4), np.float64)
         kernels.project_kernel(vertices, camera.eye, right, up, forward, hx, hy,
                                camera.type == "perspective", planes, camera.width,
                                camera.height, float(SUBPIXEL), h, code, sxy)
-        sx, sy, depth, inv_w = (np.empty((n, 3)) for _ in range(4))
-        status = np.empty(n, dtype=np.int8)
+        sx, sy, depth, inv_w = (alloc(name, (n, 3), np.float64)
+                                for name in ("sx", "sy", "depth", "inv_w"))
+        status = alloc("face_status", (n,), np.int8)
         kernels.classify_kernel(code, sxy, faces, (1 << len(clip_planes)) - 1, sx, sy, depth,
                                 inv_w, status)
     else:
