@@ -1,14 +1,15 @@
 """Frame time of brdfviz's scanline rasterizer against VTK's software OpenGL (Mesa llvmpipe).
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_raster.py [--size 1024] [--frames 15]
-        [--triangles 2000,20000,200000] [--lights directional,point,spot] [--threads 2]
+        [--triangles 2000,20000,200000] [--lights directional,point,spot[:F]] [--threads 2]
         [--cold] [--stages] [--clock wall|cpu] [--json out.json]
 
 The same UV sphere (brdfviz.raster.mesh.uv_sphere: 2024, 19880 and 199808 triangles for the
 default counts; exact vertex normals), camera (perspective, 32.5° field of view, 5 units
 away: the sphere covers ~40 % of the image), resolution, light (one directional, point or
 spot light: the point and spot 5 units away toward LIGHT_TOWARD, 1/d² falloff on both sides,
-the spot aimed at the centre with a 30° cone and exponent 1) and
+the spot aimed at the centre with a 30° cone and exponent 1, or F for a light ``spot:F``:
+(cos θ)^1 takes no call to pow, any other exponent does, on both sides) and
 material (the lecture's Phong model: kd, ks, exponent p, which is also VTK's lighting model)
 in both. Per-pixel shading on both sides (VTK: interpolation "phong" with the mesh's normals;
 VTK's "gouraud" gives the same pixels as its "phong", so our Gouraud and flat modes are
@@ -58,6 +59,11 @@ SPOT_CONE_DEG = 30.0
 NEAR2 = (LIGHT_DISTANCE - 1.0) ** 2
 
 
+def spot_exponent(kind):
+    """The exponent of a light ``spot`` (1) or ``spot:F`` (F)."""
+    return float(kind.partition(":")[2] or 1)
+
+
 def light(kind):
     """The benchmark's light of type ``kind`` as a scene-file table."""
     if kind == "directional":
@@ -66,7 +72,7 @@ def light(kind):
     if kind == "point":
         return {"type": "point", **at}
     return {"type": "spot", **at, "direction": (-LIGHT_TOWARD).tolist(),
-            "cone_deg": SPOT_CONE_DEG, "exponent": 1}
+            "cone_deg": SPOT_CONE_DEG, "exponent": spot_exponent(kind)}
 
 
 def scene(size, kind="directional"):
@@ -172,7 +178,8 @@ def vtk_plotter(mesh, size, threads, kind="directional"):
     else:                               # 1/d² (VTK's quadratic attenuation), cone 90° = point
         lamp = pv.Light(position=tuple(LIGHT_DISTANCE * LIGHT_TOWARD), focal_point=(0, 0, 0),
                         light_type="scene light", positional=True,
-                        cone_angle=SPOT_CONE_DEG if kind == "spot" else 90, exponent=1,
+                        cone_angle=90 if kind == "point" else SPOT_CONE_DEG,
+                        exponent=1 if kind == "point" else spot_exponent(kind),
                         attenuation_values=(0, 0, 1), intensity=NEAR2)
     pl.add_light(lamp)
     pl.camera.position = EYE
@@ -223,7 +230,7 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=15)
     ap.add_argument("--triangles", default="2000,20000,200000")
     ap.add_argument("--lights", default="directional,point,spot",
-                    help="light types, one row each")
+                    help="light types, one row each (spot:F: a spot of exponent F)")
     ap.add_argument("--threads", type=int, default=2, help="llvmpipe threads (LP_NUM_THREADS); "
                     "set NUMBA_NUM_THREADS for ours")
     ap.add_argument("--cold", action="store_true", help="also time a cold numba compilation")
