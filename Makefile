@@ -10,10 +10,13 @@ BIN    := $(VENV)/bin
 OUT    ?= out
 
 # Debian packages for offscreen OpenGL (VTK through pyvista: EGL, with OSMesa as the fallback)
-# and, for the tests, a virtual X display for the interactive lobe window and a headless
-# browser for `brdfviz explore` (Playwright drives Debian's chromium; it downloads none).
+# and, for the tests, a virtual X display for the interactive lobe window, a headless
+# browser for `brdfviz explore` (Playwright drives Debian's chromium; it downloads none) and
+# LLVM 19 for Mitsuba 3, the tests' peer: its Dr.Jit (1.5) JIT-compiles through the newest
+# libLLVM it finds in the system, and with Debian 12's LLVM 15 (what Mesa brings) its float32
+# kernels fail to compile ("LLVM ERROR: Cannot select: ... fmaximum"), killing the process.
 GL_PACKAGES   := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
-TEST_PACKAGES := xvfb xauth chromium
+TEST_PACKAGES := xvfb xauth chromium libllvm19
 
 .PHONY: demo test venv clean
 
