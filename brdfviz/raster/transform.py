@@ -138,7 +138,8 @@ def prepare_triangles(camera, vertices, faces, near=None, *, backend="numba", al
         after frame keeps them (:meth:`brdfviz.raster.RasterScene._scratch`), since fresh
         ones cost page faults on first touch whenever the allocator has given their memory
         back to the system (measured at 200k triangles with VTK in the same process: 2.6-3.4
-        thousand faults and ~8 ms of a 13 ms vertex and scan stage; issue #13).
+        thousand faults per frame, the vertex stage and scan 20-21 ms instead of 12.5 ms;
+        issue #13).
 
     Returns
     -------
