@@ -378,6 +378,24 @@ def test_a_missing_subject_is_reported_not_faked(tmp_path, monkeypatch):
     assert not (tmp_path / "shading.png").exists()
 
 
+def test_a_stop_signal_turned_into_an_error_stops_the_bench(tmp_path, monkeypatch):
+    """A stop signal taken while an extension module initialises comes back as that
+    module's ImportError, raised from the interrupt: the bench stops (the CLI's one line,
+    exit 2) instead of reporting a failed study and running on."""
+    from brdfviz.bench import plan
+
+    def interrupted(s, tick):
+        try:
+            raise KeyboardInterrupt("SIGTERM")
+        except KeyboardInterrupt as stop:
+            raise ImportError("initialization failed") from stop
+    monkeypatch.setattr(plan, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_bench(tmp_path, only="plan,stability",
+                  settings={"stability": {"models": ("lambert",)}})
+    assert not (tmp_path / "report.md").exists()
+
+
 def test_a_failing_study_keeps_the_others(tmp_path, monkeypatch):
     from brdfviz.bench import plan
 

@@ -82,6 +82,21 @@ def _module(name):
     return importlib.import_module(STUDIES[name][0], __name__)
 
 
+def _interrupt_behind(e):
+    """The KeyboardInterrupt (a stop signal: :class:`brdfviz_cli.main.Interrupted`) that
+    exception ``e`` was raised from, if any. A signal taken while an extension module
+    initialises reaches us as that module's ImportError (pybind11 raises it from the
+    interrupt): seen when SIGTERM landed in matplotlib's ``_image``, after which the bench ran
+    on with the stop signals ignored, and failed to import the module again."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ if e.__cause__ is not None else e.__context__
+    return None
+
+
 def study_settings(name, quick=False, overrides=None):
     """The settings of study ``name`` for a quick or full run, with ``overrides`` applied."""
     base = _module(name).SETTINGS["quick" if quick else "full"]
@@ -228,6 +243,9 @@ def run_bench(outdir, quick=False, only=None, progress=None, settings=None):
         except Exception as e:                           # noqa: BLE001 - reported, not hidden
             # one study's failure must not lose the others' figures: the report says what
             # failed (with the traceback in report.json) and the CLI exits with status 1
+            stop = _interrupt_behind(e)
+            if stop is not None:
+                raise stop from None
             import traceback
             result = {"title": mod.TITLE, "status": "failed",
                       "reason": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
