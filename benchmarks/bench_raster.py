@@ -240,6 +240,16 @@ def main(argv=None):
                     "machine; use with NUMBA_NUM_THREADS=1 --threads 1)")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
+    for kind in args.lights.split(","):
+        name, colon, exponent = kind.partition(":")
+        try:
+            ok = name in ("directional", "point", "spot") and (
+                not colon or (name == "spot" and 0 <= float(exponent) <= 1e6))
+        except ValueError:
+            ok = False
+        if not ok:
+            ap.error(f"--lights: {kind!r} is not directional, point, spot or spot:F "
+                     "(F an exponent in [0, 1e6])")
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import numba
     from brdfviz.raster.mesh import uv_sphere, uv_sphere_segments

@@ -22,7 +22,7 @@ def run(script, *args, tmp_path):
     return json.loads(out.read_text())
 
 
-@pytest.mark.parametrize("light", ["directional", "point", "spot"])
+@pytest.mark.parametrize("light", ["directional", "point", "spot", "spot:5"])
 def test_bench_raster_draws_what_vtk_draws(light, tmp_path):
     result = run("bench_raster.py", "--size", "128", "--frames", "1", "--triangles", "2000",
                  "--lights", light, tmp_path=tmp_path)
@@ -32,6 +32,15 @@ def test_bench_raster_draws_what_vtk_draws(light, tmp_path):
     # (8.5 % for the point and spot lights when VTK's 8-bit screenshot rounded them to black)
     assert row["coverage_mismatch"] < 0.02
     assert row["ours"]["phong"] > 0 and row["vtk"]["phong"] > 0
+
+
+@pytest.mark.parametrize("light", ["sun", "spot:x", "point:2", "spot:-1"])
+def test_bench_raster_refuses_a_bad_light(light, tmp_path):
+    p = subprocess.run([sys.executable, str(BENCHMARKS / "bench_raster.py"), "--lights",
+                        f"point,{light}", "--json", str(tmp_path / "out.json")],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and f"--lights: {light!r} is not" in p.stderr.splitlines()[-1]
+    assert "Traceback" not in p.stderr and not (tmp_path / "out.json").exists()
 
 
 def test_bench_startup_peer_rows_run(tmp_path):

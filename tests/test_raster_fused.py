@@ -13,12 +13,11 @@ import pytest
 
 from brdfviz.raster import RasterScene
 from brdfviz.raster.kernels import PLANE_COLUMNS, plane_kernel, resolve
+from brdfviz.raster.kernels import _MEND as MEND    # marks a normal that may vanish
 from brdfviz.raster.mesh import Mesh, icosphere
 from brdfviz.scene_file import scene_from_dict
 from test_lights_kernels import EVERY_LIGHT
 from test_raster import _plane_quad, several_threads
-
-MEND = PLANE_COLUMNS - 1      # the planes' column that marks a normal that may vanish
 
 MODELS = {
     "lambert": {"model": "lambert", "reflectance": [0.6, 0.3, 0.1]},

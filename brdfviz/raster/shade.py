@@ -21,9 +21,10 @@ written into the image (:func:`shade_into`) — or, for one analytic material in
 at least ``FUSED_PIXELS`` pixels, all of that and the BRDF's row function in one pass with no
 per-fragment arrays (:func:`fused_phong`, :func:`brdfviz.raster.kernels.fused_kernel`, which
 interpolates through screen-space planes, :func:`brdfviz.raster.kernels.plane_kernel`: within
-a few float64 ulp of the fragment kernel, the same float32 image in the tests); per vertex and per face, the same for the
-vertices or face centroids the scan conversion may draw (:func:`shade_points`), then one
-pass over the triangle buffer that interpolates or copies the colours
+a few float64 ulp of the fragment kernel, the same float32 image in the tests); per vertex
+and per face, the same for the vertices or face centroids the scan conversion may draw
+(:func:`shade_points`), then one pass over the triangle buffer that interpolates or copies
+the colours
 (:func:`brdfviz.raster.kernels.gouraud_image_kernel`, ``flat_image_kernel``). The view
 direction wo is toward the eye (perspective) or -forward (orthographic). Anisotropic materials get the tangent camera-up x n, as
 :mod:`brdfviz.sphere` does, so a tessellated sphere and the analytic one share their frame;
