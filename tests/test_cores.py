@@ -280,7 +280,7 @@ def test_two_threads_launch_at_once_with_right_values():
     assert code != 0 and "workqueue threading layer is not threadsafe" in err
 
 
-#: as _TWO_THREADS for the rasterizer's frames (512², its parallel and fused kernels)
+#: as _TWO_THREADS for the rasterizer's frames (512², its band and fused kernels)
 _TWO_RASTERS = r"""
 import dataclasses, sys, threading
 from contextlib import nullcontext
@@ -311,16 +311,16 @@ print(cores.layer()[0], len(same), all(same), float((want["phong"] > 0).mean()))
 
 
 def test_two_threads_render_rasters_at_once():
-    """The rasterizer's frames, whose parallel kernels run outside :func:`cores.launched`,
-    hold the lock too (a frame of numba's kernels takes :func:`cores.guard`): two threads
-    get the frames of one."""
-    code, out, err = _python(_TWO_RASTERS)
-    assert code == 0, err[-2000:]
-    layer, count, same, covered = out.split()
-    assert (layer, int(count), same) == ("workqueue", 24, "True")
-    assert float(covered) > 0.1                        # not a blank frame
-    code, out, err = _python(_TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']"))
-    assert code != 0 and "workqueue threading layer is not threadsafe" in err
+    """Two threads rendering one RasterScene get the frames of one (the scene's frame lock:
+    a frame writes the arrays it keeps), with numba's lock and without it: a frame's kernels
+    run in bands on threads of ours, no parallel region of numba's, which the workqueue
+    layer would abort the process for (the other test here shows it does)."""
+    for code in (_TWO_RASTERS, _TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']")):
+        code, out, err = _python(code)
+        assert code == 0, err[-2000:]
+        layer, count, same, covered = out.split()
+        assert (layer, int(count), same) == ("workqueue", 24, "True")
+        assert float(covered) > 0.1                    # not a blank frame
 
 
 _LAYER = "from brdfviz.kernels import cores; print(*cores.layer(), type(cores.guard()).__name__)"

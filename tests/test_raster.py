@@ -595,20 +595,18 @@ class TestInBands:
 
 def several_threads(monkeypatch):
     """Have a small test image take the paths of images of at least ``PARALLEL_PIXELS``
-    pixels (several threads, the one-pass image writes), with the serial fragment pass
-    standing in for the parallel one: that variant, a compilation of its own that nothing
-    but large images needs, is held equal to the serial one bit for bit by
-    :func:`test_fragment_pass_serial_equals_parallel_bit_for_bit`, the one test that
-    compiles it."""
-    import brdfviz.raster.kernels as k
+    pixels (several threads, the one-pass image writes)."""
     import brdfviz.raster.twins as tw
     monkeypatch.setattr(tw, "PARALLEL_PIXELS", 0)
-    monkeypatch.setattr(k, "_fragment_parallel", k._fragment_serial)
 
 
 def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
-    """The fragment pass's serial variant (small images) and its parallel one: the same
-    fragments, wo, wi and irradiance, to the bit, with every kind of light."""
+    """The fragment pass on the calling thread (small images) and in bands of rows on two
+    threads (large ones; one compiled function): the same fragments, wo, wi and irradiance,
+    to the bit, with every kind of light."""
+    import numba
+
+    import brdfviz.raster.kernels as k
     import brdfviz.raster.twins as tw
     from brdfviz.raster import RasterScene
     from test_lights_kernels import EVERY_LIGHT
@@ -618,10 +616,21 @@ def test_fragment_pass_serial_equals_parallel_bit_for_bit(monkeypatch):
                              "lights": EVERY_LIGHT})
     rs = RasterScene(scene, tessellation=12)
     tris, ibuf = rs._raster()
-    got = {}
-    for name, limit in (("serial", ibuf.size + 1), ("parallel", 0)):
-        monkeypatch.setattr(tw, "PARALLEL_PIXELS", limit)
-        got[name] = [a.copy() for a in rs._phong_fragments(tris, ibuf)]
+    bands = []
+    monkeypatch.setattr(k, "_fragment_rows", lambda lo, hi, *a, _f=k._fragment_rows:
+                        bands.append((lo, hi)) or _f(lo, hi, *a))
+    got, threads = {}, numba.get_num_threads()
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    try:
+        for name, limit in (("serial", ibuf.size + 1), ("parallel", 0)):
+            monkeypatch.setattr(tw, "PARALLEL_PIXELS", limit)
+            got[name] = [a.copy() for a in rs._phong_fragments(tris, ibuf)]
+    finally:
+        numba.set_num_threads(threads)
+    if numba.config.NUMBA_NUM_THREADS > 1:       # one call, then bands covering every row
+        rows = sorted(bands[1:])
+        assert bands[0] == (0, 48) and len(rows) > 1 and rows[0][0] == 0 and rows[-1][1] == 48
+        assert all(a[1] == b[0] for a, b in zip(rows, rows[1:]))
     assert len(got["serial"][0]) > 500
     for a, b in zip(got["serial"], got["parallel"]):
         assert a.dtype == b.dtype and a.shape == b.shape

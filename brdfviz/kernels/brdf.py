@@ -30,19 +30,20 @@ reference's arithmetic in its order (so both agree to rounding) without branches
 vectorizes; a second loop counts non-finite inputs while they are in cache. Constants are made
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
-The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (in dynamic chunks of ``CHUNK`` blocks), and below ``PARALLEL_ROWS`` rows, where
-waking threads costs more than the work, the same variant on the calling thread alone. There is
-no serial (``range``) variant. LLVM did not vectorize its row loop (no 8-lane float32 code in its
-IR), while the body of a ``prange`` loop, which numba compiles as a function of its own with its
-arrays marked ``noalias``, is vectorized and runs so; a serial loop moved into a function of its
-own was vectorized in the IR (with or without ``noalias``) but ran no faster, so the cause lies
-elsewhere in numba's serial lowering and was not isolated. On one thread the serial variant took
-1.4-4.9x as long for 4096 to 16,383 rows (Cook-Torrance GGX, the Phong family, the principled
-BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A launch of the
-parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
-only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
-reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
+The kernel is a closure compiled per variant, the first time it is used: a serial function
+of a range of blocks, run by :func:`in_bands` in bands of blocks on numba's current thread count
+(which :func:`brdfviz.kernels.cores.launched` sets from :func:`launch_choice`: below
+``PARALLEL_ROWS`` rows the calling thread alone, in one call). It is compiled without
+reference counting (``_nrt=False``; it allocates nothing) and with its array arguments marked
+``noalias`` (:class:`NoAliasCompiler`). Until then it was a ``prange`` loop, and its serial
+form had run 1.4-4.9x slower on one thread: the inlined row functions take arrays and call
+numba functions, numba's reference counting put an incref / decref pair of those arrays around
+each call, in the row loop, and its pass that prunes such pairs runs after LLVM's vectorizer,
+which therefore left the loop scalar (a call in it; the gufunc of a ``prange`` loop has no such
+pairs). Without them the serial variant runs as fast as the ``prange`` one and compiles in
+0.6-0.7x its time (10^6 pairs on two threads: float64 Phong 6.5 ms both, GGX 5.4 ms both,
+float32 GGX-Schlick 2.6 ms both, float32 principled 4.2 against 8.1 ms; the values bit for bit
+the same; issue #13).
 Every variant computes C = 3 channels, a constant that lets LLVM unroll the channel loop;
 other channel counts (spectral bands, one grey channel) run the same variant three channels
 at a time (:func:`in_threes`), where a variant of its own per model for any C had cost 4-27 s
@@ -106,12 +107,25 @@ from functools import partial
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, prange, types
+from numba import get_num_threads, njit, types
+from numba.core.compiler import Compiler
 from numba.extending import intrinsic
 
 from .cores import CHUNK, PARALLEL_ROWS, launch_choice, launched  # noqa: F401 (callers use these)
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (inf, nan) instead of raising
+
+
+class NoAliasCompiler(Compiler):
+    """numba's compiler, telling LLVM that no two array arguments of the function overlap
+    (numba's ``noalias`` flag, which its ``prange`` gufuncs get): for the serial kernels of
+    many rows, whose callers hand them distinct arrays. Without it LLVM kept their loads in
+    the loops and ran some loops scalar (the raster's fused kernel 1.4x slower, measured;
+    issue #13). The raster's kernels use it too: a change here needs their cache cleared."""
+
+    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
+        flags.noalias = True        # a fresh Flags per compilation (numba's dispatcher)
+        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
@@ -180,19 +194,17 @@ def sq(x):
 # ---- the kernel: one driver for every model --------------------------------------------
 
 def _compile(model, distribution, kind, fast):
-    @jit(parallel=True)
-    def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
+    @jit(_nrt=False, pipeline_class=NoAliasCompiler)
+    def kernel(lo, hi, wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3                   # a constant: LLVM unrolls the channel loop (module docstring)
-        if out.shape[1] != C or colours.shape[1] != C:
-            raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
         bad = 0
-        for blk in prange((n + BLOCK - 1) // BLOCK):
-            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
-            for i in range(lo, hi):
+        for blk in range(lo, hi):
+            lo_i, hi_i = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
+            for i in range(lo_i, hi_i):
                 ix, iy, iz = load3(a, i)
                 ox, oy, oz = load3(b, i)
                 if model == LAMBERT:
@@ -214,9 +226,18 @@ def _compile(model, distribution, kind, fast):
                 else:
                     principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
                                    tiny, T)
-            bad += count_non_finite(a, b, lo, hi)
+            bad += count_non_finite(a, b, lo_i, hi_i)
         return bad
     return kernel
+
+
+def _launch(blocks, wi, wo, cosine, out, colours, scalars, lobe, form):
+    """A variant's ``blocks`` (blocks lo..hi of :data:`BLOCK` rows) over every row, in bands on
+    numba's current thread count (:func:`in_bands`): the count of non-finite inputs."""
+    if out.shape[1] != 3 or colours.shape[1] != 3:
+        raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
+    return in_bands(blocks, (len(wi) + BLOCK - 1) // BLOCK, wi, wo, cosine, out, colours,
+                    scalars, lobe, form, threads=get_num_threads())
 
 
 #: (model, distribution, Fresnel term, float32 GGX-Schlick) -> its compiled variant, made on
@@ -234,7 +255,7 @@ def _variant(model, choice, form, dtype):
     key = (model, *options, fast)
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
-    return KERNELS[key]
+    return partial(_launch, KERNELS[key])
 
 
 def in_threes(kernel, wi, wo, cosine, out, colours, scalars, lobe, form):

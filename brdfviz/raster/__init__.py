@@ -24,6 +24,7 @@ Examples
 """
 
 import dataclasses
+import threading
 import time
 
 import numpy as np
@@ -274,10 +275,10 @@ class RasterScene:
             return self._render(shading, timings)        # numpy's twins: numba not imported
         import numba
 
-        from ..kernels.cores import guard     # (numba's: imported only for a kernel's frame)
-        # the frame's parallel launches are numba's own, not all inside kernels.cores.launched:
-        # one frame at a time where numba's threading layer needs it (kernels.cores.guard)
-        with guard():
+        # one frame of this scene at a time: a frame writes the arrays the scene keeps
+        # (_scratch, _buffers). Its kernels run no parallel region of numba's (their bands run
+        # on threads of ours), so frames of other scenes may run beside it
+        with self.__dict__.setdefault("_frame_lock", threading.Lock()):
             threads = numba.get_num_threads()
             if not small or threads == 1:
                 return self._render(shading, timings)

@@ -26,20 +26,25 @@ span the depth key (affine in screen space) is interpolated incrementally and te
 the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
 bands, each written by one thread only.
 
-Threads: the heavy kernels (scan conversion; the Gouraud / flat image pass; the Gouraud / flat
-points; resolving and interpolating fragments; the first light's image pass) are serial numba
-functions of a range of rows (or points) that release the GIL, run over bands by
-:func:`in_bands` on numba's thread count: not ``parallel=True``, since numba's parallel
-lowering (outlining the ``prange`` body into a gufunc and compiling that) took two thirds of
-their compile time, which a first ``brdfviz raster`` paid in full, and their serial bodies
-run as fast (issue #13). The per-fragment passes that evaluate lights (:func:`fragment_kernel`
-and the fused kernels) are the exception: their ``prange`` bodies run about 1.6x faster than
-the same serial loop (35 against 58 ms for the default scene's 1024² fragments on one thread,
-measured; numba marks a gufunc's array arguments ``noalias``, which lets LLVM keep their
-loads out of the loops), so images of at least ``PARALLEL_PIXELS`` pixels take a parallel
-variant and smaller ones a serial one. A small image's first frame of each strategy (a
-one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy twins
-(:mod:`brdfviz.raster.twins`: the same outputs bit for bit), so it neither compiles nor
+Threads: the heavy kernels (scan conversion; the per-fragment passes, :func:`fragment_kernel`
+and the fused kernels; the Gouraud / flat image pass; the Gouraud / flat points; resolving and
+interpolating fragments; the first light's image pass) are serial numba functions of a range of
+rows (or points) that release the GIL, run over bands by :func:`in_bands` on numba's thread
+count: not ``parallel=True``, since numba's parallel lowering (outlining the ``prange`` body
+into a gufunc and compiling that) took two thirds of their compile time, which a first
+``brdfviz raster`` paid in full, and their serial bodies run as fast. The per-fragment passes
+were ``prange`` loops until their serial bodies were made as fast: those had run 1.4-2.1x
+slower, for two causes that numba's gufunc does not have. Their inlined row functions take
+arrays, and numba's reference counting of them left an incref / decref pair in the row loops
+that its pruning pass removes only after LLVM's vectorizer has run (so the loops ran scalar):
+they are compiled without reference counting (``_nrt=False``), and take their scratch from the
+caller. And LLVM assumed their array arguments might overlap:
+:class:`~brdfviz.kernels.brdf.NoAliasCompiler` tells it they do not, as numba tells it for a
+gufunc. The first fused frame of a 1024² image, every kernel cold, now takes 15 s against
+25-27 s, the first fragment pass 3.6 against 6.3 s, and both run at least as fast (issue #13).
+A small image's first frame of
+each strategy (a one-off ``brdfviz raster``, 256²) runs none of these kernels but their numpy
+twins (:mod:`brdfviz.raster.twins`: the same outputs bit for bit), so it neither compiles nor
 loads them, nor imports numba. The light passes (vertices, setup, counting pixels,
 scatter) run on the calling thread, since on a shared machine every parallel region can cost
 a scheduling delay of its own. :class:`brdfviz.raster.RasterScene` renders images of fewer
@@ -66,7 +71,7 @@ import pathlib
 from functools import partial
 
 import numpy as np
-from numba import get_num_threads, njit, prange
+from numba import get_num_threads, njit
 
 from ..kernels import brdf as kb
 from ..kernels.brdf import (
@@ -75,6 +80,7 @@ from ..kernels.brdf import (
     OREN_NAYAR,
     PHONG,
     WARD,
+    NoAliasCompiler,
     cook_torrance_row,
     lambert_row,
     oren_nayar_row,
@@ -619,24 +625,11 @@ def _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face
             f += 1
 
 
-# two functions with one loop, not one function jitted twice: numba's cache keys a compiled
-# function by its bytecode and signature, not by the parallel flag, so the two would share
-# (and overwrite) each other's cache entries
-@jit
-def _fragment_serial(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                     vertices, normals, eye, back, up, perspective, table, intensity, pixels,
-                     tri, out_wo, out_wi, out_e):
-    for i in range(ibuf.shape[0]):
-        _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                      vertices, normals, eye, back, up, perspective, table, intensity, pixels,
-                      tri, out_wo, out_wi, out_e)
-
-
-@jit(parallel=True)
-def _fragment_parallel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
-                       vertices, normals, eye, back, up, perspective, table, intensity, pixels,
-                       tri, out_wo, out_wi, out_e):
-    for i in prange(ibuf.shape[0]):
+@jit(_nrt=False, pipeline_class=NoAliasCompiler)
+def _fragment_rows(lo, hi, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                   vertices, normals, eye, back, up, perspective, table, intensity, pixels,
+                   tri, out_wo, out_wi, out_e):
+    for i in range(lo, hi):
         _fragment_row(i, ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
                       vertices, normals, eye, back, up, perspective, table, intensity, pixels,
                       tri, out_wo, out_wi, out_e)
@@ -654,11 +647,12 @@ def fragment_kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face,
     :func:`brdfviz.kernels.lights.frame` (``out_wo`` (F, 3)), and every light of ``table``
     (:meth:`brdfviz.shading.ShadingPlan.light_table`) there: wi in that frame (``out_wi``
     (K, F, 3)) and the irradiance of the point and spot lights (``out_e`` (K, F, C)). Buffers
-    of fewer than :data:`PARALLEL_PIXELS` pixels on the calling thread (a serial variant:
-    see the module docstring), larger ones rows in parallel."""
-    kernel = _fragment_serial if ibuf.size < twins.PARALLEL_PIXELS else _fragment_parallel
-    kernel(ibuf, row_start, sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, normals,
-           eye, back, up, perspective, table, intensity, pixels, tri, out_wo, out_wi, out_e)
+    of fewer than :data:`PARALLEL_PIXELS` pixels on the calling thread, larger ones in bands
+    of rows on numba's thread count (:func:`in_bands`; one compiled function either way)."""
+    threads = 1 if ibuf.size < twins.PARALLEL_PIXELS else get_num_threads()
+    kb.in_bands(_fragment_rows, ibuf.shape[0], ibuf, row_start, sx, sy, inv_w, n_faces, bary,
+                clipped_face, faces, vertices, normals, eye, back, up, perspective, table,
+                intensity, pixels, tri, out_wo, out_wi, out_e, threads=threads)
 
 
 @jit
@@ -916,8 +910,6 @@ def plane_kernel(sx, sy, inv_w, n_faces, bary, clipped_face, faces, vertices, no
 #: the digest of brdfviz/kernels/brdf.py, whose row functions the fused kernels inline: a
 #: closure constant of each, so numba hashes it into the key of its cache
 BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
-#: rows of the image per task of the fused kernel (each task allocates its row scratch once)
-FUSED_ROWS = 8
 #: columns of a row the fused kernel shades at a time: its scratch for them (~28 KB) fits a
 #: core's L1 cache, where a whole row's (~170 KB at 1024 columns) did not; measured, it saved
 #: about 3 % of the kernel's time (64 and 256 columns no more; issue #13)
@@ -1080,10 +1072,10 @@ def light_row(k, n, table, intensity, g, e):
 
 
 @jit(inline="always")
-def add_row(first, n, fc, e, base, acc):
+def add_row(first, n, C, fc, e, base, acc):
     """acc[c, f] = (base[c] if ``first`` else acc[c, f]) + fc[C f + c] e[c, f] in float32,
-    the sums of :func:`first_light_image_kernel` and :func:`add_scatter_kernel`."""
-    C = acc.shape[0]
+    the sums of :func:`first_light_image_kernel` and :func:`add_scatter_kernel`. C, the
+    channels, is the caller's (a constant 3 where it is, for the loops over it)."""
     for c in range(C):
         for f in range(n):
             v = fc[C * f + c] * e[c, f]
@@ -1091,10 +1083,9 @@ def add_row(first, n, fc, e, base, acc):
 
 
 @jit(inline="always")
-def write_row(i, lo, hi, width, n, pix, acc, image):
+def write_row(i, lo, hi, width, n, C, pix, acc, image):
     """Columns lo..hi of image row i (of the flat (H W, C) image, W = ``width``): acc at the
-    fragments' columns ``pix``, 0 elsewhere."""
-    C = acc.shape[0]
+    fragments' columns ``pix``, 0 elsewhere (C as :func:`add_row`)."""
     row = i * width
     for j in range(lo, hi):
         for c in range(C):
@@ -1109,56 +1100,64 @@ def _fused(model, choice, form, three):
     # cache (a dispatcher there, a row function, would give a new key in every process)
     digest = BRDF_DIGEST
 
-    @jit(parallel=True)
-    def kernel(ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
-               perspective, table, intensity, base, colours, scalars, image):
+    # no reference counting, so no array is allocated here: the scratch comes from band()
+    # (module docstring)
+    @jit(_nrt=False, pipeline_class=NoAliasCompiler)
+    def rows(lo, hi, ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
+             perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e, acc):
         if digest == "":            # never true; it keeps the digest in the closure
             return
-        height, width = ibuf.shape
+        width = ibuf.shape[1]
         C = 3 if three else image.shape[1]
         T = base.dtype.type
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
-        S = min(width, FUSED_COLUMNS)
-        for task in prange((height + FUSED_ROWS - 1) // FUSED_ROWS):
-            g = np.empty((SCRATCH_ROWS, S))
-            pix = np.empty(S, dtype=np.int64)
-            fc = np.empty(C * S)
-            e = np.empty((C, S))
-            acc = np.empty((C, S), dtype=np.float32)
-            for i in range(task * FUSED_ROWS, min(task * FUSED_ROWS + FUSED_ROWS, height)):
-                for lo in range(0, width, S):
-                    hi = min(lo + S, width)
-                    n = fragment_row(i, lo, hi, ibuf, planes, n_faces, clipped_face, faces,
-                                     vertices, eye, back, up, perspective, g, pix)
-                    for k in range(table.shape[0]):
-                        light_row(k, n, table, intensity, g, e)
-                        for f in range(n):      # f_cos, the one loop compiled per BRDF
-                            ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
-                            ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
-                            if model == LAMBERT:
-                                lambert_row(fc, f, C, iz, oz, True, colours, T)
-                            elif model == PHONG:
-                                phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
-                                          colours, s0, s1, tiny, T)
-                            elif model == COOK_TORRANCE:
-                                cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
-                                                  True, colours, s0, s1, tiny, T)
-                            elif model == OREN_NAYAR:
-                                oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                               s0, s1, tiny, T)
-                            elif model == WARD:
-                                ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
-                                         tiny, T)
-                            else:
-                                principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
-                                               scalars, tiny, T)
-                        add_row(k == 0, n, fc, e, base, acc)
-                    if table.shape[0] == 0:
-                        for c in range(C):
-                            for f in range(n):
-                                acc[c, f] = base[c]
-                    write_row(i, lo, hi, width, n, pix, acc, image)
+        S = g.shape[1]
+        for i in range(lo, hi):
+            for start in range(0, width, S):
+                stop = min(start + S, width)
+                n = fragment_row(i, start, stop, ibuf, planes, n_faces, clipped_face, faces,
+                                 vertices, eye, back, up, perspective, g, pix)
+                for k in range(table.shape[0]):
+                    light_row(k, n, table, intensity, g, e)
+                    for f in range(n):          # f_cos, the one loop compiled per BRDF
+                        ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
+                        ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
+                        if model == LAMBERT:
+                            lambert_row(fc, f, C, iz, oz, True, colours, T)
+                        elif model == PHONG:
+                            phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
+                                      colours, s0, s1, tiny, T)
+                        elif model == COOK_TORRANCE:
+                            cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
+                                              True, colours, s0, s1, tiny, T)
+                        elif model == OREN_NAYAR:
+                            oren_nayar_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                           s0, s1, tiny, T)
+                        elif model == WARD:
+                            ward_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours, s0, s1,
+                                     tiny, T)
+                        else:
+                            principled_row(fc, f, C, ix, iy, iz, ox, oy, oz, True, colours,
+                                           scalars, tiny, T)
+                    add_row(k == 0, n, C, fc, e, base, acc)
+                if table.shape[0] == 0:
+                    for c in range(C):
+                        for f in range(n):
+                            acc[c, f] = base[c]
+                write_row(i, start, stop, width, n, C, pix, acc, image)
+
+    def band(lo, hi, *args):
+        """Rows lo..hi with a scratch of their own (each band may run on another thread)."""
+        S, C = min(args[0].shape[1], FUSED_COLUMNS), args[15].shape[1]
+        rows(lo, hi, *args, np.empty((SCRATCH_ROWS, S)), np.empty(S, dtype=np.int64),
+             np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32))
+
+    def kernel(ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
+               perspective, table, intensity, base, colours, scalars, image):
+        in_bands(band, ibuf.shape[0], ibuf, planes, n_faces, clipped_face, faces, vertices,
+                 eye, back, up, perspective, table, intensity, base, colours, scalars, image)
+    kernel.rows = rows
     return kernel
 
 
@@ -1177,9 +1176,10 @@ def fused_kernel(model, choice, form, three):
     :func:`add_scatter_kernel` compute, in one pass with no per-fragment arrays. The
     fragments come from the triangles' ``planes`` (:func:`plane_kernel`; the original faces
     and vertices only for a normal that vanishes), within a few float64 ulp of
-    :func:`fragment_kernel`'s; after them the same arithmetic in the same order. Tasks of
-    ``FUSED_ROWS`` rows in parallel (``prange``: see the module docstring), each row in
-    pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
+    :func:`fragment_kernel`'s; after them the same arithmetic in the same order. Bands of
+    rows on numba's thread count (:func:`in_bands`; each band has a scratch of its own, from
+    Python: the rows' function ``kernel.rows`` allocates nothing, see the module docstring),
+    each row in pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
     :func:`light_row`, the BRDF's row function over the piece's fragments and
     :func:`add_row`, and :func:`write_row`. :func:`light_row` is called, one compiled
     function shared by every variant; the others are inlined into each."""
