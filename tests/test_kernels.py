@@ -304,7 +304,7 @@ def test_any_channel_count(channels):
                                                 scalars) == 1
     # the groups of three are the C-contiguous arrays of an RGB call: no signature of their own
     variant = kb.KERNELS[(m, choice, form, False)]
-    assert {sig[6].layout for sig in variant.signatures} == {"C"}   # (lo, hi, wi, wo, cosine, out, colours, ...)
+    assert {sig[4].layout for sig in variant.signatures} == {"C"}
 
 
 def test_the_kernel_refuses_other_channel_counts():
@@ -480,9 +480,8 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
 
 
 def test_one_variant_for_every_launch():
-    """One compiled kernel serves both launches of a model (the calling thread alone, or bands
-    on several), and a call on the calling thread leaves numba's thread count and chunk size
-    as they were."""
+    """There is no serial variant: both launches of a model share one compiled kernel, and a
+    call on the calling thread leaves numba's thread count and chunk size as they were."""
     import numba
     from brdfviz.kernels import brdf as kb
     model = model_of("ggx-schlick-diffuse")

@@ -30,20 +30,28 @@ reference's arithmetic in its order (so both agree to rounding) without branches
 vectorizes; a second loop counts non-finite inputs while they are in cache. Constants are made
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
-The kernel is a closure compiled per variant, the first time it is used: a serial function
-of a range of blocks, run by :func:`in_bands` in bands of blocks on numba's current thread count
-(which :func:`brdfviz.kernels.cores.launched` sets from :func:`launch_choice`: below
-``PARALLEL_ROWS`` rows the calling thread alone, in one call). It is compiled without
-reference counting (``_nrt=False``; it allocates nothing) and with its array arguments marked
-``noalias`` (:class:`NoAliasCompiler`). Until then it was a ``prange`` loop, and its serial
-form had run 1.4-4.9x slower on one thread: the inlined row functions take arrays and call
-numba functions, numba's reference counting put an incref / decref pair of those arrays around
-each call, in the row loop, and its pass that prunes such pairs runs after LLVM's vectorizer,
-which therefore left the loop scalar (a call in it; the gufunc of a ``prange`` loop has no such
-pairs). Without them the serial variant runs as fast as the ``prange`` one and compiles in
-0.6-0.7x its time (10^6 pairs on two threads: float64 Phong 6.5 ms both, GGX 5.4 ms both,
-float32 GGX-Schlick 2.6 ms both, float32 principled 4.2 against 8.1 ms; the values bit for bit
-the same; issue #13).
+The kernel is a closure compiled per variant, the first time it is used: over the blocks with
+``prange`` (in dynamic chunks of ``CHUNK`` blocks), and below ``PARALLEL_ROWS`` rows, where
+waking threads costs more than the work, the same variant on the calling thread alone. There is
+no serial (``range``) variant. LLVM did not vectorize its row loop (no 8-lane float32 code in its
+IR), while the body of a ``prange`` loop, which numba compiles as a function of its own with its
+arrays marked ``noalias``, is vectorized and runs so. The cause, found later: the inlined row
+functions take arrays and call numba functions, numba's reference counting puts an incref /
+decref pair of those arrays around the calls, in the row loop, and its pass that prunes such
+pairs runs after LLVM's vectorizer (a gufunc has no such pairs). Compiled without reference
+counting (``_nrt=False``) and with :class:`NoAliasCompiler`, a serial form of this kernel ran
+as fast and compiled in 0.6-0.7x the time (the demo's compiling 39 s against 59 s), the values
+bit for bit the same; but run in bands on threads of ours (:func:`in_bands`, threads started
+per call or kept), calls of 10^6 pairs in ``benchmarks/bench_busy.py`` (50 ms apart, Mitsuba's
+threads in the process) ran at 0.95-1.0x the one-thread rate on two threads, against 1.53-1.61x
+for ``prange``, in turns in two runs each, so this kernel stays a ``prange`` loop (the raster's
+per-fragment passes took the serial form: their frames ran at least as fast; issue #13). On one
+thread the serial variant took
+1.4-4.9x as long for 4096 to 16,383 rows (Cook-Torrance GGX, the Phong family, the principled
+BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A launch of the
+parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
+only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
+reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
 Every variant computes C = 3 channels, a constant that lets LLVM unroll the channel loop;
 other channel counts (spectral bands, one grey channel) run the same variant three channels
 at a time (:func:`in_threes`), where a variant of its own per model for any C had cost 4-27 s
@@ -102,12 +110,13 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
 import math
-import threading
+import os
+from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 
 import numpy as np
 from llvmlite import ir
-from numba import get_num_threads, njit, types
+from numba import njit, prange, types
 from numba.core.compiler import Compiler
 from numba.extending import intrinsic
 
@@ -118,10 +127,11 @@ jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (in
 
 class NoAliasCompiler(Compiler):
     """numba's compiler, telling LLVM that no two array arguments of the function overlap
-    (numba's ``noalias`` flag, which its ``prange`` gufuncs get): for the serial kernels of
-    many rows, whose callers hand them distinct arrays. Without it LLVM kept their loads in
-    the loops and ran some loops scalar (the raster's fused kernel 1.4x slower, measured;
-    issue #13). The raster's kernels use it too: a change here needs their cache cleared."""
+    (numba's ``noalias`` flag, which its ``prange`` gufuncs get), for serial kernels whose
+    callers hand them distinct arrays: the raster's per-fragment passes, where without it
+    LLVM kept loads in the loops and ran some loops scalar (the fused kernel 1.4x slower,
+    measured; issue #13). Those kernels live in another module: a change here needs their
+    cache cleared."""
 
     def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
         flags.noalias = True        # a fresh Flags per compilation (numba's dispatcher)
@@ -194,17 +204,19 @@ def sq(x):
 # ---- the kernel: one driver for every model --------------------------------------------
 
 def _compile(model, distribution, kind, fast):
-    @jit(_nrt=False, pipeline_class=NoAliasCompiler)
-    def kernel(lo, hi, wi, wo, cosine, out, colours, scalars, lobe, form):
+    @jit(parallel=True)
+    def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3                   # a constant: LLVM unrolls the channel loop (module docstring)
+        if out.shape[1] != C or colours.shape[1] != C:
+            raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
         bad = 0
-        for blk in range(lo, hi):
-            lo_i, hi_i = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
-            for i in range(lo_i, hi_i):
+        for blk in prange((n + BLOCK - 1) // BLOCK):
+            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
+            for i in range(lo, hi):
                 ix, iy, iz = load3(a, i)
                 ox, oy, oz = load3(b, i)
                 if model == LAMBERT:
@@ -226,18 +238,9 @@ def _compile(model, distribution, kind, fast):
                 else:
                     principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
                                    tiny, T)
-            bad += count_non_finite(a, b, lo_i, hi_i)
+            bad += count_non_finite(a, b, lo, hi)
         return bad
     return kernel
-
-
-def _launch(blocks, wi, wo, cosine, out, colours, scalars, lobe, form):
-    """A variant's ``blocks`` (blocks lo..hi of :data:`BLOCK` rows) over every row, in bands on
-    numba's current thread count (:func:`in_bands`): the count of non-finite inputs."""
-    if out.shape[1] != 3 or colours.shape[1] != 3:
-        raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
-    return in_bands(blocks, (len(wi) + BLOCK - 1) // BLOCK, wi, wo, cosine, out, colours,
-                    scalars, lobe, form, threads=get_num_threads())
 
 
 #: (model, distribution, Fresnel term, float32 GGX-Schlick) -> its compiled variant, made on
@@ -255,7 +258,7 @@ def _variant(model, choice, form, dtype):
     key = (model, *options, fast)
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
-    return partial(_launch, KERNELS[key])
+    return KERNELS[key]
 
 
 def in_threes(kernel, wi, wo, cosine, out, colours, scalars, lobe, form):
@@ -309,12 +312,34 @@ def writable(a):
     return a if a.flags.writeable else a.copy()
 
 
+#: (process id, executor) of the threads that run the bands of :func:`in_bands`
+_BAND_THREADS = [None, None]
+
+
+def _band_threads(count):
+    """An executor of at least ``count`` threads, kept from call to call (made again in a forked
+    child, which has none of its parent's threads). The calling thread waits while they run the
+    bands, as under numba's workqueue layer, so that one of them can take its core at once.
+    Measured on 1024² raster frames 50 ms apart (a user who pauses; 2 threads), 2k / 20k
+    triangles: threads started per call and the caller taking bands too, 17.7-18.2 / 21.5-21.7
+    ms (a started thread often ran late, on a core woken from idle, and the caller took every
+    band); kept threads and the caller taking bands, 14.9-15.6 / 14.1-16.7 ms; kept threads and
+    the caller waiting, 12.2-14.7 / 13.9-17.5 ms (frames back to back: 9-10 / 11-12 ms in all
+    three; issue #13)."""
+    pid, pool = _BAND_THREADS
+    if pid != os.getpid() or pool._max_workers < count:
+        pool = ThreadPoolExecutor(max(count, os.cpu_count() or 1),
+                                  thread_name_prefix="brdfviz-bands")
+        _BAND_THREADS[:] = [os.getpid(), pool]
+    return pool
+
+
 def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=None):
     """``kernel(lo, hi, *args)`` (a serial ``nogil`` numba function returning a count, or
     None) over range(n), cut into ``tasks`` contiguous bands (default
-    :data:`BANDS_PER_THREAD` per thread) on ``threads`` threads: the calling one and threads
-    started for the call, each taking the next band until none is left (so a thread slowed by
-    a busy core takes fewer). By default, the calling thread alone below ``parallel_rows``
+    :data:`BANDS_PER_THREAD` per thread) on ``threads`` threads kept for it
+    (:func:`_band_threads`), each taking the next band until none is left (so a thread slowed
+    by a busy core takes fewer), while the calling thread waits. By default, the calling thread alone below ``parallel_rows``
     rows, else as many threads as :func:`launch_choice` gives a call of that size. One thread
     runs the kernel once over all of range(n). The bands must write disjoint parts of the
     outputs. Returns the sum of the bands' counts (None for none); a band's exception is
@@ -336,12 +361,8 @@ def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=
                 counts.append(kernel(b * n // tasks, (b + 1) * n // tasks, *args))
         except BaseException as error:  # re-raised on the calling thread
             errors.append(error)
-    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
-    for h in helpers:
-        h.start()
-    work()
-    for h in helpers:
-        h.join()
+    for h in [_band_threads(threads).submit(work) for _ in range(threads)]:
+        h.result()
     if errors:
         raise errors[0]
     return None if None in counts else sum(counts)
