@@ -111,7 +111,6 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 
 import math
 import os
-from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 
 import numpy as np
@@ -326,6 +325,7 @@ def _band_threads(count):
     band); kept threads and the caller taking bands, 14.9-15.6 / 14.1-16.7 ms; kept threads and
     the caller waiting, 12.2-14.7 / 13.9-17.5 ms (frames back to back: 9-10 / 11-12 ms in all
     three; issue #13)."""
+    from concurrent.futures import ThreadPoolExecutor   # (only where a call runs in bands)
     pid, pool = _BAND_THREADS
     if pid != os.getpid() or pool._max_workers < count:
         pool = ThreadPoolExecutor(max(count, os.cpu_count() or 1),
