@@ -311,10 +311,11 @@ print(cores.layer()[0], len(same), all(same), float((want["phong"] > 0).mean()))
 
 
 def test_two_threads_render_rasters_at_once():
-    """Two threads rendering one RasterScene get the frames of one (the scene's frame lock:
-    a frame writes the arrays it keeps), with numba's lock and without it: a frame's kernels
-    run in bands on threads of ours, no parallel region of numba's, which the workqueue
-    layer would abort the process for (the other test here shows it does)."""
+    """Two threads rendering one RasterScene get the frames of one, with numba's lock and
+    without it: the scene's own lock keeps one frame at a time (a frame writes the arrays the
+    scene keeps), and so also the BRDF kernel's parallel launches of the staged path (the
+    default scene's material is a sum), which the workqueue layer would abort the process for
+    when two met (the test above shows it does)."""
     for code in (_TWO_RASTERS, _TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']")):
         code, out, err = _python(code)
         assert code == 0, err[-2000:]

@@ -111,6 +111,7 @@ helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 
 import math
 import os
+import threading
 from functools import partial
 
 import numpy as np
@@ -135,6 +136,8 @@ class NoAliasCompiler(Compiler):
     def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
         flags.noalias = True        # a fresh Flags per compilation (numba's dispatcher)
         super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
+
+
 BLOCK = 1024             # rows per task: their inputs stay in L1 for the finiteness pass
 # Unsigned row arithmetic for the flat (3N,) views: components per row, offsets of y and z.
 ROW, DY, DZ = np.uint64(3), np.uint64(1), np.uint64(2)
@@ -313,6 +316,7 @@ def writable(a):
 
 #: (process id, executor) of the threads that run the bands of :func:`in_bands`
 _BAND_THREADS = [None, None]
+_BAND_LOCK = threading.Lock()
 
 
 def _band_threads(count):
@@ -326,12 +330,13 @@ def _band_threads(count):
     the caller waiting, 12.2-14.7 / 13.9-17.5 ms (frames back to back: 9-10 / 11-12 ms in all
     three; issue #13)."""
     from concurrent.futures import ThreadPoolExecutor   # (only where a call runs in bands)
-    pid, pool = _BAND_THREADS
-    if pid != os.getpid() or pool._max_workers < count:
-        pool = ThreadPoolExecutor(max(count, os.cpu_count() or 1),
-                                  thread_name_prefix="brdfviz-bands")
-        _BAND_THREADS[:] = [os.getpid(), pool]
-    return pool
+    with _BAND_LOCK:                                     # two callers make one executor
+        pid, pool = _BAND_THREADS
+        if pid != os.getpid() or pool._max_workers < count:
+            pool = ThreadPoolExecutor(max(count, os.cpu_count() or 1),
+                                      thread_name_prefix="brdfviz-bands")
+            _BAND_THREADS[:] = [os.getpid(), pool]
+        return pool
 
 
 def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=None):
@@ -339,8 +344,9 @@ def in_bands(kernel, n, *args, parallel_rows=PARALLEL_ROWS, threads=None, tasks=
     None) over range(n), cut into ``tasks`` contiguous bands (default
     :data:`BANDS_PER_THREAD` per thread) on ``threads`` threads kept for it
     (:func:`_band_threads`), each taking the next band until none is left (so a thread slowed
-    by a busy core takes fewer), while the calling thread waits. By default, the calling thread alone below ``parallel_rows``
-    rows, else as many threads as :func:`launch_choice` gives a call of that size. One thread
+    by a busy core takes fewer), while the calling thread waits. By default, the calling
+    thread alone below ``parallel_rows`` rows, else as many threads as :func:`launch_choice`
+    gives a call of that size. One thread
     runs the kernel once over all of range(n). The bands must write disjoint parts of the
     outputs. Returns the sum of the bands' counts (None for none); a band's exception is
     raised here. The table lookup and the sampling drivers run so: numba's parallel lowering
