@@ -59,7 +59,6 @@ thread each, so every parallel launch holds one lock (:func:`guard`: :func:`laun
 it, and so does the ray-sphere intersection); under the layers that allow it (omp, tbb) there
 is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
 on one thread anyway).
-
 """
 
 import os

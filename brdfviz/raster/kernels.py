@@ -1100,8 +1100,8 @@ def _fused(model, choice, form, three):
     # cache (a dispatcher there, a row function, would give a new key in every process)
     digest = BRDF_DIGEST
 
-    # no reference counting, so no array is allocated here: the scratch comes from band()
-    # (module docstring)
+    # no reference counting, so no array is allocated here: the scratch comes from the
+    # caller, kernel() below (module docstring)
     @jit(_nrt=False, pipeline_class=NoAliasCompiler)
     def rows(lo, hi, ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
              perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e, acc):
@@ -1147,17 +1147,15 @@ def _fused(model, choice, form, three):
                             acc[c, f] = base[c]
                 write_row(i, start, stop, width, n, C, pix, acc, image)
 
-    def band(lo, hi, *args):
-        """Rows lo..hi with a scratch of their own (each band may run on another thread)."""
-        S, C = min(args[0].shape[1], FUSED_COLUMNS), args[15].shape[1]
-        rows(lo, hi, *args, np.empty((SCRATCH_ROWS, S)), np.empty(S, dtype=np.int64),
-             np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32))
-
     def kernel(ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
                perspective, table, intensity, base, colours, scalars, image):
+        S, C = min(ibuf.shape[1], FUSED_COLUMNS), image.shape[1]
+
+        def band(lo, hi, *args):    # a scratch of its own: each band may run on another thread
+            rows(lo, hi, *args, np.empty((SCRATCH_ROWS, S)), np.empty(S, dtype=np.int64),
+                 np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32))
         in_bands(band, ibuf.shape[0], ibuf, planes, n_faces, clipped_face, faces, vertices,
                  eye, back, up, perspective, table, intensity, base, colours, scalars, image)
-    kernel.rows = rows
     return kernel
 
 
@@ -1178,8 +1176,8 @@ def fused_kernel(model, choice, form, three):
     and vertices only for a normal that vanishes), within a few float64 ulp of
     :func:`fragment_kernel`'s; after them the same arithmetic in the same order. Bands of
     rows on numba's thread count (:func:`in_bands`; each band has a scratch of its own, from
-    Python: the rows' function ``kernel.rows`` allocates nothing, see the module docstring),
-    each row in pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
+    Python: the compiled rows function allocates nothing, see the module docstring), each row
+    in pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
     :func:`light_row`, the BRDF's row function over the piece's fragments and
     :func:`add_row`, and :func:`write_row`. :func:`light_row` is called, one compiled
     function shared by every variant; the others are inlined into each."""
