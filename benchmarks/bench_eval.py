@@ -134,7 +134,7 @@ def simd_summary():
                     for kind, operands in pattern.findall(asm):
                         width = "zmm" if "zmm" in operands else "ymm" if "ymm" in operands else "xmm"
                         c[f"{kind}-{width}" if kind in ("ps", "pd") else kind] += 1
-                    rows.append((name.split(".")[-1], key, str(sig[0].dtype), dict(c)))
+                    rows.append((name.split(".")[-1], key, str(next(t for t in sig if hasattr(t, "dtype")).dtype), dict(c)))
     return rows
 
 

@@ -9,6 +9,7 @@ from functools import lru_cache, partial
 
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -304,7 +305,7 @@ def test_any_channel_count(channels):
                                                 scalars) == 1
     # the groups of three are the C-contiguous arrays of an RGB call: no signature of their own
     variant = kb.KERNELS[(m, choice, form, False)]
-    assert {sig[4].layout for sig in variant.signatures} == {"C"}
+    assert {sig[6].layout for sig in variant.signatures} == {"C"}   # (lo, hi, wi, wo, cosine, out, colours, ...)
 
 
 def test_the_kernel_refuses_other_channel_counts():
@@ -480,8 +481,9 @@ def test_default_sphere_renders_without_numba_and_as_the_kernels_do(tmp_path):
 
 
 def test_one_variant_for_every_launch():
-    """There is no serial variant: both launches of a model share one compiled kernel, and a
-    call on the calling thread leaves numba's thread count and chunk size as they were."""
+    """One compiled kernel serves both launches of a model (the calling thread alone, or bands
+    on several), and a call on the calling thread leaves numba's thread count and chunk size
+    as they were."""
     import numba
     from brdfviz.kernels import brdf as kb
     model = model_of("ggx-schlick-diffuse")
@@ -593,6 +595,43 @@ def test_in_bands_covers_every_row_once():
     calls = []
     kb.in_bands(lambda lo, hi: calls.append((lo, hi)) or 0, kb.PARALLEL_ROWS - 1)
     assert calls == [(0, kb.PARALLEL_ROWS - 1)]      # below parallel_rows: one call, this thread
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity"), reason="no CPU affinity here")
+def test_band_threads_are_bound_to_one_cpu_each():
+    """The threads of kernels.brdf.in_bands are each bound to one CPU this process may use,
+    distinct CPUs for as many threads as there are CPUs (a forked child's threads too: its
+    executor is made again)."""
+    import threading
+    from brdfviz.kernels import brdf as kb
+    allowed = os.sched_getaffinity(0)
+    seen = {}
+    barrier = threading.Barrier(2, timeout=10)
+
+    def band(lo, hi):
+        barrier.wait()              # both threads hold a band at once: two distinct threads
+        seen[threading.get_ident()] = os.sched_getaffinity(0)
+        return 0
+    kb.in_bands(band, 2, threads=2, tasks=2)
+    assert len(seen) == 2
+    cpus = [next(iter(a)) for a in seen.values()]
+    assert all(len(a) == 1 for a in seen.values()) and set(cpus) <= allowed
+    assert len(set(cpus)) == min(2, len(allowed))
+    assert os.sched_getaffinity(0) == allowed        # the calling thread is left free
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                     # the child: bound threads of its own
+        try:
+            signal.alarm(20)                         # a hung child ends, and the test fails
+            seen.clear()
+            barrier.reset()
+            kb.in_bands(band, 2, threads=2, tasks=2)
+            ok = len(seen) == 2 and all(len(a) == 1 for a in seen.values())
+            os.write(write, b"1" if ok else b"0")
+        finally:
+            os._exit(0)
+    os.waitpid(pid, 0)
+    assert os.read(read, 1) == b"1"
 
 
 def test_table_and_sampling_drivers_compile_one_signature():

@@ -16,7 +16,10 @@ one core, so one core is taken as on a shared machine. The figure is evaluations
 apart: numba's workers spin a while after a call, and a launch that follows at once finds
 them on the cores and reuses the library's last reading of the free cores, which a
 program that calls now and then does not); the busy rows are read against the one-thread
-row of the same layer measured beside them.
+row of the same layer measured beside them. The kernel now runs its bands on threads of ours
+(:func:`brdfviz.kernels.brdf.in_bands`), not in a parallel region of numba's, so the layers
+and the chunk sizes differ by the noise only; the rows still compare one thread, all threads
+and the library's choice, quiet and busy.
 
 Crossover: per call of N pairs (float64, the library's default dtype), the numpy reference and
 the loaded numba kernel, warm (median of repeated calls), for a few models; the warm crossover

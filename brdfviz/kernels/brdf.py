@@ -30,28 +30,25 @@ reference's arithmetic in its order (so both agree to rounding) without branches
 vectorizes; a second loop counts non-finite inputs while they are in cache. Constants are made
 with the dtype's type ``T`` (a bare 2.0 would turn float32 work into float64).
 
-The kernel is a closure compiled per variant, the first time it is used: over the blocks with
-``prange`` (in dynamic chunks of ``CHUNK`` blocks), and below ``PARALLEL_ROWS`` rows, where
-waking threads costs more than the work, the same variant on the calling thread alone. There is
-no serial (``range``) variant. LLVM did not vectorize its row loop (no 8-lane float32 code in its
-IR), while the body of a ``prange`` loop, which numba compiles as a function of its own with its
-arrays marked ``noalias``, is vectorized and runs so. The cause, found later: the inlined row
-functions take arrays and call numba functions, numba's reference counting puts an incref /
-decref pair of those arrays around the calls, in the row loop, and its pass that prunes such
-pairs runs after LLVM's vectorizer (a gufunc has no such pairs). Compiled without reference
-counting (``_nrt=False``) and with :class:`NoAliasCompiler`, a serial form of this kernel ran
-as fast and compiled in 0.6-0.7x the time (the demo's compiling 39 s against 59 s), the values
-bit for bit the same; but run in bands on threads of ours (:func:`in_bands`, threads started
-per call or kept), calls of 10^6 pairs in ``benchmarks/bench_busy.py`` (50 ms apart, Mitsuba's
-threads in the process) ran at 0.95-1.0x the one-thread rate on two threads, against 1.53-1.61x
-for ``prange``, in turns in two runs each, so this kernel stays a ``prange`` loop (the raster's
-per-fragment passes took the serial form: their frames ran at least as fast; issue #13). On one
-thread the serial variant took
-1.4-4.9x as long for 4096 to 16,383 rows (Cook-Torrance GGX, the Phong family, the principled
-BRDF; Lambert, memory-bound, 0.6-0.9x), and doubled the compiled variants. A launch of the
-parallel variant on the calling thread costs about 11 us more than a serial call did (2 us), which
-only calls below about a thousand rows notice (``brdfviz eval`` of a few pairs takes the numpy
-reference, ``brdf.base.NUMPY_BELOW``); the results are bit-identical (issue #13).
+The kernel is a closure compiled per variant, the first time it is used: a serial function
+of a range of blocks, run by :func:`in_bands` in bands of blocks on numba's current thread count
+(which :func:`brdfviz.kernels.cores.launched` sets from :func:`launch_choice`: below
+``PARALLEL_ROWS`` rows the calling thread alone, in one call). It is compiled without
+reference counting (``_nrt=False``; it allocates nothing) and with its array arguments marked
+``noalias`` (:class:`NoAliasCompiler`). It was a ``prange`` loop, whose serial form had run
+1.4-4.9x slower on one thread: the inlined row functions take arrays and call numba functions,
+numba's reference counting put an incref / decref pair of those arrays around each call, in
+the row loop, and its pass that prunes such pairs runs after LLVM's vectorizer, which
+therefore left the loop scalar (a gufunc of a ``prange`` loop has no such pairs). Without them
+the serial variant runs as fast as the ``prange`` one and compiles in 0.6-0.7x its time (10^6
+pairs on two threads: float64 Phong 6.5 ms both, GGX 5.4 ms both, float32 GGX-Schlick 2.6 ms
+both, float32 principled 4.2 against 8.1 ms; the values bit for bit the same). It stayed a
+``prange`` loop for a while, since in bands on threads of ours, calls 50 ms apart
+(``benchmarks/bench_busy.py``) ran two threads at 0.95-1.0x the one-thread rate: the scheduler
+had woken the second thread on the first's core, and the two shared it. With the threads bound
+to a CPU each (:func:`_band_threads`), in turns with ``prange`` in two runs each, quiet:
+1.49-1.50x against 1.51-1.61x; every thread forced, with a busy loop on one core: 1.41-1.62x
+against 0.99x (issue #13).
 Every variant computes C = 3 channels, a constant that lets LLVM unroll the channel loop;
 other channel counts (spectral bands, one grey channel) run the same variant three channels
 at a time (:func:`in_threes`), where a variant of its own per model for any C had cost 4-27 s
@@ -109,6 +106,7 @@ machine code behind; here a change to any helper recompiles every kernel. The on
 helpers are therefore scalar twins of those of :mod:`brdfviz.geometry`.
 """
 
+import itertools
 import math
 import os
 import threading
@@ -116,7 +114,7 @@ from functools import partial
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, prange, types
+from numba import get_num_threads, njit, types
 from numba.core.compiler import Compiler
 from numba.extending import intrinsic
 
@@ -128,10 +126,10 @@ jit = partial(njit, cache=True, nogil=True, error_model="numpy")  # IEEE x/0 (in
 class NoAliasCompiler(Compiler):
     """numba's compiler, telling LLVM that no two array arguments of the function overlap
     (numba's ``noalias`` flag, which its ``prange`` gufuncs get), for serial kernels whose
-    callers hand them distinct arrays: the raster's per-fragment passes, where without it
-    LLVM kept loads in the loops and ran some loops scalar (the fused kernel 1.4x slower,
-    measured; issue #13). Those kernels live in another module: a change here needs their
-    cache cleared."""
+    callers hand them distinct arrays: the BRDF kernels here and the raster's per-fragment
+    passes, where without it LLVM kept loads in the loops and ran some loops scalar (the fused
+    kernel 1.4x slower, measured; issue #13). Those live in another module too: a change here
+    needs their cache cleared."""
 
     def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
         flags.noalias = True        # a fresh Flags per compilation (numba's dispatcher)
@@ -206,19 +204,17 @@ def sq(x):
 # ---- the kernel: one driver for every model --------------------------------------------
 
 def _compile(model, distribution, kind, fast):
-    @jit(parallel=True)
-    def kernel(wi, wo, cosine, out, colours, scalars, lobe, form):
+    @jit(_nrt=False, pipeline_class=NoAliasCompiler)
+    def kernel(lo, hi, wi, wo, cosine, out, colours, scalars, lobe, form):
         T = out.dtype.type
         tiny = T(np.finfo(out.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         a, b, o, n = wi.reshape(-1), wo.reshape(-1), out.reshape(-1), len(wi)
         C = 3                   # a constant: LLVM unrolls the channel loop (module docstring)
-        if out.shape[1] != C or colours.shape[1] != C:
-            raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
         bad = 0
-        for blk in prange((n + BLOCK - 1) // BLOCK):
-            lo, hi = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
-            for i in range(lo, hi):
+        for blk in range(lo, hi):
+            lo_i, hi_i = blk * BLOCK, min(blk * BLOCK + BLOCK, n)
+            for i in range(lo_i, hi_i):
                 ix, iy, iz = load3(a, i)
                 ox, oy, oz = load3(b, i)
                 if model == LAMBERT:
@@ -240,9 +236,18 @@ def _compile(model, distribution, kind, fast):
                 else:
                     principled_row(o, i, C, ix, iy, iz, ox, oy, oz, cosine, colours, scalars,
                                    tiny, T)
-            bad += count_non_finite(a, b, lo, hi)
+            bad += count_non_finite(a, b, lo_i, hi_i)
         return bad
     return kernel
+
+
+def _launch(blocks, wi, wo, cosine, out, colours, scalars, lobe, form):
+    """A variant's ``blocks`` (blocks lo..hi of :data:`BLOCK` rows) over every row, in bands on
+    numba's current thread count (:func:`in_bands`): the count of non-finite inputs."""
+    if out.shape[1] != 3 or colours.shape[1] != 3:
+        raise ValueError("kernels.brdf: out and colours need 3 channels (see evaluate)")
+    return in_bands(blocks, (len(wi) + BLOCK - 1) // BLOCK, wi, wo, cosine, out, colours,
+                    scalars, lobe, form, threads=get_num_threads())
 
 
 #: (model, distribution, Fresnel term, float32 GGX-Schlick) -> its compiled variant, made on
@@ -260,7 +265,7 @@ def _variant(model, choice, form, dtype):
     key = (model, *options, fast)
     if key not in KERNELS:
         KERNELS[key] = _compile(*key)
-    return KERNELS[key]
+    return partial(_launch, KERNELS[key])
 
 
 def in_threes(kernel, wi, wo, cosine, out, colours, scalars, lobe, form):
@@ -319,22 +324,45 @@ _BAND_THREADS = [None, None]
 _BAND_LOCK = threading.Lock()
 
 
+def _pin(cpus, taken):
+    """Bind the calling thread (a thread of :func:`_band_threads`, as it starts) to the next
+    CPU of ``cpus`` in turn (``taken``: a shared counter). Where the system cannot (no
+    ``os.sched_setaffinity``, or a CPU no longer allowed), the thread stays free."""
+    try:
+        os.sched_setaffinity(0, {cpus[next(taken) % len(cpus)]})   # 0: this thread (Linux)
+    except (AttributeError, OSError, ValueError):
+        pass
+
+
 def _band_threads(count):
     """An executor of at least ``count`` threads, kept from call to call (made again in a forked
-    child, which has none of its parent's threads). The calling thread waits while they run the
-    bands, as under numba's workqueue layer, so that one of them can take its core at once.
-    Measured on 1024² raster frames 50 ms apart (a user who pauses; 2 threads), 2k / 20k
-    triangles: threads started per call and the caller taking bands too, 17.7-18.2 / 21.5-21.7
-    ms (a started thread often ran late, on a core woken from idle, and the caller took every
-    band); kept threads and the caller taking bands, 14.9-15.6 / 14.1-16.7 ms; kept threads and
-    the caller waiting, 12.2-14.7 / 13.9-17.5 ms (frames back to back: 9-10 / 11-12 ms in all
-    three; issue #13)."""
+    child, which has none of its parent's threads), each bound to one of the CPUs this process
+    may use (:func:`_pin`). The calling thread waits while they run the bands, as under numba's
+    workqueue layer, so that one of them can take its core at once.
+
+    Bound, because a call after a pause otherwise often ran on one core: the scheduler woke the
+    second thread on the first's CPU and left it there, the two sharing that core while the
+    other idled (seen with ``sched_getcpu`` in every band: the bands of both threads on CPU 0,
+    one thread's running while the other's waited). Bands of 8 ms of work on 2 threads, 50 ms
+    apart, 40 calls: free threads 1.01-1.45x the one-thread rate, bound ones 1.75-1.79x (back
+    to back both 1.82-1.93x); with a busy loop on one core, free 0.90-0.93x, bound 1.06-1.24x
+    (numba's ``prange`` with the workqueue layer in the same probe: 0.88-0.98x and 0.58-0.77x;
+    issue #13). A bound thread whose core another process holds takes fewer bands (each thread
+    takes the next band when it is done with one).
+
+    Measured before the binding, on 1024² raster frames 50 ms apart (a user who pauses; 2
+    threads), 2k / 20k triangles: threads started per call and the caller taking bands too,
+    17.7-18.2 / 21.5-21.7 ms (a started thread often ran late, on a core woken from idle, and
+    the caller took every band); kept threads and the caller taking bands, 14.9-15.6 /
+    14.1-16.7 ms; kept threads and the caller waiting, 12.2-14.7 / 13.9-17.5 ms (frames back to
+    back: 9-10 / 11-12 ms in all three)."""
     from concurrent.futures import ThreadPoolExecutor   # (only where a call runs in bands)
     with _BAND_LOCK:                                     # two callers make one executor
         pid, pool = _BAND_THREADS
         if pid != os.getpid() or pool._max_workers < count:
-            pool = ThreadPoolExecutor(max(count, os.cpu_count() or 1),
-                                      thread_name_prefix="brdfviz-bands")
+            cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
+            pool = ThreadPoolExecutor(max(count, len(cpus)), thread_name_prefix="brdfviz-bands",
+                                      initializer=_pin, initargs=(cpus, itertools.count()))
             _BAND_THREADS[:] = [os.getpid(), pool]
         return pool
 

@@ -59,6 +59,15 @@ thread each, so every parallel launch holds one lock (:func:`guard`: :func:`laun
 it, and so does the ray-sphere intersection); under the layers that allow it (omp, tbb) there
 is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
 on one thread anyway).
+
+Since the measurements above, the BRDF kernels and the rasterizer's per-fragment passes run
+no parallel region of numba's: they are serial functions that :func:`brdfviz.kernels.brdf.in_bands`
+runs in bands on threads of ours, bound to a CPU each, as many as a launch's ``threads``
+(``brdfviz.kernels.brdf`` says why), so the layer and the chunk size now matter for the
+analytic sphere's kernels (:mod:`brdfviz.kernels.sphere`), which still use ``prange``; a
+launch of a BRDF kernel still holds the lock (:func:`launched`). The thread study (``brdfviz
+bench --only threads``) times that kernel under each layer, so its layer rows now differ by
+the noise only.
 """
 
 import os
@@ -184,8 +193,8 @@ def launch_choice(rows):
     Below :data:`PARALLEL_ROWS` on the calling thread alone (``"parallel"`` false: no worker is
     woken, no reading taken); from there on as many of numba's threads as :func:`free_cores`
     finds free, in dynamic chunks of :data:`CHUNK` blocks, and on one thread when other
-    processes hold every core but this one. Every launch runs the one (parallel) variant of a
-    kernel (:mod:`brdfviz.kernels.brdf` says why there is no serial one)."""
+    processes hold every core but this one. Every launch runs the one compiled variant of a
+    kernel, on that many threads (:mod:`brdfviz.kernels.brdf`)."""
     if rows < PARALLEL_ROWS:
         return {"parallel": False, "threads": 1, "chunk": 0}
     threads = min(get_num_threads(), free_cores())
