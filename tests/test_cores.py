@@ -269,15 +269,16 @@ print(cores.layer()[0], len(errors), max(errors))
 
 def test_two_threads_launch_at_once_with_right_values():
     """Two Python threads launching parallel kernels at once (the explorer's render pools,
-    a user's thread pool) finish with the numpy references' values; without the lock the
-    workqueue layer aborts the process, which shows that the launches did meet."""
-    code, out, err = _python(_TWO_THREADS)
-    assert code == 0, err[-2000:]
-    layer, count, worst = out.split()
-    assert (layer, int(count)) == ("workqueue", 100)
-    assert float(worst) < 1e-9
-    code, out, err = _python(_TWO_THREADS.replace("sys.argv[1:]", "['unguarded']"))
-    assert code != 0 and "workqueue threading layer is not threadsafe" in err
+    a user's thread pool) finish with the numpy references' values, with the launch lock and
+    without it: the kernels run in bands on threads of ours, no parallel region of numba's
+    (whose workqueue layer aborts the process when two launches meet, as it did here while
+    the ray-sphere intersection was a ``prange`` loop)."""
+    for code in (_TWO_THREADS, _TWO_THREADS.replace("sys.argv[1:]", "['unguarded']")):
+        code, out, err = _python(code)
+        assert code == 0, err[-2000:]
+        layer, count, worst = out.split()
+        assert (layer, int(count)) == ("workqueue", 100)
+        assert float(worst) < 1e-9
 
 
 #: as _TWO_THREADS for the rasterizer's frames (512², its band and fused kernels)
@@ -311,11 +312,10 @@ print(cores.layer()[0], len(same), all(same), float((want["phong"] > 0).mean()))
 
 
 def test_two_threads_render_rasters_at_once():
-    """Two threads rendering one RasterScene get the frames of one, with numba's lock and
+    """Two threads rendering one RasterScene get the frames of one, with the launch lock and
     without it: the scene's own lock keeps one frame at a time (a frame writes the arrays the
-    scene keeps), and so also the BRDF kernel's parallel launches of the staged path (the
-    default scene's material is a sum), which the workqueue layer would abort the process for
-    when two met (the test above shows it does)."""
+    scene keeps, and the BRDF kernel's launches of the staged path, the default scene's
+    material being a sum, write its scratch)."""
     for code in (_TWO_RASTERS, _TWO_RASTERS.replace("sys.argv[1:]", "['unguarded']")):
         code, out, err = _python(code)
         assert code == 0, err[-2000:]

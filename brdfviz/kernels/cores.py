@@ -60,14 +60,14 @@ it, and so does the ray-sphere intersection); under the layers that allow it (om
 is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
 on one thread anyway).
 
-Since the measurements above, the BRDF kernels and the rasterizer's per-fragment passes run
-no parallel region of numba's: they are serial functions that :func:`brdfviz.kernels.brdf.in_bands`
-runs in bands on threads of ours, bound to a CPU each, as many as a launch's ``threads``
-(``brdfviz.kernels.brdf`` says why), so the layer and the chunk size now matter for the
-analytic sphere's kernels (:mod:`brdfviz.kernels.sphere`), which still use ``prange``; a
-launch of a BRDF kernel still holds the lock (:func:`launched`). The thread study (``brdfviz
-bench --only threads``) times that kernel under each layer, so its layer rows now differ by
-the noise only.
+Since the measurements above, no kernel of brdfviz runs a parallel region of numba's: the
+BRDF kernels, the rasterizer's passes and the analytic sphere's are serial functions that
+:func:`brdfviz.kernels.brdf.in_bands` runs in bands on threads of ours, bound to a CPU each,
+as many as a launch's ``threads`` (``brdfviz.kernels.brdf`` says why). The layer and the
+chunk size therefore change nothing of brdfviz's own; a launch still holds the lock
+(:func:`launched`: launches of two threads take turns), which is now needed only by a
+user's own parallel numba code that takes it too. The thread study (``brdfviz bench --only threads``) times the BRDF kernel under
+each layer, so its layer rows now differ by the noise only.
 """
 
 import os

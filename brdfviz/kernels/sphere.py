@@ -26,9 +26,9 @@ import math
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit
 
-from .cores import guard
+from .brdf import NoAliasCompiler, in_bands
 from .lights import DIRECTIONAL, frame, lights_into, local
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
@@ -36,7 +36,6 @@ from .lights import DIRECTIONAL, frame, lights_into, local
 LIGHTS_DIGEST = "288199ec0f410d2f"
 
 jit = partial(njit, cache=True, nogil=True, error_model="numpy")
-PARALLEL_ROWS = 1 << 14   # below this many rays the serial kernel runs (waking threads costs more)
 
 
 @jit(inline="always")
@@ -68,24 +67,19 @@ def _nearest(ox, oy, oz, dx, dy, dz, centers, radii):
     return best_t, best
 
 
-@jit
-def _serial(origins, directions, centers, radii, t_out, idx_out):
-    for i in range(origins.shape[0]):
-        t_out[i], idx_out[i] = _nearest(origins[i, 0], origins[i, 1], origins[i, 2],
-                                        directions[i, 0], directions[i, 1], directions[i, 2],
-                                        centers, radii)
-
-
-@jit(parallel=True)
-def _parallel(origins, directions, centers, radii, t_out, idx_out):
-    for i in prange(origins.shape[0]):
+@jit(_nrt=False, pipeline_class=NoAliasCompiler)
+def _intersect_rows(lo, hi, origins, directions, centers, radii, t_out, idx_out):
+    for i in range(lo, hi):
         t_out[i], idx_out[i] = _nearest(origins[i, 0], origins[i, 1], origins[i, 2],
                                         directions[i, 0], directions[i, 1], directions[i, 2],
                                         centers, radii)
 
 
 def intersect_kernel(origins, directions, centers, radii):
-    """Nearest hits of (N, 3) float64 rays (unit directions) with (M, 3) centres, (M,) radii.
+    """Nearest hits of (N, 3) float64 rays (unit directions) with (M, 3) centres, (M,) radii:
+    below :data:`brdfviz.kernels.cores.PARALLEL_ROWS` rays on the calling thread, else in
+    bands on the threads :func:`brdfviz.kernels.brdf.launch_choice` gives
+    (:func:`brdfviz.kernels.brdf.in_bands`).
 
     Returns ``(t, index)``: (N,) float64 distances (inf for a miss) and (N,) int64 sphere
     indices (-1 for a miss).
@@ -93,11 +87,7 @@ def intersect_kernel(origins, directions, centers, radii):
     n = origins.shape[0]
     t = np.empty(n)
     idx = np.empty(n, dtype=np.int64)
-    if n < PARALLEL_ROWS:
-        _serial(origins, directions, centers, radii, t, idx)
-    else:
-        with guard():           # one parallel launch at a time where numba's layer needs it
-            _parallel(origins, directions, centers, radii, t, idx)
+    in_bands(_intersect_rows, n, origins, directions, centers, radii, t, idx)
     return t, idx
 
 
@@ -118,26 +108,20 @@ def _camera_ray(eye, basis, perspective, x, y):
             eye[2] + x * basis[0, 2] + y * basis[1, 2], basis[2, 0], basis[2, 1], basis[2, 2])
 
 
-@jit(parallel=True)
-def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out, count):
-    """The nearest hits (``t_out``, ``idx_out``: distance and sphere, inf and -1 for a miss;
-    of equal distances the first sphere) of the camera rays of a chunk of rows: ray (r, j, a)
-    of row r, column j and sub-pixel sample a goes through the image-plane point
-    (``xs[j, a]``, ``ys[r, a]``), rays in (row, column, sample) order; and ``count`` (M, R):
-    the hits of sphere m on row r. Rows in parallel; in a row, the rays are made into
-    per-row arrays and then intersected sphere by sphere in loops without branches, which
-    LLVM vectorizes (the loop of :func:`_nearest` over spheres inside a loop over rays
-    does not; 3-5x faster, the same numbers)."""
+@jit(_nrt=False, pipeline_class=NoAliasCompiler)
+def _hits_rows(lo, hi, eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out, count,
+               ray):
     width, s = xs.shape[0], xs.shape[1]
     size = width * s
-    for r in prange(ys.shape[0]):
-        ray = np.empty((6, size))
+    for r in range(lo, hi):
         for a in range(s):
             y = ys[r, a]
             for j in range(width):
                 q = j * s + a
                 ray[0, q], ray[1, q], ray[2, q], ray[3, q], ray[4, q], ray[5, q] = \
                     _camera_ray(eye, basis, perspective, xs[j, a], y)
+        # views of the row's rays, indexed from 0: indexed as t_out[r * size + q], whose sign
+        # LLVM cannot prove (numba wraps negative indices), the pass took 4.4 ms against 2.0
         best_t, best = t_out[r * size:(r + 1) * size], idx_out[r * size:(r + 1) * size]
         for q in range(size):
             best_t[q], best[q] = np.inf, -1
@@ -156,17 +140,32 @@ def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out,
                 count[best[q], r] += 1
 
 
-@jit(parallel=True)
-def shade_setup_kernel(eye, basis, perspective, xs, ys, centers, radii, t, idx, cursor, up,
-                       table, intensity, out_ray, out_wo, out_wi, out_e):
-    """For the hits of :func:`hits_kernel` (``t``, ``idx``), sphere by sphere and row by row
-    (hit f of sphere m on row r at ``cursor[m, r]``, which counts up from the exclusive
-    prefix sum of its ``count``): the ray (``out_ray``), wo = -d and every light of ``table``
-    (:func:`brdfviz.kernels.lights.lights_into`) in the frame of the unit normal
-    (x - c) / r (:func:`brdfviz.kernels.lights.frame` with ``up``), as :func:`brdfviz.sphere`
-    passes them to ``ShadingPlan.shade``. Rows in parallel."""
+def hits_kernel(eye, basis, perspective, xs, ys, centers, radii, t_out, idx_out, count):
+    """The nearest hits (``t_out``, ``idx_out``: distance and sphere, inf and -1 for a miss;
+    of equal distances the first sphere) of the camera rays of a chunk of rows: ray (r, j, a)
+    of row r, column j and sub-pixel sample a goes through the image-plane point
+    (``xs[j, a]``, ``ys[r, a]``), rays in (row, column, sample) order; and ``count`` (M, R):
+    the hits of sphere m on row r. Rows in bands on numba's current thread count
+    (:func:`brdfviz.kernels.brdf.in_bands`; :func:`brdfviz.kernels.brdf.launched` sets it),
+    each band with a scratch of its own for a row's rays; in a row, the rays are made and then
+    intersected sphere by sphere in loops without branches, which LLVM vectorizes (the loop
+    of :func:`_nearest` over spheres inside a loop over rays does not; 3-5x faster, the same
+    numbers). This pass and :func:`shade_setup_kernel` were ``prange`` loops; serial, in
+    bands, a 512² frame of ``benchmarks/bench_sphere.py`` took 19.6-20.2 ms against
+    20.1-22.0 ms, its passes 16.4-16.6 against 18.2-19.5 ms (issue #13)."""
+    size = xs.shape[0] * xs.shape[1]
+
+    def band(lo, hi, *args):        # a scratch of its own: each band may run on another thread
+        _hits_rows(lo, hi, *args, np.empty((6, size)))
+    in_bands(band, ys.shape[0], eye, basis, perspective, xs, ys, centers, radii, t_out,
+             idx_out, count, threads=get_num_threads())
+
+
+@jit(_nrt=False, pipeline_class=NoAliasCompiler)
+def _shade_setup_rows(lo, hi, eye, basis, perspective, xs, ys, centers, radii, t, idx, cursor,
+                      up, table, intensity, out_ray, out_wo, out_wi, out_e):
     width, s = xs.shape[0], xs.shape[1]
-    for r in prange(ys.shape[0]):
+    for r in range(lo, hi):
         for j in range(width):
             for a in range(s):
                 n = (r * width + j) * s + a
@@ -190,6 +189,19 @@ def shade_setup_kernel(eye, basis, perspective, xs, ys, centers, radii, t, idx, 
                                                                  tx, ty, tz, nx, ny, nz)
                 lights_into(f, px, py, pz, sx, sy, sz, tx, ty, tz, nx, ny, nz, table,
                             intensity, out_wi, out_e)
+
+
+def shade_setup_kernel(eye, basis, perspective, xs, ys, centers, radii, t, idx, cursor, up,
+                       table, intensity, out_ray, out_wo, out_wi, out_e):
+    """For the hits of :func:`hits_kernel` (``t``, ``idx``), sphere by sphere and row by row
+    (hit f of sphere m on row r at ``cursor[m, r]``, which counts up from the exclusive
+    prefix sum of its ``count``): the ray (``out_ray``), wo = -d and every light of ``table``
+    (:func:`brdfviz.kernels.lights.lights_into`) in the frame of the unit normal
+    (x - c) / r (:func:`brdfviz.kernels.lights.frame` with ``up``), as :func:`brdfviz.sphere`
+    passes them to ``ShadingPlan.shade``. Rows in bands as :func:`hits_kernel`'s."""
+    in_bands(_shade_setup_rows, ys.shape[0], eye, basis, perspective, xs, ys, centers, radii, t,
+             idx, cursor, up, table, intensity, out_ray, out_wo, out_wi, out_e,
+             threads=get_num_threads())
 
 
 @jit
