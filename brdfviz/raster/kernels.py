@@ -684,7 +684,7 @@ def _first_light_rows(lo, hi, ibuf, row_start, fc, e, base, image):
     for i in range(lo, hi):
         f = row_start[i]
         for j in range(width):
-            p = i * width + j
+            p = np.uint64(i * width + j)
             if ibuf[i, j] >= 0:
                 r = f * step
                 for c in range(fc.shape[1]):
@@ -723,7 +723,7 @@ def _gouraud_rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, face
     width = ibuf.shape[1]
     for i in range(lo, hi):
         for j in range(width):
-            p, t = i * width + j, ibuf[i, j]
+            p, t = np.uint64(i * width + j), ibuf[i, j]
             if t < 0:
                 for c in range(colour.shape[1]):
                     image[p, c] = 0.0
@@ -748,7 +748,7 @@ def _flat_rows(lo, hi, ibuf, n_faces, clipped_face, colour, image):
     width = ibuf.shape[1]
     for i in range(lo, hi):
         for j in range(width):
-            p, t = i * width + j, ibuf[i, j]
+            p, t = np.uint64(i * width + j), ibuf[i, j]
             if t < 0:
                 for c in range(colour.shape[1]):
                     image[p, c] = 0.0
@@ -954,7 +954,7 @@ def _span_row(i, lo, hi, ibuf, planes, g, pix):
         for k in range(np.int32(end - j)):
             u = u0 + k
             inv = 1.0 / (w + wu * u)
-            f = n + k
+            f = np.uint64(n + k)    # unsigned: no test for a negative index per store
             mx, my, mz = (ma + mu * u) * inv, (na + nu * u) * inv, (oa + ou * u) * inv
             g[_PX, f], g[_PY, f], g[_PZ, f] = (pa + pu * u) * inv, (qa + qu * u) * inv, \
                 (ra + ru * u) * inv
@@ -1089,10 +1089,10 @@ def write_row(i, lo, hi, width, n, C, pix, acc, image):
     row = i * width
     for j in range(lo, hi):
         for c in range(C):
-            image[row + j, c] = 0.0
+            image[np.uint64(row + j), c] = 0.0
     for f in range(n):
         for c in range(C):
-            image[row + pix[f], c] = acc[c, f]
+            image[np.uint64(row + pix[f]), c] = acc[c, f]
 
 
 def _fused(model, choice, form, three):
