@@ -49,3 +49,12 @@ def test_bench_startup_peer_rows_run(tmp_path):
     rows = result["peers"]["raster"]["rows"]
     assert rows and all(r[f"{k}_ms"] > 0 and r[f"{k}_vtk_ms"] > 0
                         for r in rows for k in ("directional", "point", "spot"))
+
+
+def test_bench_pause_runs(tmp_path):
+    result = run("bench_pause.py", "--size", "128", "--triangles", "2000", "--n", "20000",
+                 "--calls", "2", "--pauses", "0,0.01", "--conditions", "quiet", tmp_path=tmp_path)
+    cases = {(r["pause_s"], r["case"]) for r in result["rows"]}
+    assert cases == {(p, c) for p in (0.0, 0.01)
+                     for c in ("raster 2k", "ggx f32, 2 threads", "ggx f32, 1 thread")}
+    assert all(0 < r["median_ms"] <= r["p90_ms"] for r in result["rows"])

@@ -348,7 +348,10 @@ def _band_threads(count):
     to back both 1.82-1.93x); with a busy loop on one core, free 0.90-0.93x, bound 1.06-1.24x
     (numba's ``prange`` with the workqueue layer in the same probe: 0.88-0.98x and 0.58-0.77x;
     issue #13). A bound thread whose core another process holds takes fewer bands (each thread
-    takes the next band when it is done with one).
+    takes the next band when it is done with one). Whole 1024² raster frames 50 ms apart
+    (``benchmarks/bench_pause.py``, point light, in turns with the free threads, two runs
+    each), 2k / 20k triangles: quiet 9.3-11.1 / 11.8-13.9 ms against 12.2-13.9 / 17.7-18.3;
+    with the busy loop 12.3-13.3 / 16.6-22.4 ms against 17.4-17.6 / 21.4-21.6.
 
     Measured before the binding, on 1024² raster frames 50 ms apart (a user who pauses; 2
     threads), 2k / 20k triangles: threads started per call and the caller taking bands too,
