@@ -48,7 +48,9 @@ both, float32 principled 4.2 against 8.1 ms; the values bit for bit the same). I
 had woken the second thread on the first's core, and the two shared it. With the threads bound
 to a CPU each (:func:`_band_threads`), in turns with ``prange`` in two runs each, quiet:
 1.49-1.50x against 1.51-1.61x; every thread forced, with a busy loop on one core: 1.41-1.62x
-against 0.99x (issue #13).
+against 0.99x. Compiling all the demo needs (``benchmarks/bench_startup.py --quick --only
+compile``) then took 34 s against 59 s, each BRDF variant 1.3-1.4 s against 3.2-4.1 s
+(issue #13).
 Every variant computes C = 3 channels, a constant that lets LLVM unroll the channel loop;
 other channel counts (spectral bands, one grey channel) run the same variant three channels
 at a time (:func:`in_threes`), where a variant of its own per model for any C had cost 4-27 s
