@@ -346,10 +346,12 @@ def _band_threads(count):
     second thread on the first's CPU and left it there, the two sharing that core while the
     other idled (seen with ``sched_getcpu`` in every band: the bands of both threads on CPU 0,
     one thread's running while the other's waited). Bands of 8 ms of work on 2 threads, 50 ms
-    apart, 40 calls: free threads 1.01-1.45x the one-thread rate, bound ones 1.75-1.79x (back
-    to back both 1.82-1.93x); with a busy loop on one core, free 0.90-0.93x, bound 1.06-1.24x
-    (numba's ``prange`` with the workqueue layer in the same probe: 0.88-0.98x and 0.58-0.77x;
-    issue #13). A bound thread whose core another process holds takes fewer bands (each thread
+    apart, 40 calls, four runs each in turns: free threads 0.96-1.45x the one-thread rate,
+    bound ones 1.71-1.79x (back to back both 1.82-1.94x); with a busy loop on one core, free
+    0.90-0.98x, bound 1.06-1.30x, though the 90th percentile went from 1.07x to 1.4x the
+    one-thread time (a band of the thread on the busy core waits for its time slice; numba's
+    ``prange`` under the workqueue layer in the same probe: 0.88-0.98x and 0.58-0.77x; issue
+    #13). A bound thread whose core another process holds takes fewer bands (each thread
     takes the next band when it is done with one). Whole 1024² raster frames 50 ms apart
     (``benchmarks/bench_pause.py``, point light, in turns with the free threads, two runs
     each), 2k / 20k triangles: quiet 9.3-11.1 / 11.8-13.9 ms against 12.2-13.9 / 17.7-18.3;
