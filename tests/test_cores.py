@@ -273,8 +273,8 @@ def test_two_threads_launch_at_once_with_right_values():
     without it: the kernels run in bands on threads of ours, no parallel region of numba's
     (whose workqueue layer aborts the process when two launches meet, as it did here while
     the ray-sphere intersection was a ``prange`` loop)."""
-    for code in (_TWO_THREADS, _TWO_THREADS.replace("sys.argv[1:]", "['unguarded']")):
-        code, out, err = _python(code)
+    for script in (_TWO_THREADS, _TWO_THREADS.replace("sys.argv[1:]", "['unguarded']")):
+        code, out, err = _python(script)
         assert code == 0, err[-2000:]
         layer, count, worst = out.split()
         assert (layer, int(count)) == ("workqueue", 100)

@@ -56,8 +56,7 @@ caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend t
 loads under the other), and a cold compile takes as long (GGX: 3.9 s under both).
 workqueue aborts the process when two threads launch parallel kernels at once, even on one
 thread each, so every parallel launch holds one lock (:func:`guard`: :func:`launched` takes
-it, and so does the ray-sphere intersection); under the layers that allow it (omp, tbb) there
-is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
+it); under the layers that allow it (omp, tbb) there is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
 on one thread anyway).
 
 Since the measurements above, no kernel of brdfviz runs a parallel region of numba's: the
@@ -66,8 +65,9 @@ BRDF kernels, the rasterizer's passes and the analytic sphere's are serial funct
 as many as a launch's ``threads`` (``brdfviz.kernels.brdf`` says why). The layer and the
 chunk size therefore change nothing of brdfviz's own; a launch still holds the lock
 (:func:`launched`: launches of two threads take turns), which is now needed only by a
-user's own parallel numba code that takes it too. The thread study (``brdfviz bench --only threads``) times the BRDF kernel under
-each layer, so its layer rows now differ by the noise only.
+user's own parallel numba code that takes it too. The thread study (``brdfviz bench --only
+threads``) times the BRDF kernel under each layer, so its layer rows now differ by the noise
+only.
 """
 
 import os

@@ -276,9 +276,8 @@ class RasterScene:
         import numba
 
         # one frame of this scene at a time: a frame writes the arrays the scene keeps
-        # (_scratch, _buffers). Its kernels run in bands on threads of ours; the BRDF kernel
-        # of the staged path also holds the process's launch lock (kernels.cores.launched),
-        # so frames of other scenes may run beside it
+        # (_scratch, _buffers). Frames of other scenes may run beside it: its kernels run in
+        # bands on threads of ours, no parallel region of numba's
         with self.__dict__.setdefault("_frame_lock", threading.Lock()):
             threads = numba.get_num_threads()
             if not small or threads == 1:
