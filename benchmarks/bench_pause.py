@@ -23,6 +23,7 @@ asserted anywhere; run it alone on a shared machine.
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -75,6 +76,31 @@ def cases(args):
     return out
 
 
+def parse_lists(ap, args):
+    """(triangle counts, pauses) from the comma-separated options; ``ap.error`` (one line,
+    exit 2) for a value that is not one, and for bad conditions, sizes and counts."""
+    def numbers(option, text, kind, name, least):
+        out = []
+        for part in text.split(","):
+            try:
+                value = kind(part)
+            except ValueError:
+                value = None
+            if value is None or not value >= least:
+                ap.error(f"--{option}: {part!r} is not {name} >= {least:g}")
+            out.append(value)
+        return out
+    for condition in args.conditions.split(","):
+        if condition not in ("quiet", "busy"):
+            ap.error(f"--conditions: {condition!r} is not quiet or busy")
+    for option, value, least in (("size", args.size, 16), ("n", args.n, 1),
+                                 ("calls", args.calls, 1)):
+        if value < least:
+            ap.error(f"--{option}: {value} is below {least}")
+    return (numbers("triangles", args.triangles, int, "an integer", 1),
+            numbers("pauses", args.pauses, float, "a number of seconds", 0))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, default=1024)
@@ -85,11 +111,11 @@ def main():
     ap.add_argument("--conditions", default="quiet,busy")
     ap.add_argument("--json")
     args = ap.parse_args()
-    args.triangles = [int(t) for t in args.triangles.split(",") if t]
-    pauses = [float(p) for p in args.pauses.split(",")]
+    args.triangles, pauses = parse_lists(ap, args)
+    conditions = args.conditions.split(",")
     fns = cases(args)
     rows = []
-    for condition in args.conditions.split(","):
+    for condition in conditions:
         hog = None
         if condition == "busy":
             hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
@@ -108,7 +134,7 @@ def main():
     for r in rows:
         print(f"{r['condition']:9} {r['pause_s']:7.2f}  {r['case']:24} {r['median_ms']:9.2f} "
               f"{r['p90_ms']:7.2f}")
-    for condition in args.conditions.split(","):
+    for condition in conditions:
         for pause in pauses:
             got = {r["case"]: r["median_ms"] for r in rows
                    if r["condition"] == condition and r["pause_s"] == pause}
@@ -122,5 +148,5 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, __file__.rsplit("/", 1)[0])
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     main()

@@ -58,3 +58,16 @@ def test_bench_pause_runs(tmp_path):
     assert cases == {(p, c) for p in (0.0, 0.01)
                      for c in ("raster 2k", "ggx f32, 2 threads", "ggx f32, 1 thread")}
     assert all(0 < r["median_ms"] <= r["p90_ms"] for r in result["rows"])
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--conditions", "quiet,bsy"], "--conditions: 'bsy' is not quiet or busy"),
+    (["--pauses", "0,-1"], "--pauses: '-1' is not a number of seconds >= 0"),
+    (["--pauses", "nan"], "--pauses: 'nan' is not a number of seconds >= 0"),
+    (["--triangles", "2k"], "--triangles: '2k' is not an integer >= 1"),
+    (["--calls", "0"], "--calls: 0 is below 1")])
+def test_bench_pause_refuses_bad_input(args, message, tmp_path):
+    p = subprocess.run([sys.executable, str(BENCHMARKS / "bench_pause.py"), *args, "--json",
+                        str(tmp_path / "out.json")], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and p.stderr.splitlines()[-1].endswith(message)
+    assert "Traceback" not in p.stderr and not (tmp_path / "out.json").exists()
