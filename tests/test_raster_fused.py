@@ -23,6 +23,9 @@ MODELS = {
     "lambert": {"model": "lambert", "reflectance": [0.6, 0.3, 0.1]},
     "phong-normalized": {"model": "phong-normalized", "reflectance": 0.3, "specular": 0.4,
                          "n": 60},
+    "blinn-phong": {"model": "blinn-phong", "kd": [0.5, 0.3, 0.2], "ks": 0.4, "s": 40},
+    # a low exponent: x^p of small x > 0 is not negligible, so a lobe skipped wrongly shows
+    "phong-low": {"model": "phong", "kd": 0.3, "ks": 0.6, "p": 1.5},
     "beckmann-conductor": {"model": "cook-torrance", "distribution": "beckmann",
                            "alpha_x": 0.1, "alpha_y": 0.3, "fresnel": "conductor",
                            "eta": [0.2, 0.4, 1.4], "k": [3.6, 2.6, 2.3]},

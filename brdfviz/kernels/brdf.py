@@ -607,17 +607,32 @@ def phong_row(o, i, C, lobe, form, ix, iy, iz, ox, oy, oz, cosine, colours, norm
               tiny, T):
     """Lecture form (phong.Lecture): f_cos = (k_d max(cos θi, 0) + k_s lobe) masked, and
     f = f_cos / max(cos θi, tiny) (BRDF._numpy). Normalized (normalized.Normalized):
-    f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos."""
-    # Both lobes are computed and one selected, and both forms are one expression,
-    # (k_d a + k_s y) m / q, whose per-row factors are selected: (cos θi, up, d) gives the
-    # lecture's (k_d cos θi + k_s y) up / d and (1, w, 1) normalized's (k_d + k_s y) w, bit for
-    # bit (x 1 and / 1 are exact). With lobe and form constants (the raster's fused kernel)
-    # LLVM drops the other; with them at run time (evaluate) the row loop stays one loop it
-    # vectorizes. A choice between the two forms' values in the channel loop kept it scalar
-    # (LLVM unswitched the channel loop on the loop-invariant form; issue #13).
+    f = (ρ_d/π + ρ_s N lobe) masked, times max(cos θi, 0) for f_cos. The lobe is
+    N max(0, min(x, 1))^n of x = :func:`phong_cosine`; :func:`phong_put` the rest."""
+    y = norm * clamped_pow(phong_cosine(lobe, ix, iy, iz, ox, oy, oz, T), exponent, T)
+    phong_put(o, i, C, y, form, iz, oz, cosine, colours, tiny, T)
+
+
+@jit(inline="always")
+def phong_cosine(lobe, ix, iy, iz, ox, oy, oz, T):
+    """x of the lobe: h·n (``HALF``, Blinn) or R·wo (``MIRROR``, Phong)."""
+    # Both are computed and one selected: with lobe a constant (the raster's fused kernel)
+    # LLVM drops the other; with it at run time (evaluate) the row loop stays one loop it
+    # vectorizes
     half = half_vector(ix, iy, iz, ox, oy, oz, T)[2]         # cos_theta(half_vector(wi, wo))
     mirror = iz * oz - ix * ox - iy * oy                      # phong.reflect_dot
-    y = norm * clamped_pow(half if lobe == HALF else mirror, exponent, T)
+    return half if lobe == HALF else mirror
+
+
+@jit(inline="always")
+def phong_put(o, i, C, y, form, iz, oz, cosine, colours, tiny, T):
+    """Row i of :func:`phong_row`'s output from its lobe y. It is 0 where a direction is
+    below the horizon, whatever y (finite) is."""
+    # both forms are one expression, (k_d a + k_s y) m / q, whose per-row factors are
+    # selected: (cos θi, up, d) gives the lecture's (k_d cos θi + k_s y) up / d and (1, w, 1)
+    # normalized's (k_d + k_s y) w, bit for bit (x 1 and / 1 are exact). A choice between the
+    # two forms' values in the channel loop kept it scalar (LLVM unswitched the channel loop
+    # on the loop-invariant form; issue #13)
     up = T(1) if (iz > T(0)) & (oz > T(0)) else T(0)
     cos_i, d = max(iz, T(0)), (T(1) if cosine else max(iz, tiny))
     w = masked_cosine(iz, oz, cosine, T)

@@ -81,10 +81,12 @@ from ..kernels.brdf import (
     PHONG,
     WARD,
     NoAliasCompiler,
+    clamped_pow,
     cook_torrance_row,
     lambert_row,
     oren_nayar_row,
-    phong_row,
+    phong_cosine,
+    phong_put,
     principled_row,
     ward_row,
 )
@@ -916,7 +918,8 @@ BRDF_DIGEST = hashlib.sha256(pathlib.Path(kb.__file__).read_bytes()).hexdigest()
 FUSED_COLUMNS = 128
 # the rows of the fused kernel's per-row scratch ``g`` (W columns each): point, normal (and
 # its squared length before normalizing), the tangent frame, wo and wi in it, a light's
-# angular factor and d²
+# angular factor and d² (which :func:`light_row` consumes; after it :func:`phong_lobes` puts
+# the lobe's x and the lobe in those two rows)
 _PX, _PY, _PZ, _NX, _NY, _NZ, _L2, _SX, _SY, _SZ, _TX, _TY, _TZ, _OX, _OY, _OZ, _IX, _IY, _IZ, \
     _S, _D2 = range(21)
 SCRATCH_ROWS = 21
@@ -1072,6 +1075,34 @@ def light_row(k, n, table, intensity, g, e):
 
 
 @jit(inline="always")
+def phong_lobes(n, lobe, norm, exponent, g, live, T):
+    """The Phong family's lobes N max(0, min(x, 1))^n (:func:`brdfviz.kernels.brdf.phong_row`)
+    of the n fragments of ``g`` into its row ``_D2``, x^n computed only where x > 0 and both
+    directions are above the horizon: elsewhere the lobe is 0, or
+    :func:`~brdfviz.kernels.brdf.phong_put` makes the value 0 whatever it is, so the image is
+    the same bit for bit. About half the fragments of a lit sphere have x <= 0 (R·wo in
+    ``benchmarks/bench_raster.py``'s scene: 46 % with its directional light, 53 % with its
+    point and spot lights), and x^n (:func:`~brdfviz.kernels.brdf.pow01`, in double-double)
+    is most of the lobe's cost: the cosines that count are packed into ``live`` (2, W)
+    (value, fragment) and raised in a loop of their own. The fused kernel's shading of that
+    scene at 2k triangles took 0.2-0.7 ms less of a 6-7 ms frame on two threads (issue #13)."""
+    for f in range(n):
+        g[_S, f] = phong_cosine(lobe, g[_IX, f], g[_IY, f], g[_IZ, f], g[_OX, f], g[_OY, f],
+                                g[_OZ, f], T)
+    m = 0
+    for f in range(n):                      # branch-free packing: every row is written
+        x = g[_S, f]
+        live[0, m], live[1, m] = x, f
+        m += (x > 0.0) & (g[_IZ, f] > 0.0) & (g[_OZ, f] > 0.0)
+    for q in range(m):
+        live[0, q] = norm * clamped_pow(live[0, q], exponent, T)
+    for f in range(n):
+        g[_D2, f] = 0.0
+    for q in range(m):
+        g[_D2, np.uint64(live[1, q])] = live[0, q]
+
+
+@jit(inline="always")
 def add_row(first, n, C, fc, e, base, acc):
     """acc[c, f] = (base[c] if ``first`` else acc[c, f]) + fc[C f + c] e[c, f] in float32,
     the sums of :func:`first_light_image_kernel` and :func:`add_scatter_kernel`. C, the
@@ -1104,7 +1135,8 @@ def _fused(model, choice, form, three):
     # caller, kernel() below (module docstring)
     @jit(_nrt=False, pipeline_class=NoAliasCompiler)
     def rows(lo, hi, ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
-             perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e, acc):
+             perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e, acc,
+             live):
         if digest == "":            # never true; it keeps the digest in the closure
             return
         width = ibuf.shape[1]
@@ -1120,14 +1152,16 @@ def _fused(model, choice, form, three):
                                  vertices, eye, back, up, perspective, g, pix)
                 for k in range(table.shape[0]):
                     light_row(k, n, table, intensity, g, e)
+                    if model == PHONG:
+                        phong_lobes(n, choice, s0, s1, g, live, T)
                     for f in range(n):          # f_cos, the one loop compiled per BRDF
                         ix, iy, iz = g[_IX, f], g[_IY, f], g[_IZ, f]
                         ox, oy, oz = g[_OX, f], g[_OY, f], g[_OZ, f]
                         if model == LAMBERT:
                             lambert_row(fc, f, C, iz, oz, True, colours, T)
                         elif model == PHONG:
-                            phong_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz, True,
-                                      colours, s0, s1, tiny, T)
+                            phong_put(fc, f, C, g[_D2, f], form, iz, oz, True, colours, tiny,
+                                      T)
                         elif model == COOK_TORRANCE:
                             cook_torrance_row(fc, f, C, choice, form, ix, iy, iz, ox, oy, oz,
                                               True, colours, s0, s1, tiny, T)
@@ -1153,7 +1187,8 @@ def _fused(model, choice, form, three):
 
         def band(lo, hi, *args):    # a scratch of its own: each band may run on another thread
             rows(lo, hi, *args, np.empty((SCRATCH_ROWS, S)), np.empty(S, dtype=np.int64),
-                 np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32))
+                 np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32),
+                 np.empty((2, S)))
         in_bands(band, ibuf.shape[0], ibuf, planes, n_faces, clipped_face, faces, vertices,
                  eye, back, up, perspective, table, intensity, base, colours, scalars, image)
     return kernel
@@ -1178,9 +1213,10 @@ def fused_kernel(model, choice, form, three):
     rows on numba's thread count (:func:`in_bands`; each band has a scratch of its own, from
     Python: the compiled rows function allocates nothing, see the module docstring), each row
     in pieces of ``FUSED_COLUMNS`` columns: per piece :func:`fragment_row`, then per light
-    :func:`light_row`, the BRDF's row function over the piece's fragments and
-    :func:`add_row`, and :func:`write_row`. :func:`light_row` is called, one compiled
-    function shared by every variant; the others are inlined into each."""
+    :func:`light_row`, the BRDF's row function over the piece's fragments (for the Phong
+    family after its lobes, :func:`phong_lobes`) and :func:`add_row`, and :func:`write_row`.
+    :func:`light_row` is called, one compiled function shared by every variant; the others
+    are inlined into each."""
     key = (int(model), int(choice), int(form), bool(three))
     if key not in FUSED:
         FUSED[key] = _fused(*key)
