@@ -626,8 +626,8 @@ def phong_cosine(lobe, ix, iy, iz, ox, oy, oz, T):
 
 @jit(inline="always")
 def phong_put(o, i, C, y, form, iz, oz, cosine, colours, tiny, T):
-    """Row i of :func:`phong_row`'s output from its lobe y. It is 0 where a direction is
-    below the horizon, whatever y (finite) is."""
+    """Row i of :func:`phong_row`'s output from its lobe y. It is 0 where either direction
+    is at or below the horizon, whatever y (finite) is."""
     # both forms are one expression, (k_d a + k_s y) m / q, whose per-row factors are
     # selected: (cos θi, up, d) gives the lecture's (k_d cos θi + k_s y) up / d and (1, w, 1)
     # normalized's (k_d + k_s y) w, bit for bit (x 1 and / 1 are exact). A choice between the
