@@ -75,8 +75,9 @@ it runs 1.8-3.3x as fast as before, the two in turns in one process (10^6 pairs 
 thread: float64 4.2-7.5e7, float32 6.5-9.7e7 pairs/s; load 1.7-2.2; issue #13).
 Cook-Torrance without a Fresnel term runs the Schlick variant with f0 = 1
 (``CookTorrance._kernel``): 1 + 0 (1 - c)^5 is exactly 1.
-Only the row functions (``*_row``, which other kernels inline too) and, within
-``phong_row``, :func:`clamped_pow` and :func:`pow01` are inlined by numba
+Only the row functions (``*_row``, which other kernels inline too, and ``phong_row``'s two
+halves, :func:`phong_cosine` and :func:`phong_put`, which the raster's fused kernel calls
+apart) and, within ``phong_row``, :func:`clamped_pow` and :func:`pow01` are inlined by numba
 (``inline="always"``; LLVM's inliner left pow01, once its two halves were inlined into it,
 as a call, which kept the row loop scalar): every other helper they call (the half vector,
 D, G1, the Fresnel terms, the masked cosine, the row loads and stores, the halves of pow01)
