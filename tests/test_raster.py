@@ -316,12 +316,13 @@ def test_setup_numpy_equals_the_kernel(cull, rng):
     z = rng.uniform(-1, 0, (400, 3))
     x[:20, 1], y[:20, 1] = x[:20, 0], y[:20, 0]                 # a repeated vertex
     x[20:40, 2], y[20:40, 2] = 2 * x[20:40, 1] - x[20:40, 0], 2 * y[20:40, 1] - y[20:40, 0]
-    out = {}
+    out, off = {}, {}
     for name, setup in (("kernel", setup_kernel), ("numpy", setup_numpy)):
         arrays = [np.full((400, 3), np.nan) for _ in range(3)] + \
             [np.zeros((400, 4), dtype=np.int64), np.full((400, 3), np.nan)]
-        setup(x, y, z, 64, 48, cull, *arrays)
+        off[name] = setup(x, y, z, 64, 48, cull, *arrays)
         out[name] = arrays
+    assert off == {"kernel": 0, "numpy": 0}
     bounds = out["kernel"][3]
     np.testing.assert_array_equal(out["numpy"][3][:, :2], bounds[:, :2])
     drawn = bounds[:, 0] <= bounds[:, 1]
@@ -329,6 +330,46 @@ def test_setup_numpy_equals_the_kernel(cull, rng):
     assert (bounds[drawn, 2] > bounds[drawn, 3]).any()          # rows, but columns off-image
     for a, b in zip(out["kernel"], out["numpy"]):
         np.testing.assert_array_equal(a[drawn].view(np.uint8), b[drawn].view(np.uint8))
+
+
+def test_edges_of_extreme_slope_and_far_vertices(rng):
+    """The scan's integer edge walk against the independent integer count: slivers whose
+    vertices lie near the 2**16 px limit, so that their edges cross the image at slopes up to
+    ~2**16 px per row (and as flat the other way), on the 1/256 grid; both windings."""
+    w, h, far = 40, 30, 65535.0
+    drawn = 0
+    for trial in range(200):
+        a = rng.uniform(-far, far, 2) if trial % 2 else rng.uniform(0, [w, h])
+        b = rng.uniform(0, [w, h])
+        c = b + rng.uniform(-3, 3, 2) if trial % 3 else -a + rng.uniform(-5, 5, 2)
+        x = np.round(np.array([a[0], b[0], c[0]]) * SUBPIXEL) / SUBPIXEL
+        y = np.round(np.array([a[1], b[1], c[1]]) * SUBPIXEL) / SUBPIXEL
+        if np.abs(np.concatenate([x, y])).max() >= 2 ** 16:
+            continue
+        _, ibuf, counts = rasterize_triangles(soup(x, y), w, h, cull=False, counts=True)
+        want = exact_coverage(x, y, w, h)
+        assert np.array_equal(counts == 1, want) and counts.max() <= 1, (x, y)
+        drawn += want.any()
+    assert drawn > 100
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_vertices_off_the_grid_are_refused(backend):
+    """The scan is exact on the 1/256 grid within 2**16 px only: a triangle drawn off it is
+    refused, by the setup of either backend, with the number of such triangles."""
+    from brdfviz.errors import ParameterError
+    x, y = np.array([[1.0, 9.0, 1.0], [1.0, 9.0, 1.0]]), np.array([[1.0, 1.0, 9.0]] * 2)
+    ok = rasterize_triangles(soup(x, y), 12, 12, cull=False, backend=backend)[1]
+    assert (ok >= 0).sum() > 20
+    for bad in (1.0 + 1 / 1024, 2.0 ** 16, np.nan):
+        xb = x.copy()
+        xb[:, 2] = bad
+        with pytest.raises(ParameterError, match="2 triangles have a vertex off the 1/256"):
+            rasterize_triangles(soup(xb, y), 12, 12, cull=False, backend=backend)
+    xb = x.copy()
+    xb[1] = [1.0 + 1 / 1024] * 3        # zero area: not drawn, so not refused
+    assert np.array_equal(rasterize_triangles(soup(xb, y), 12, 12, cull=False,
+                                              backend=backend)[1] >= 0, ok >= 0)
 
 
 PLASTIC = {"model": "sum", "components": [     # the default scene's material

@@ -6,7 +6,8 @@ vertices lie on a 1/256-pixel grid within 2**16 px of the origin, so that every 
 .. math:: E_{ab}(p) = (x_b - x_a)(p_y - y_a) - (y_b - y_a)(p_x - x_a)
 
 at a pixel centre p = (j + ½, i + ½) is computed exactly in float64 (Pineda 1988; 25-bit
-factors, 51-bit products).
+factors, 51-bit products), and times 256² in int64. The setup refuses other vertices
+(:func:`on_grid`).
 
 Coverage (the definition both implementations follow): a triangle, wound so that its signed
 area E_01(v_2) > 0 (y down), covers pixel (i, j) when every edge has E > 0 or E = 0 and the
@@ -18,10 +19,13 @@ from the front) are kept and the others, back faces, dropped.
 
 The numba kernel is a scanline rasterizer: for each triangle (but those spanning fewer than
 ``SMALL_SPAN`` pixel columns, whose few candidate pixels are tested directly), rows from the
-first pixel centre at or below its top vertex to the last above its bottom vertex; on each row each edge's line
-crossing is walked incrementally (x += dx/dy per row, Wylie et al. 1967) and bounds the span
-from the left (dy < 0) or the right (dy > 0); the rounded crossing is then corrected by a
-pixel or two with the exact edge function, so the span is exactly the covered pixels. Along a
+first pixel centre at or below its top vertex to the last above its bottom vertex; on each row
+each edge bounds the span from the left (dy < 0) or the right (dy > 0) at the first column
+where its edge function changes sign, ceil(n / d) of integers (the edge function times 256²),
+walked from row to row with Bresenham's error term (Wylie et al. 1967; Bresenham 1965): two
+integer divisions per edge and triangle, none per row, no rounding, so the span is exactly the
+covered pixels (it replaced a float crossing corrected by exact edge tests, and took the scan
+of 2k and 20k triangles at 1024² on one thread from 1.6 to 1.2 and 3.6 to 2.4 ms). Along a
 span the depth key (affine in screen space) is interpolated incrementally and tested against
 the z-buffer (smaller is nearer; of equal depths the first triangle stays). Rows are cut into
 bands, each written by one thread only.
@@ -57,6 +61,8 @@ through a clipped triangle's vertex barycentrics to the original face.
 
 References
 ----------
+Bresenham, J. E. (1965). Algorithm for computer control of a digital plotter. IBM Systems
+Journal 4(1), 25-30 (the error term of an incremental line walk).
 Wylie, C., Romney, G. W., Evans, D. C. & Erdahl, A. (1967). Half-tone Perspective Drawings by
 Computer. AFIPS FJCC '67, 49-58 (scanline conversion with edge walking).
 Pineda, J. (1988). A Parallel Algorithm for Polygon Rasterization. SIGGRAPH '88, 17-20.
@@ -104,6 +110,7 @@ from ..kernels.lights import (
     toward,
 )
 from . import twins
+from .transform import SUBPIXEL
 from .twins import SMALL_SPAN, _covers_numpy, _edge_np, setup_numpy
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
@@ -127,6 +134,14 @@ def _edge(xa, ya, xb, yb, px, py):
 
 
 @jit(inline="always")
+def on_grid(v):
+    """Whether screen coordinate v is a multiple of 1/SUBPIXEL within 2**16 px of 0, as
+    :func:`brdfviz.raster.transform.prepare_triangles` snaps and clips them: then the edge
+    functions are exact, in float64 and in int64 (the module docstring)."""
+    return abs(v) < 65536.0 and v * SUBPIXEL == math.floor(v * SUBPIXEL)
+
+
+@jit(inline="always")
 def _covers(e, dx, dy):
     """The top-left rule on one edge: strictly inside, or on a top or left edge."""
     return e > 0.0 or (e == 0.0 and (dy < 0.0 or (dy == 0.0 and dx > 0.0)))
@@ -136,7 +151,9 @@ def _covers(e, dx, dy):
 def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
     """Per triangle: orientation (ox, oy, oz: vertices wound with positive area), culling, the
     pixel rows and columns it may cover (bounds: row0, row1, col0, col1; row0 > row1 = not
-    drawn) and the depth plane (z at vertex 0, dz/dx, dz/dy)."""
+    drawn) and the depth plane (z at vertex 0, dz/dx, dz/dy). Returns the number of drawn
+    triangles with a vertex off the scan's grid (:func:`on_grid`)."""
+    off = 0
     for t in range(sx.shape[0]):
         x0, x1, x2 = sx[t, 0], sx[t, 1], sx[t, 2]
         y0, y1, y2 = sy[t, 0], sy[t, 1], sy[t, 2]
@@ -148,6 +165,8 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         if area < 0.0:                                   # wind with positive area
             x1, x2, y1, y2, z1, z2 = x2, x1, y2, y1, z2, z1
             area = -area
+        off += not (on_grid(x0) and on_grid(x1) and on_grid(x2) and on_grid(y0)
+                    and on_grid(y1) and on_grid(y2))
         ox[t, 0], ox[t, 1], ox[t, 2] = x0, x1, x2
         oy[t, 0], oy[t, 1], oy[t, 2] = y0, y1, y2
         oz[t, 0], oz[t, 1], oz[t, 2] = z0, z1, z2
@@ -160,45 +179,60 @@ def setup_kernel(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[t, 0] = z0
         plane[t, 1] = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area
         plane[t, 2] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
+    return off
 
 
 @jit
-def _crossing(xa, ya, xb, yb, yc0):
-    """(x, dx/dy): where the line of edge a -> b crosses the row centre yc0, and its step per
-    row (0 for a horizontal edge)."""
-    dx, dy = xb - xa, yb - ya
-    s = dx / dy if dy != 0.0 else 0.0
-    return xa + (yc0 - ya) * s, s
+def _ceil_div(n, d):
+    """ceil(n / d) of int64 n and d > 0, exactly."""
+    return -((-n) // d)
 
 
 @jit
-def _clip_span(xa, ya, xb, yb, cr, yc, c0, c1, lo, hi):
-    """The span [lo, hi] of row centre yc narrowed by edge a -> b, whose line crosses the row
-    at ``cr``: a left edge (dy < 0) bounds it from the left, a right edge from the right, the
-    rounded crossing corrected with the exact edge function; a horizontal edge keeps the row
-    or empties it (hi = lo - 1) by the top-left rule. Written once for the three edges, and
-    called rather than inlined (``inline="always"`` copies a body into every call site at
-    numba's IR level, whose passes then dominate the compile): scalar arguments make the
-    call cheap, and the scan kernel compiles in a third of the time it took with the edges'
-    tuples indexed in a loop (~12 s against ~31 s on this machine), as fast or faster."""
-    dx, dy = xb - xa, yb - ya
-    if dy == 0.0:
-        if not _covers(dx * (yc - ya), dx, dy):
-            hi = lo - 1
-        return lo, hi
-    if dy < 0.0:
-        j = int(math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)))
-        while j > lo and _covers(_edge(xa, ya, xb, yb, j - 0.5, yc), dx, dy):
-            j -= 1
-        while j <= hi and not _covers(_edge(xa, ya, xb, yb, j + 0.5, yc), dx, dy):
-            j += 1
-        return max(lo, j), hi
-    j = int(math.ceil(min(max(cr - 0.5, c0 - 1.0), c1 + 1.0)) - 1)
-    while j < hi and _covers(_edge(xa, ya, xb, yb, j + 1.5, yc), dx, dy):
-        j += 1
-    while j >= lo and not _covers(_edge(xa, ya, xb, yb, j + 0.5, yc), dx, dy):
-        j -= 1
-    return lo, min(hi, j)
+def _edge_walk(xa, ya, xb, yb, r0):
+    """The edge a -> b's bound on the spans of rows r0, r0 + 1, ..., in integers (the
+    vertices times SUBPIXEL: exact): (side, q, r, sq, sr, d). A left edge (dy < 0) covers
+    columns j >= q, a right edge (dy > 0) columns j <= q - 1; per row q steps by sq, or by
+    sq - 1 when the remainder r (0 <= r < d) reaches d (:func:`_walk_step`, Bresenham's
+    error term). side 0: a horizontal edge, which keeps a row or empties it. This and the
+    helpers below are not inlined by numba (``inline="always"`` took the scan kernel's
+    compile from 2.3 to 4.0 s) but by LLVM, which runs them as fast."""
+    X, Y = np.int64(xa * SUBPIXEL), np.int64(ya * SUBPIXEL)
+    dx, dy = np.int64(xb * SUBPIXEL) - X, np.int64(yb * SUBPIXEL) - Y
+    if dy == 0:
+        return 0, np.int64(0), np.int64(0), np.int64(0), np.int64(0), np.int64(1)
+    # the edge function at pixel centre (j + 1/2, i + 1/2), times SUBPIXEL**2:
+    # E = dx (S i + S/2 - Y) - dy (S j + S/2 - X) = A(i) - S dy j
+    half = SUBPIXEL // 2
+    side = -1 if dy < 0 else 1
+    d = side * SUBPIXEL * dy
+    n = side * (dx * (SUBPIXEL * r0 + half - Y) - dy * (half - X))
+    step = side * SUBPIXEL * dx
+    q = _ceil_div(n, d)
+    sq = _ceil_div(step, d)
+    return side, q, q * d - n, sq, sq * d - step, d
+
+
+@jit
+def _walk_step(q, r, sq, sr, d):
+    """The next row's (q, r) of :func:`_edge_walk`: q = ceil(n / d) as n grows by a
+    constant, with r = q d - n."""
+    r += sr
+    if r >= d:
+        return q + sq - 1, r - d
+    return q + sq, r
+
+
+@jit
+def _bound(side, q, xa, ya, xb, yb, yc, lo, hi):
+    """The span [lo, hi] narrowed by an edge of :func:`_edge_walk` at row centre yc."""
+    if side < 0:
+        return max(lo, q), hi
+    if side > 0:
+        return lo, min(hi, q - 1)
+    if not _covers((xb - xa) * (yc - ya), xb - xa, 0.0):
+        return lo, lo - 1
+    return lo, hi
 
 
 @jit(inline="always")
@@ -227,19 +261,18 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
                         zbuf[i, j] = z
                         ibuf[i, j] = t
         return
-    # the three edges a -> b: the x of their lines at the first row's centre and its step
-    yc0 = r0 + 0.5
-    cross0, step0 = _crossing(xv0, yv0, xv1, yv1, yc0)
-    cross1, step1 = _crossing(xv1, yv1, xv2, yv2, yc0)
-    cross2, step2 = _crossing(xv2, yv2, xv0, yv0, yc0)
+    # the three edges a -> b, walked in exact integers row by row
+    s0, q0, m0, sq0, sr0, d0 = _edge_walk(xv0, yv0, xv1, yv1, r0)
+    s1, q1, m1, sq1, sr1, d1 = _edge_walk(xv1, yv1, xv2, yv2, r0)
+    s2, q2, m2, sq2, sr2, d2 = _edge_walk(xv2, yv2, xv0, yv0, r0)
     for i in range(r0, r1 + 1):
         yc = i + 0.5
-        lo, hi = _clip_span(xv0, yv0, xv1, yv1, cross0, yc, c0, c1, c0, c1)
-        lo, hi = _clip_span(xv1, yv1, xv2, yv2, cross1, yc, c0, c1, lo, hi)
-        lo, hi = _clip_span(xv2, yv2, xv0, yv0, cross2, yc, c0, c1, lo, hi)
-        cross0 += step0
-        cross1 += step1
-        cross2 += step2
+        lo, hi = _bound(s0, q0, xv0, yv0, xv1, yv1, yc, c0, c1)
+        lo, hi = _bound(s1, q1, xv1, yv1, xv2, yv2, yc, lo, hi)
+        lo, hi = _bound(s2, q2, xv2, yv2, xv0, yv0, yc, lo, hi)
+        q0, m0 = _walk_step(q0, m0, sq0, sr0, d0)
+        q1, m1 = _walk_step(q1, m1, sq1, sr1, d1)
+        q2, m2 = _walk_step(q2, m2, sq2, sr2, d2)
         if lo > hi:
             continue
         z = za + dzdx * (lo + 0.5 - xv0) + dzdy * (yc - yv0)

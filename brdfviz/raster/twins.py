@@ -18,6 +18,7 @@ import numpy as np
 from .. import geometry
 from ..errors import ParameterError
 from ..geometry import cross, dot
+from .transform import SUBPIXEL
 
 SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
 PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
@@ -40,7 +41,11 @@ def set_up(tris, width, height, cull, buffers, alloc, setup):
     ox, oy, oz = (alloc(f"setup_{k}", (n, 3), np.float64) for k in "xyz")
     bounds = alloc("setup_bounds", (n, 4), np.int64)
     plane = alloc("setup_plane", (n, 3), np.float64)
-    setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
+    off = setup(sx, sy, depth, width, height, bool(cull), ox, oy, oz, bounds, plane)
+    if off:
+        raise ParameterError(
+            f"{off} triangles have a vertex off the 1/{SUBPIXEL}-pixel grid or beyond 2**16 px "
+            f"of the origin, where the scan is not exact: prepare_triangles snaps and clips them")
     if buffers is not None and buffers[0].shape == (height, width):
         zbuf, ibuf = buffers
     else:
@@ -63,7 +68,7 @@ def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
     order on every triangle at once (the same outputs bit for bit; ``ox``, ``oy``, ``oz`` and
     ``plane`` also for the triangles not drawn, which the kernel leaves as they were), for
     :meth:`brdfviz.raster.RasterScene`'s first frame of a small image, which then compiles (or
-    loads) no kernel for it."""
+    loads) no kernel for it. Returns the kernel's count of drawn triangles off the grid."""
     x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
     area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
     flip = (area < 0.0)[:, None]                          # wind with positive area
@@ -81,6 +86,9 @@ def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[:, 2] = ((ox[:, 1] - x0) * (oz[:, 2] - z0) - (ox[:, 2] - x0) * (oz[:, 1] - z0)) / area
     skip = (area == 0.0) | (bool(cull) & ~flip[:, 0])
     bounds[skip, 0], bounds[skip, 1] = 1, 0
+    with np.errstate(invalid="ignore"):
+        grid = [(np.abs(v) < 65536.0) & (v * SUBPIXEL == np.floor(v * SUBPIXEL)) for v in (sx, sy)]
+    return int((~(grid[0] & grid[1]).all(axis=1) & ~skip).sum())
 
 
 #: the numpy scan's budget (:func:`scan_numpy`): candidate pixels, the drawn triangles'
@@ -93,7 +101,7 @@ def scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
     z-buffer and triangle buffer bit for bit, for :class:`brdfviz.raster.RasterScene`'s first frame
     of a small image, which then compiles (or loads) no scan kernel. Every pixel centre of each
     drawn triangle's bounding box is tested with the exact edge functions and the top-left rule (the
-    pixels the kernel's spans are corrected to); the depth is the kernel's: from the plane at each
+    pixels of the kernel's spans); the depth is the kernel's: from the plane at each
     pixel of a narrow triangle (fewer than ``SMALL_SPAN`` columns), and for the others at a span's
     first pixel, then ``z += dz/dx`` pixel by pixel in the same order; the nearest stays, of equal
     depths the first triangle. Returns False, and writes nothing, when the candidate pixels exceed
