@@ -139,7 +139,7 @@ def stage_ms(rs, frames):
                 else np.ascontiguousarray(np.broadcast_to(plan.ambient_term, plan.channels)))
         image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
         out["fused"] = med(lambda: kernel(
-            ibuf, rs._planes(tris), tris["n_faces"], tris["clipped_face"], rs.faces,
+            ibuf, rs._buffers[2], rs._planes(tris), tris["n_faces"], tris["clipped_face"], rs.faces,
             rs.vertices, cam.eye, -cam.basis[2], rs.frame_up, cam.type == "perspective", table,
             intensity, base, colours, scalars, image))
     image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)

@@ -353,6 +353,39 @@ def test_edges_of_extreme_slope_and_far_vertices(rng):
     assert drawn > 100
 
 
+def test_row_ranges_bound_the_drawn_pixels_and_the_next_clear(rng):
+    """Scans into kept buffers with their row ranges: each range holds every pixel its scan
+    drew (and no more than the triangles' spans, which a wide triangle's equal), and a scan
+    after a larger one gives the buffers of a scan into fresh ones, bit for bit."""
+    from brdfviz.raster.twins import SMALL_SPAN, all_rows
+    w, h = 64, 48
+    kept = np.empty((h, w)), np.empty((h, w), dtype=np.int32), all_rows(h, w)
+    checked = 0
+    for n, spread in ((40, 30), (6, 12), (1, 0), (0, 1), (25, 20), (8, 3)):
+        x = np.round((rng.uniform(0, w - 10, (n, 1)) + rng.uniform(0, spread, (n, 3))) * 4) / 4
+        y = np.round((rng.uniform(0, h - 8, (n, 1)) + rng.uniform(0, spread, (n, 3))) * 4) / 4
+        if spread == 0:                             # one wide triangle
+            x, y = np.array([[3.25, 40.5, 17.75]]), np.array([[2.5, 9.25, 30.0]])
+        tris = soup(x, y, rng.uniform(1, 2, (n, 3)))
+        zb, ib, cnt = rasterize_triangles(tris, w, h, cull=False, counts=True, buffers=kept)
+        assert zb is kept[0] and ib is kept[1]
+        fresh_z, fresh_i = rasterize_triangles(tris, w, h, cull=False)
+        np.testing.assert_array_equal(ib, fresh_i)
+        np.testing.assert_array_equal(zb.view(np.uint64), fresh_z.view(np.uint64))
+        lo, hi = kept[2][:, 0], kept[2][:, 1]
+        j = np.arange(w)
+        inside = (j >= lo[:, None]) & (j < hi[:, None])
+        assert np.all(cnt[~inside] == 0) and np.all(ib[~inside] == -1)
+        # spans only (SMALL_SPAN columns or more): the ranges are the covered columns
+        if np.all(np.ptp(x, axis=1) >= SMALL_SPAN + 3):
+            checked += n > 0
+            first = np.where(cnt.any(axis=1), np.argmax(cnt > 0, axis=1), w)
+            last = np.where(cnt.any(axis=1), w - np.argmax(cnt[:, ::-1] > 0, axis=1), 0)
+            np.testing.assert_array_equal(lo, first)
+            np.testing.assert_array_equal(hi, last)
+    assert checked >= 1 and (kept[2][:, 1] > kept[2][:, 0]).sum() > 10
+
+
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_vertices_off_the_grid_are_refused(backend):
     """The scan is exact on the 1/256 grid within 2**16 px only: a triangle drawn off it is

@@ -111,6 +111,28 @@ def test_hard_fragments():
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
 
 
+@pytest.mark.parametrize("parallel", [False, True])
+def test_frames_after_a_larger_one_are_as_a_fresh_scenes(parallel, monkeypatch):
+    """A frame's scan clears only the columns that the frame before drew (its row ranges),
+    and the fused kernel shades within this frame's only, 0 outside: a mesh that shrinks,
+    moves and grows from frame to frame gives each frame the image of a fresh scene, bit for
+    bit."""
+    if parallel:
+        several_threads(monkeypatch)
+    scene = _scene(MODELS["blinn-phong"], EVERY_LIGHT[:2], {"eye": [0, 0, 5]})
+    mesh = icosphere(2)
+    rs = RasterScene(scene, meshes=[(mesh, scene.materials["m"])])
+    drawn = []
+    for scale, shift in ((1.0, 0.0), (0.4, 0.5), (0.3, -0.7), (0.9, 0.1), (1.2, 0.0)):
+        moved = dataclasses.replace(mesh, vertices=mesh.vertices * scale + [shift, shift / 3, 0])
+        rs.vertices[:] = moved.vertices
+        got = rs.render("phong")
+        fresh = RasterScene(scene, meshes=[(moved, scene.materials["m"])]).render("phong")
+        drawn.append((got.max(axis=-1) > 0).sum())
+        np.testing.assert_array_equal(_bits(got), _bits(fresh))
+    assert drawn[1] < drawn[0] / 4 and drawn[4] > drawn[3] > drawn[2]
+
+
 def test_small_images_take_the_staged_path(monkeypatch):
     import brdfviz.raster.twins
     monkeypatch.setattr(brdfviz.raster.twins, "FUSED_PIXELS", 72 * 60 + 1)

@@ -162,19 +162,24 @@ class RasterScene:
     def _raster(self, backend="numba"):
         """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)), the
         vertex stage and the setup in ``backend`` (:meth:`_backend`), and with "numpy" the scan
-        too, unless beyond its budget (:func:`brdfviz.raster.twins.scan_numpy`)."""
+        too, unless beyond its budget (:func:`brdfviz.raster.twins.scan_numpy`). The buffers
+        are kept from frame to frame with their row ranges (``_buffers``: zbuf, ibuf, rows;
+        :func:`brdfviz.raster.kernels.raster_kernel`), so a frame clears what the one before
+        drew only."""
         cam = self.camera
+        h, w = cam.height, cam.width
         buffers = getattr(self, "_buffers", None)
+        if buffers is None or buffers[0].shape != (h, w):
+            buffers = self._buffers = (np.empty((h, w)), np.empty((h, w), dtype=np.int32),
+                                       twins.all_rows(h, w))
         tris = prepare_triangles(cam, self.vertices, self.faces, backend=backend,
                                  alloc=self._scratch)
-        out = None if backend != "numpy" else twins.raster_numpy(
-            tris, cam.width, cam.height, self.cull, buffers, self._scratch)
-        if out is None:
+        if backend != "numpy" or twins.raster_numpy(tris, w, h, self.cull, buffers,
+                                                    self._scratch) is None:
             from .kernels import rasterize_triangles
-            out = rasterize_triangles(tris, cam.width, cam.height, cull=self.cull,
-                                      buffers=buffers, alloc=self._scratch, backend=backend)
-        self._buffers = out
-        return tris, out[1]
+            rasterize_triangles(tris, w, h, cull=self.cull, buffers=buffers, alloc=self._scratch,
+                                backend=backend)
+        return tris, buffers[1]
 
     def triangles_and_pixels(self):
         """Project, clip and scan-convert: (prepared triangles, covered flat pixel indices,
@@ -351,9 +356,10 @@ class RasterScene:
                     else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
             base = np.ascontiguousarray(np.broadcast_to(base, (c,)), dtype=np.float64)
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
-            kernel(ibuf, self._planes(tris), tris["n_faces"], tris["clipped_face"], self.faces,
-                   self.vertices, cam.eye, -cam.basis[2], self.frame_up,
-                   cam.type == "perspective", table, intensity, base, colours, scalars, out)
+            kernel(ibuf, self._buffers[2], self._planes(tris), tris["n_faces"],
+                   tris["clipped_face"], self.faces, self.vertices, cam.eye, -cam.basis[2],
+                   self.frame_up, cam.type == "perspective", table, intensity, base, colours,
+                   scalars, out)
         elif one_pass:
             out = np.empty((cam.height * cam.width, c), dtype=np.float32)
         else:

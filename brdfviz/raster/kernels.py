@@ -236,7 +236,7 @@ def _bound(side, q, xa, ya, xb, yb, yc, lo, hi):
 
 
 @jit(inline="always")
-def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count):
+def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, rows):
     c0, c1 = bounds[t, 2], bounds[t, 3]
     if c0 > c1:
         return
@@ -248,6 +248,7 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
         # (cheaper than setting up the edge walk for a span of a pixel or two)
         for i in range(r0, r1 + 1):
             yc = i + 0.5
+            rows[i, 0], rows[i, 1] = min(rows[i, 0], c0), max(rows[i, 1], c1 + 1)
             for j in range(c0, c1 + 1):
                 xc = j + 0.5
                 if (_covers(_edge(xv0, yv0, xv1, yv1, xc, yc), xv1 - xv0, yv1 - yv0)
@@ -275,6 +276,7 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
         q2, m2 = _walk_step(q2, m2, sq2, sr2, d2)
         if lo > hi:
             continue
+        rows[i, 0], rows[i, 1] = min(rows[i, 0], lo), max(rows[i, 1], hi + 1)
         z = za + dzdx * (lo + 0.5 - xv0) + dzdy * (yc - yv0)
         for j in range(lo, hi + 1):          # the span
             if count:
@@ -286,35 +288,45 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
 
 
 @jit(inline="always")
-def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts):
-    height = zbuf.shape[0]
+def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows):
+    height, width = zbuf.shape
     count = counts.shape[0] > 0
     b0 = band * height // n_bands
     b1 = (band + 1) * height // n_bands - 1
-    for i in range(b0, b1 + 1):                 # clear the band's rows
-        for j in range(zbuf.shape[1]):
+    for i in range(b0, b1 + 1):                 # clear the band's rows where they were drawn
+        for j in range(max(rows[i, 0], 0), min(rows[i, 1], width)):
             zbuf[i, j] = np.inf
             ibuf[i, j] = -1
-            if count:
+        rows[i, 0], rows[i, 1] = width, 0
+        if count:
+            for j in range(width):
                 counts[i, j] = 0
     for t in range(ox.shape[0]):
         r0, r1 = max(bounds[t, 0], b0), min(bounds[t, 1], b1)
         if r0 <= r1:
-            _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count)
+            _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, rows)
 
 
 @jit
-def _raster_bands(lo, hi, ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
+def _raster_bands(lo, hi, ox, oy, bounds, plane, zbuf, ibuf, counts, rows, n_bands):
     for band in range(lo, hi):
-        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts)
+        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows)
 
 
-def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands):
+def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands, rows=None):
     """Scan-convert every triangle into the z-buffer ``zbuf`` (H, W) float64 (inf = empty)
     and the triangle buffer ``ibuf`` (H, W) int32 (-1 = empty); ``counts`` (H, W) int64, if
-    not empty (0, 0), counts the triangles covering each pixel (depth test or not). The
-    buffers are cleared first. ``n_bands`` bands of rows, each a task of :func:`in_bands`."""
-    in_bands(_raster_bands, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands,
+    not empty (0, 0), counts the triangles covering each pixel (depth test or not).
+
+    ``rows`` (H, 2) int64, the row ranges: outside columns rows[i, 0] <= j < rows[i, 1] row i
+    of the buffers is empty. Only inside them are the buffers cleared first (None: all of
+    them, :func:`brdfviz.raster.twins.all_rows`), and they are set to the columns this scan
+    draws in (lo >= hi: none), which the next scan into the same buffers then clears. For a
+    sphere that covers a third of the image that is a third of the 12 MB that a 1024² frame
+    cleared (0.3-0.7 ms), and the fused kernels shade within them only. ``n_bands`` bands of
+    rows, each a task of :func:`in_bands`."""
+    rows = twins.all_rows(*zbuf.shape) if rows is None else rows
+    in_bands(_raster_bands, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows, n_bands,
              tasks=n_bands)
 
 
@@ -388,8 +400,10 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         Also return the number of triangles covering each pixel.
     bands : int, optional
         Row bands processed in parallel (default 4 per numba thread).
-    buffers : (zbuf, ibuf), optional
-        Arrays of the right shape to reuse (they are overwritten and returned).
+    buffers : (zbuf, ibuf) or (zbuf, ibuf, rows), optional
+        Arrays of the right shape to reuse (they are overwritten and returned); with the row
+        ranges ``rows`` of the scan that last wrote them (:func:`raster_kernel`), which are
+        updated, only the columns drawn then are cleared.
     alloc : callable, optional
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
         (e.g. one kept from frame to frame; default ``numpy.empty``).
@@ -406,14 +420,14 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
-    ox, oy, bounds, plane, zbuf, ibuf = twins.set_up(
+    ox, oy, bounds, plane, zbuf, ibuf, rows = twins.set_up(
         tris, width, height, cull, buffers, alloc,
         setup_numpy if backend == "numpy" else setup_kernel)
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()
     bands = max(1, min(int(bands), height))
-    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands)
+    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands, rows)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
 
 
@@ -1148,15 +1162,20 @@ def add_row(first, n, C, fc, e, base, acc):
 
 @jit(inline="always")
 def write_row(i, lo, hi, width, n, C, pix, acc, image):
-    """Columns lo..hi of image row i (of the flat (H W, C) image, W = ``width``): acc at the
+    """Columns lo..hi of image row i (of the image (H W C,), W = ``width``): acc at the
     fragments' columns ``pix``, 0 elsewhere (C as :func:`add_row`)."""
+    zero_row(i, lo, hi, width, C, image)
     row = i * width
-    for j in range(lo, hi):
-        for c in range(C):
-            image[np.uint64(row + j), c] = 0.0
     for f in range(n):
         for c in range(C):
-            image[np.uint64(row + pix[f]), c] = acc[c, f]
+            image[np.uint64((row + pix[f]) * C + c)] = acc[c, f]
+
+
+@jit(inline="always")
+def zero_row(i, lo, hi, width, C, image):
+    """Columns lo..hi of image row i (of the image (H W C,), W = ``width``): 0."""
+    for q in range((i * width + lo) * C, (i * width + hi) * C):
+        image[np.uint64(q)] = 0.0
 
 
 def _fused(model, choice, form, three):
@@ -1167,20 +1186,24 @@ def _fused(model, choice, form, three):
     # no reference counting, so no array is allocated here: the scratch comes from the
     # caller, kernel() below (module docstring)
     @jit(_nrt=False, pipeline_class=NoAliasCompiler)
-    def rows(lo, hi, ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
-             perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e, acc,
-             live):
+    def rows(lo, hi, ibuf, drawn, planes, n_faces, clipped_face, faces, vertices, eye, back,
+             up, perspective, table, intensity, base, colours, scalars, image, g, pix, fc, e,
+             acc, live):
         if digest == "":            # never true; it keeps the digest in the closure
             return
         width = ibuf.shape[1]
-        C = 3 if three else image.shape[1]
+        C = 3 if three else base.shape[0]
         T = base.dtype.type
         tiny = T(np.finfo(base.dtype).tiny)
         s0, s1 = scalars[0], scalars[1]
         S = g.shape[1]
         for i in range(lo, hi):
-            for start in range(0, width, S):
-                stop = min(start + S, width)
+            a, b = max(drawn[i, 0], 0), min(drawn[i, 1], width)   # the row's range
+            a, b = (a, b) if a < b else (width, width)
+            zero_row(i, 0, a, width, C, image)
+            zero_row(i, b, width, width, C, image)
+            for start in range(a, b, S):
+                stop = min(start + S, b)
                 n = fragment_row(i, start, stop, ibuf, planes, n_faces, clipped_face, faces,
                                  vertices, eye, back, up, perspective, g, pix)
                 for k in range(table.shape[0]):
@@ -1214,7 +1237,7 @@ def _fused(model, choice, form, three):
                             acc[c, f] = base[c]
                 write_row(i, start, stop, width, n, C, pix, acc, image)
 
-    def kernel(ibuf, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
+    def kernel(ibuf, drawn, planes, n_faces, clipped_face, faces, vertices, eye, back, up,
                perspective, table, intensity, base, colours, scalars, image):
         S, C = min(ibuf.shape[1], FUSED_COLUMNS), image.shape[1]
 
@@ -1222,8 +1245,9 @@ def _fused(model, choice, form, three):
             rows(lo, hi, *args, np.empty((SCRATCH_ROWS, S)), np.empty(S, dtype=np.int64),
                  np.empty(C * S), np.empty((C, S)), np.empty((C, S), dtype=np.float32),
                  np.empty((2, S)))
-        in_bands(band, ibuf.shape[0], ibuf, planes, n_faces, clipped_face, faces, vertices,
-                 eye, back, up, perspective, table, intensity, base, colours, scalars, image)
+        in_bands(band, ibuf.shape[0], ibuf, drawn, planes, n_faces, clipped_face, faces,
+                 vertices, eye, back, up, perspective, table, intensity, base, colours, scalars,
+                 image.reshape(-1))
     return kernel
 
 
@@ -1232,12 +1256,13 @@ FUSED = {}
 
 
 def fused_kernel(model, choice, form, three):
-    """The fused per-pixel kernel ``kernel(ibuf, planes, n_faces, clipped_face, faces,
+    """The fused per-pixel kernel ``kernel(ibuf, drawn, planes, n_faces, clipped_face, faces,
     vertices, eye, back, up, perspective, table, intensity, base, colours, scalars, image)``
     of one analytic BRDF variant (the ``model``, ``choice``, ``form`` of
     :func:`brdfviz.kernels.brdf.evaluate`; ``three``: C = 3): every pixel of the triangle
     buffer ``ibuf`` (H, W) gets the radiance base + Σ_k f_cos(wi_k, wo) E_k into the float32
-    image (H W, C), 0 where nothing is drawn — what :func:`fragment_kernel`,
+    image (H W, C), 0 where nothing is drawn (outside the row ranges ``drawn`` of the scan,
+    :func:`raster_kernel`, 0 without a look at ``ibuf``) — what :func:`fragment_kernel`,
     :func:`brdfviz.kernels.brdf.evaluate` per light and :func:`first_light_image_kernel` /
     :func:`add_scatter_kernel` compute, in one pass with no per-fragment arrays. The
     fragments come from the triangles' ``planes`` (:func:`plane_kernel`; the original faces

@@ -32,7 +32,8 @@ def set_up(tris, width, height, cull, buffers, alloc, setup):
     """The triangle setup of prepared triangles by ``setup`` (:func:`setup_numpy` or
     :func:`brdfviz.raster.kernels.setup_kernel`) into arrays from ``alloc`` (as
     :func:`brdfviz.raster.kernels.rasterize_triangles`), and the buffers to scan into
-    (``buffers`` if of the image's shape, else new): (ox, oy, bounds, plane, zbuf, ibuf)."""
+    (``buffers`` if of the image's shape, else new) with their row ranges (those of
+    ``buffers``, else every column): (ox, oy, bounds, plane, zbuf, ibuf, rows)."""
     sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
     if len(sx) >= 2 ** 31:
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
@@ -47,20 +48,33 @@ def set_up(tris, width, height, cull, buffers, alloc, setup):
             f"{off} triangles have a vertex off the 1/{SUBPIXEL}-pixel grid or beyond 2**16 px "
             f"of the origin, where the scan is not exact: prepare_triangles snaps and clips them")
     if buffers is not None and buffers[0].shape == (height, width):
-        zbuf, ibuf = buffers
+        zbuf, ibuf = buffers[:2]
+        rows = buffers[2] if len(buffers) > 2 else None
     else:
         zbuf = np.empty((height, width))
         ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
-    return ox, oy, bounds, plane, zbuf, ibuf
+        rows = None
+    return ox, oy, bounds, plane, zbuf, ibuf, all_rows(height, width) if rows is None else rows
+
+
+def all_rows(height, width):
+    """Row ranges (:func:`brdfviz.raster.kernels.raster_kernel`) that hold every column, as
+    for buffers of any content."""
+    rows = np.empty((height, 2), dtype=np.int64)
+    rows[:, 0], rows[:, 1] = 0, width
+    return rows
 
 
 def raster_numpy(tris, width, height, cull, buffers, alloc):
     """:func:`set_up` with :func:`setup_numpy`, then :func:`scan_numpy`: (zbuf, ibuf) as
-    :func:`brdfviz.raster.kernels.rasterize_triangles` gives them; None beyond the scan's
-    budget."""
-    ox, oy, bounds, plane, zbuf, ibuf = set_up(tris, width, height, cull, buffers, alloc,
-                                               setup_numpy)
-    return (zbuf, ibuf) if scan_numpy(ox, oy, bounds, plane, zbuf, ibuf) else None
+    :func:`brdfviz.raster.kernels.rasterize_triangles` gives them (the row ranges of
+    ``buffers``, if given, set to every column); None beyond the scan's budget."""
+    ox, oy, bounds, plane, zbuf, ibuf, rows = set_up(tris, width, height, cull, buffers,
+                                                     alloc, setup_numpy)
+    if not scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
+        return None
+    rows[:, 0], rows[:, 1] = 0, width           # it wrote every pixel
+    return zbuf, ibuf
 
 
 def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
