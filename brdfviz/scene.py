@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError, ParameterError
+from .geometry import cross
 from .files import DATA_DIR
 from .spectra.bands import band_values
 from .spectra.sources import light_spectrum
@@ -63,11 +64,13 @@ class Camera:
     def basis(self):
         """Unit (right, up, forward) vectors: forward toward the target, right = forward x up
         (x to the right in the image), up = right x forward (row 0 at the top)."""
+        # geometry.cross and x @ x: np.cross and np.linalg.norm's arithmetic, bit for bit,
+        # without their overhead (~50 us a call, twice in each raster frame)
         forward = self.target - self.eye
-        forward = forward / np.linalg.norm(forward)
-        right = np.cross(forward, self.up)
-        right = right / np.linalg.norm(right)
-        return right, np.cross(right, forward), forward
+        forward = forward / math.sqrt(forward @ forward)
+        right = cross(forward, self.up)
+        right = right / math.sqrt(right @ right)
+        return right, cross(right, forward), forward
 
     @property
     def half_extent(self):

@@ -24,6 +24,7 @@ Examples
 """
 
 import dataclasses
+import math
 import threading
 import time
 
@@ -137,7 +138,7 @@ class RasterScene:
         """An uninitialized array of ``shape``, kept from frame to frame (a fresh one each
         frame costs page faults on first touch: several ms per 10 MB)."""
         store = self.__dict__.setdefault("_store", {})
-        size = int(np.prod(shape))
+        size = math.prod(shape)
         a = store.get(name)
         if a is None or a.size < size or a.dtype != dtype:
             a = store[name] = np.empty(size + size // 8, dtype=dtype)
