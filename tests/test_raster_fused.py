@@ -75,12 +75,19 @@ def test_fused_equals_the_staged_path_bit_for_bit(name, camera, parallel, monkey
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
 
 
-@pytest.mark.parametrize("light", [l["type"] + l.get("falloff", "") for l in EVERY_LIGHT])
+# and the default spot (power falloff, exponent 1), which the fused kernel runs apart
+LIGHTS = EVERY_LIGHT + [{"type": "spot", "position": [1, 2, 4], "direction": [-0.2, -0.4, -1],
+                         "intensity": 40, "cone_deg": 20, "falloff": "-default"}]
+
+
+@pytest.mark.parametrize("light", [l["type"] + l.get("falloff", "") for l in LIGHTS])
 def test_each_light_alone(light):
-    spec = next(l for l in EVERY_LIGHT if l["type"] + l.get("falloff", "") == light)
+    spec = next(l for l in LIGHTS if l["type"] + l.get("falloff", "") == light)
+    spec = {k: v for k, v in spec.items() if v != "-default"}
     rs = RasterScene(_scene(MODELS["lambert"], [spec], {"eye": [0, 0, 5]}), tessellation=12)
     fused, staged = _both(rs)
-    assert fused.max() > 0
+    v = fused.max(axis=-1)[rs._buffers[1] >= 0]
+    assert (v > 2 * v.min()).mean() > 0.02          # lit beyond the ambient term
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
 
 

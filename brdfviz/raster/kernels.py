@@ -1102,7 +1102,16 @@ def light_row(k, n, table, intensity, g, e):
             if not (d2 >= TINY and d2 < np.inf):
                 g[_IX, f], g[_IY, f], g[_IZ, f], g[_D2, f] = toward(
                     lx, ly, lz, g[_PX, f], g[_PY, f], g[_PZ, f])
-        if kind == SPOT:
+        if kind == SPOT and table[k, 10] == 0.0 and table[k, 9] == 1.0:
+            # the default spot (power falloff, exponent 1) with those as constants: the
+            # profile's branches that call pow and acos drop out, and the loop runs on vector
+            # lanes (the loop below, with them, does not: 1 ms a 1024² frame on one thread)
+            for f in range(n):
+                g[_S, f] = spot_profile(
+                    -(g[_IX, f] * table[k, 4] + g[_IY, f] * table[k, 5]
+                      + g[_IZ, f] * table[k, 6]), table[k, 7], table[k, 8], 1.0, 0.0,
+                    table[k, 11], table[k, 12])
+        elif kind == SPOT:
             for f in range(n):
                 g[_S, f] = spot_profile(
                     -(g[_IX, f] * table[k, 4] + g[_IY, f] * table[k, 5]
