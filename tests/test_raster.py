@@ -386,6 +386,33 @@ def test_row_ranges_bound_the_drawn_pixels_and_the_next_clear(rng):
     assert checked >= 1 and (kept[2][:, 1] > kept[2][:, 0]).sum() > 10
 
 
+def test_image_passes_within_the_row_ranges(rng):
+    """The Gouraud and flat image passes given the scan's row ranges write what they write
+    looking at every column, over an image that held anything (NaN) before, for a scan
+    after a larger one."""
+    from brdfviz.raster.kernels import flat_image_kernel, gouraud_image_kernel
+    from brdfviz.raster.twins import all_rows
+    w, h = 64, 48
+    kept = np.empty((h, w)), np.empty((h, w), dtype=np.int32), all_rows(h, w)
+    for n, spread in ((30, 15), (4, 30)):
+        x = np.round((rng.uniform(0, w - 30, (n, 1)) + rng.uniform(0, spread, (n, 3))) * 4) / 4
+        y = np.round((rng.uniform(0, h - 30, (n, 1)) + rng.uniform(0, spread, (n, 3))) * 4) / 4
+        tris = soup(x, y, rng.uniform(1, 2, (n, 3)))
+        _, ibuf = rasterize_triangles(tris, w, h, cull=False, buffers=kept)
+    assert 0 < (kept[2][:, 1] > kept[2][:, 0]).sum() < h and (ibuf >= 0).sum() > 50
+    faces = np.arange(3 * n).reshape(n, 3)
+    for kernel, colour, args in (
+            (gouraud_image_kernel, rng.uniform(0.1, 1, (3 * n, 3)),
+             (tris["sx"], tris["sy"], tris["inv_w"], n, tris["bary"], tris["clipped_face"],
+              faces)),
+            (flat_image_kernel, rng.uniform(0.1, 1, (n, 3)), (n, tris["clipped_face"]))):
+        got, want = (np.full((h * w, 3), np.nan, dtype=np.float32) for _ in range(2))
+        kernel(ibuf, *args, colour, got, drawn=kept[2])
+        kernel(ibuf, *args, colour, want)
+        np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
+        assert np.array_equal(got.max(axis=1) > 0, (ibuf >= 0).reshape(-1))
+
+
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_vertices_off_the_grid_are_refused(backend):
     """The scan is exact on the 1/256 grid within 2**16 px only: a triangle drawn off it is
@@ -429,8 +456,8 @@ def test_first_small_frame_takes_the_numpy_twins(monkeypatch, shading):
     for name in ("project_kernel", "classify_kernel", "setup_kernel", "raster_kernel",
                  "fragment_kernel", "point_kernel", "add_scatter_kernel", "gouraud_image_kernel",
                  "flat_image_kernel"):
-        monkeypatch.setattr(k, name, lambda *a, _f=getattr(k, name), _n=name:
-                            calls.append(_n) or _f(*a))
+        monkeypatch.setattr(k, name, lambda *a, _f=getattr(k, name), _n=name, **kw:
+                            calls.append(_n) or _f(*a, **kw))
     monkeypatch.setattr(BRDF, "_numba", lambda self, *a, _f=BRDF._numba:
                         calls.append(self.name) or _f(self, *a))
     other = "flat" if shading != "flat" else "phong"

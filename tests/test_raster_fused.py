@@ -122,8 +122,8 @@ def test_hard_fragments():
 def test_frames_after_a_larger_one_are_as_a_fresh_scenes(parallel, monkeypatch):
     """A frame's scan clears only the columns that the frame before drew (its row ranges),
     and the fused kernel shades within this frame's only, 0 outside: a mesh that shrinks,
-    moves and grows from frame to frame gives each frame the image of a fresh scene, bit for
-    bit."""
+    moves and grows from frame to frame (its vertices moved in place: the fused kernel reads
+    the scene's) gives each frame the image of a fresh scene, bit for bit."""
     if parallel:
         several_threads(monkeypatch)
     scene = _scene(MODELS["blinn-phong"], EVERY_LIGHT[:2], {"eye": [0, 0, 5]})

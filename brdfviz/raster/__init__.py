@@ -339,13 +339,15 @@ class RasterScene:
             numpy = backend == "numpy"
             if not numpy:
                 from .kernels import flat_image_kernel, gouraud_image_kernel
+            # the kernels skip what lies outside the scan's row ranges (numpy's twins do not)
+            drawn = {} if numpy else {"drawn": self._buffers[2]}
             if shading == "gouraud":
                 (gouraud_image_numpy if numpy else gouraud_image_kernel)(
                     ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
-                    tris["clipped_face"], self.faces, colour, out)
+                    tris["clipped_face"], self.faces, colour, out, **drawn)
             else:
                 (flat_image_numpy if numpy else flat_image_kernel)(
-                    ibuf, tris["n_faces"], tris["clipped_face"], colour, out)
+                    ibuf, tris["n_faces"], tris["clipped_face"], colour, out, **drawn)
         elif self._fused(shading) is not None:
             # one pass writes every pixel: fragments, lights, BRDF, image
             kernel, colours, scalars = self._fused(shading)

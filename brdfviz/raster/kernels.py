@@ -767,50 +767,86 @@ def interpolate_kernel(values, faces, face, b, out):
 
 # -- Gouraud and flat: one pass over the triangle buffer writes the whole image --------------
 
+@jit(inline="always")
+def row_range(drawn, i, width):
+    """Columns [a, b) of row i within the scan's row ranges ``drawn`` (:func:`raster_kernel`;
+    a = b = width: none)."""
+    a, b = max(drawn[i, 0], 0), min(drawn[i, 1], width)
+    return (a, b) if a < b else (width, width)
+
+
+@jit(inline="always")
+def zero_row(i, lo, hi, width, C, image):
+    """Columns lo..hi of image row i (of the image (H W C,), W = ``width``): 0."""
+    for q in range((i * width + lo) * C, (i * width + hi) * C):
+        image[np.uint64(q)] = 0.0
+
+
+def flat_view(image):
+    """The image (H W, C) as the (H W C,) view that the image passes write."""
+    if not image.flags.c_contiguous:
+        raise ValueError("the image must be C-contiguous")
+    return image.reshape(-1)
+
+
 @jit
-def _gouraud_rows(lo, hi, ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
-    width = ibuf.shape[1]
+def _gouraud_rows(lo, hi, ibuf, drawn, sx, sy, inv_w, n_faces, bary, clipped_face, faces,
+                  colour, image):
+    width, C = ibuf.shape[1], colour.shape[1]
     for i in range(lo, hi):
-        for j in range(width):
-            p, t = np.uint64(i * width + j), ibuf[i, j]
+        a, b = row_range(drawn, i, width)
+        zero_row(i, 0, a, width, C, image)
+        zero_row(i, b, width, width, C, image)
+        for j in range(a, b):
+            p, t = np.uint64((i * width + j) * C), ibuf[i, j]
             if t < 0:
-                for c in range(colour.shape[1]):
-                    image[p, c] = 0.0
+                for c in range(C):
+                    image[p + c] = 0.0
                 continue
             fc, b0, b1, b2 = _resolved(i, j, t, sx, sy, inv_w, n_faces, bary, clipped_face)
             i0, i1, i2 = faces[fc, 0], faces[fc, 1], faces[fc, 2]
-            for c in range(colour.shape[1]):
-                image[p, c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
+            for c in range(C):
+                image[p + c] = b0 * colour[i0, c] + b1 * colour[i1, c] + b2 * colour[i2, c]
 
 
-def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image):
+def gouraud_image_kernel(ibuf, sx, sy, inv_w, n_faces, bary, clipped_face, faces, colour, image,
+                         drawn=None):
     """The Gouraud image (H W, C) float32 from the triangle buffer ``ibuf`` (H, W): at each
     drawn pixel Σ_k b_k colour[faces[face, k]] (the per-vertex colours (V, C) interpolated with
-    :func:`resolve_kernel`'s barycentrics, as :func:`interpolate_kernel`), 0 elsewhere. Rows
-    in bands (:func:`in_bands`): resolve, interpolate and write in one pass."""
-    in_bands(_gouraud_rows, ibuf.shape[0], ibuf, sx, sy, inv_w, n_faces, bary, clipped_face,
-             faces, colour, image)
+    :func:`resolve_kernel`'s barycentrics, as :func:`interpolate_kernel`), 0 elsewhere, and
+    outside the scan's row ranges ``drawn`` (:func:`raster_kernel`; None: every column) 0
+    without a look at ``ibuf``. Rows in bands (:func:`in_bands`): resolve, interpolate and
+    write in one pass."""
+    drawn = twins.all_rows(*ibuf.shape) if drawn is None else drawn
+    in_bands(_gouraud_rows, ibuf.shape[0], ibuf, drawn, sx, sy, inv_w, n_faces, bary,
+             clipped_face, faces, colour, flat_view(image))
 
 
 @jit
-def _flat_rows(lo, hi, ibuf, n_faces, clipped_face, colour, image):
-    width = ibuf.shape[1]
+def _flat_rows(lo, hi, ibuf, drawn, n_faces, clipped_face, colour, image):
+    width, C = ibuf.shape[1], colour.shape[1]
     for i in range(lo, hi):
-        for j in range(width):
-            p, t = np.uint64(i * width + j), ibuf[i, j]
+        a, b = row_range(drawn, i, width)
+        zero_row(i, 0, a, width, C, image)
+        zero_row(i, b, width, width, C, image)
+        for j in range(a, b):
+            p, t = np.uint64((i * width + j) * C), ibuf[i, j]
             if t < 0:
-                for c in range(colour.shape[1]):
-                    image[p, c] = 0.0
+                for c in range(C):
+                    image[p + c] = 0.0
                 continue
             fc = clipped_face[t - n_faces] if t >= n_faces else t
-            for c in range(colour.shape[1]):
-                image[p, c] = colour[fc, c]
+            for c in range(C):
+                image[p + c] = colour[fc, c]
 
 
-def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image):
+def flat_image_kernel(ibuf, n_faces, clipped_face, colour, image, drawn=None):
     """The flat image (H W, C) float32: the colour (F, C) of the original face of the triangle
-    drawn at each pixel (``ibuf`` (H, W)), 0 where none is. Rows in bands (:func:`in_bands`)."""
-    in_bands(_flat_rows, ibuf.shape[0], ibuf, n_faces, clipped_face, colour, image)
+    drawn at each pixel (``ibuf`` (H, W)), 0 where none is (and outside the row ranges
+    ``drawn``, as :func:`gouraud_image_kernel`). Rows in bands (:func:`in_bands`)."""
+    drawn = twins.all_rows(*ibuf.shape) if drawn is None else drawn
+    in_bands(_flat_rows, ibuf.shape[0], ibuf, drawn, n_faces, clipped_face, colour,
+             flat_view(image))
 
 
 @jit
@@ -1180,12 +1216,6 @@ def write_row(i, lo, hi, width, n, C, pix, acc, image):
             image[np.uint64((row + pix[f]) * C + c)] = acc[c, f]
 
 
-@jit(inline="always")
-def zero_row(i, lo, hi, width, C, image):
-    """Columns lo..hi of image row i (of the image (H W C,), W = ``width``): 0."""
-    for q in range((i * width + lo) * C, (i * width + hi) * C):
-        image[np.uint64(q)] = 0.0
-
 
 def _fused(model, choice, form, three):
     # the closure holds numbers and a string only: numba hashes its cells into the key of its
@@ -1207,8 +1237,7 @@ def _fused(model, choice, form, three):
         s0, s1 = scalars[0], scalars[1]
         S = g.shape[1]
         for i in range(lo, hi):
-            a, b = max(drawn[i, 0], 0), min(drawn[i, 1], width)   # the row's range
-            a, b = (a, b) if a < b else (width, width)
+            a, b = row_range(drawn, i, width)
             zero_row(i, 0, a, width, C, image)
             zero_row(i, b, width, width, C, image)
             for start in range(a, b, S):
@@ -1256,7 +1285,7 @@ def _fused(model, choice, form, three):
                  np.empty((2, S)))
         in_bands(band, ibuf.shape[0], ibuf, drawn, planes, n_faces, clipped_face, faces,
                  vertices, eye, back, up, perspective, table, intensity, base, colours, scalars,
-                 image.reshape(-1))
+                 flat_view(image))
     return kernel
 
 
