@@ -110,8 +110,7 @@ from ..kernels.lights import (
     toward,
 )
 from . import twins
-from .transform import SUBPIXEL
-from .twins import SMALL_SPAN, _covers_numpy, _edge_np, setup_numpy
+from .twins import SMALL_SPAN, SUBPIXEL, _covers_numpy, _edge_np, setup_numpy
 
 #: digest of brdfviz/kernels/lights.py, whose functions are inlined here (numba's cache
 #: watches this file only; see that module)

@@ -42,13 +42,13 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from .twins import SUBPIXEL         # vertices are snapped to 1/SUBPIXEL pixel
 
 __all__ = ["view_coords", "clip_coords", "screen", "near_distance", "prepare_triangles",
            "face_of", "check_outside",
            "winding_number", "GUARD_PX", "SUBPIXEL"]
 
 GUARD_PX = 1 << 15         #: the guard band: screen coordinates stay in (-2**16, 2**16)
-SUBPIXEL = 256             #: vertices are snapped to 1/SUBPIXEL pixel (8 sub-pixel bits)
 NEAR_FRACTION = 1e-3       #: the near plane at this fraction of |target - eye|
 
 

@@ -18,8 +18,10 @@ import numpy as np
 from .. import geometry
 from ..errors import ParameterError
 from ..geometry import cross, dot
-from .transform import SUBPIXEL
 
+#: vertices are snapped to 1/SUBPIXEL pixel (8 sub-pixel bits; :mod:`.transform`), the grid on
+#: which the scan is exact (:func:`brdfviz.raster.kernels.on_grid`)
+SUBPIXEL = 256
 SMALL_SPAN = 3       # triangles spanning fewer pixel columns are tested pixel by pixel
 PARALLEL_PIXELS = 1 << 18   # smaller images (or fragment counts) run on the calling thread
 #: images of fewer pixels take the staged per-pixel path: the fused kernel is one more compiled
