@@ -430,6 +430,9 @@ def test_vertices_off_the_grid_are_refused(backend):
     xb[1] = [1.0 + 1 / 1024] * 3        # zero area: not drawn, so not refused
     assert np.array_equal(rasterize_triangles(soup(xb, y), 12, 12, cull=False,
                                               backend=backend)[1] >= 0, ok >= 0)
+    xb[:, 2] = [1.0 + 1 / 1024, np.nan]   # culled (a back face) and not: NaN has no side
+    with pytest.raises(ParameterError, match="^1 triangles have"):
+        rasterize_triangles(soup(xb, y), 12, 12, cull=True, backend=backend)
 
 
 PLASTIC = {"model": "sum", "components": [     # the default scene's material

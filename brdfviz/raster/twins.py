@@ -88,6 +88,7 @@ def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
     x0, y0, z0 = sx[:, 0], sy[:, 0], depth[:, 0]
     area = (sx[:, 1] - x0) * (sy[:, 2] - y0) - (sx[:, 2] - x0) * (sy[:, 1] - y0)
     flip = (area < 0.0)[:, None]                          # wind with positive area
+    back = area > 0.0                     # culled, as by the kernel (NaN: neither side)
     for o, a in ((ox, sx), (oy, sy), (oz, depth)):
         o[:, 0] = a[:, 0]
         o[:, 1:] = np.where(flip, a[:, :0:-1], a[:, 1:])
@@ -100,7 +101,7 @@ def setup_numpy(sx, sy, depth, width, height, cull, ox, oy, oz, bounds, plane):
         plane[:, 0] = z0
         plane[:, 1] = ((oz[:, 1] - z0) * (oy[:, 2] - y0) - (oz[:, 2] - z0) * (oy[:, 1] - y0)) / area
         plane[:, 2] = ((ox[:, 1] - x0) * (oz[:, 2] - z0) - (ox[:, 2] - x0) * (oz[:, 1] - z0)) / area
-    skip = (area == 0.0) | (bool(cull) & ~flip[:, 0])
+    skip = (area == 0.0) | (bool(cull) & back)
     bounds[skip, 0], bounds[skip, 1] = 1, 0
     with np.errstate(invalid="ignore"):
         grid = [(np.abs(v) < 65536.0) & (v * SUBPIXEL == np.floor(v * SUBPIXEL)) for v in (sx, sy)]
