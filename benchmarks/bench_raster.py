@@ -148,7 +148,7 @@ def stage_ms(rs, frames):
     colour = rs._colours("gouraud", tris)
     out["gouraud_image"] = med(lambda: k.gouraud_image_kernel(
         ibuf, tris["sx"], tris["sy"], tris["inv_w"], tris["n_faces"], tris["bary"],
-        tris["clipped_face"], rs.faces, colour, image))
+        tris["clipped_face"], rs.faces, colour, image, drawn=rs._buffers[2]))
     return out
 
 
