@@ -164,7 +164,7 @@ class RasterScene:
         """Project, clip and scan-convert: (prepared triangles, triangle buffer (H, W)), the
         vertex stage and the setup in ``backend`` (:meth:`_backend`), and with "numpy" the scan
         too, unless beyond its budget (:func:`brdfviz.raster.twins.scan_numpy`). The buffers
-        are kept from frame to frame with their row ranges (``_buffers``: zbuf, ibuf, rows;
+        are kept from frame to frame with their row ranges (``_buffers``: zbuf, ibuf, drawn;
         :func:`brdfviz.raster.kernels.raster_kernel`), so a frame clears what the one before
         drew only."""
         cam = self.camera

@@ -235,7 +235,7 @@ def _bound(side, q, xa, ya, xb, yb, yc, lo, hi):
 
 
 @jit(inline="always")
-def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, rows):
+def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, drawn):
     c0, c1 = bounds[t, 2], bounds[t, 3]
     if c0 > c1:
         return
@@ -247,7 +247,7 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
         # (cheaper than setting up the edge walk for a span of a pixel or two)
         for i in range(r0, r1 + 1):
             yc = i + 0.5
-            rows[i, 0], rows[i, 1] = min(rows[i, 0], c0), max(rows[i, 1], c1 + 1)
+            drawn[i, 0], drawn[i, 1] = min(drawn[i, 0], c0), max(drawn[i, 1], c1 + 1)
             for j in range(c0, c1 + 1):
                 xc = j + 0.5
                 if (_covers(_edge(xv0, yv0, xv1, yv1, xc, yc), xv1 - xv0, yv1 - yv0)
@@ -275,7 +275,7 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
         q2, m2 = _walk_step(q2, m2, sq2, sr2, d2)
         if lo > hi:
             continue
-        rows[i, 0], rows[i, 1] = min(rows[i, 0], lo), max(rows[i, 1], hi + 1)
+        drawn[i, 0], drawn[i, 1] = min(drawn[i, 0], lo), max(drawn[i, 1], hi + 1)
         z = za + dzdx * (lo + 0.5 - xv0) + dzdy * (yc - yv0)
         for j in range(lo, hi + 1):          # the span
             if count:
@@ -287,45 +287,45 @@ def _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count
 
 
 @jit(inline="always")
-def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows):
+def _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, drawn):
     height, width = zbuf.shape
     count = counts.shape[0] > 0
     b0 = band * height // n_bands
     b1 = (band + 1) * height // n_bands - 1
     for i in range(b0, b1 + 1):                 # clear the band's rows where they were drawn
-        for j in range(max(rows[i, 0], 0), min(rows[i, 1], width)):
+        for j in range(max(drawn[i, 0], 0), min(drawn[i, 1], width)):
             zbuf[i, j] = np.inf
             ibuf[i, j] = -1
-        rows[i, 0], rows[i, 1] = width, 0
+        drawn[i, 0], drawn[i, 1] = width, 0
         if count:
             for j in range(width):
                 counts[i, j] = 0
     for t in range(ox.shape[0]):
         r0, r1 = max(bounds[t, 0], b0), min(bounds[t, 1], b1)
         if r0 <= r1:
-            _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, rows)
+            _raster_triangle(t, r0, r1, ox, oy, bounds, plane, zbuf, ibuf, counts, count, drawn)
 
 
 @jit
-def _raster_bands(lo, hi, ox, oy, bounds, plane, zbuf, ibuf, counts, rows, n_bands):
+def _raster_bands(lo, hi, ox, oy, bounds, plane, zbuf, ibuf, counts, drawn, n_bands):
     for band in range(lo, hi):
-        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows)
+        _raster_band(band, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, drawn)
 
 
-def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands, rows=None):
+def raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, counts, n_bands, drawn=None):
     """Scan-convert every triangle into the z-buffer ``zbuf`` (H, W) float64 (inf = empty)
     and the triangle buffer ``ibuf`` (H, W) int32 (-1 = empty); ``counts`` (H, W) int64, if
     not empty (0, 0), counts the triangles covering each pixel (depth test or not).
 
-    ``rows`` (H, 2) int64, the row ranges: outside columns rows[i, 0] <= j < rows[i, 1] row i
+    ``drawn`` (H, 2) int64, the row ranges: outside columns drawn[i, 0] <= j < drawn[i, 1] row i
     of the buffers is empty. Only inside them are the buffers cleared first (None: all of
     them, :func:`brdfviz.raster.twins.all_rows`), and they are set to the columns this scan
     draws in (lo >= hi: none), which the next scan into the same buffers then clears. For a
     sphere that covers a third of the image that is a third of the 12 MB that a 1024² frame
     cleared (0.3-0.7 ms), and the fused kernels shade within them only. ``n_bands`` bands of
     rows, each a task of :func:`in_bands`."""
-    rows = twins.all_rows(*zbuf.shape) if rows is None else rows
-    in_bands(_raster_bands, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, rows, n_bands,
+    drawn = twins.all_rows(*zbuf.shape) if drawn is None else drawn
+    in_bands(_raster_bands, n_bands, ox, oy, bounds, plane, zbuf, ibuf, counts, drawn, n_bands,
              tasks=n_bands)
 
 
@@ -399,9 +399,9 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
         Also return the number of triangles covering each pixel.
     bands : int, optional
         Row bands processed in parallel (default 4 per numba thread).
-    buffers : (zbuf, ibuf) or (zbuf, ibuf, rows), optional
+    buffers : (zbuf, ibuf) or (zbuf, ibuf, drawn), optional
         Arrays of the right shape to reuse (they are overwritten and returned); with the row
-        ranges ``rows`` of the scan that last wrote them (:func:`raster_kernel`), which are
+        ranges ``drawn`` of the scan that last wrote them (:func:`raster_kernel`), which are
         updated, only the columns drawn then are cleared.
     alloc : callable, optional
         ``alloc(name, shape, dtype)`` -> an uninitialized array for the per-triangle setup
@@ -419,14 +419,14 @@ def rasterize_triangles(tris, width, height, *, cull=True, counts=False, bands=N
     ibuf : numpy.ndarray (H, W) int32, the triangle drawn (-1 where empty)
     counts : numpy.ndarray (H, W) int64, only with ``counts=True``
     """
-    ox, oy, bounds, plane, zbuf, ibuf, rows = twins.set_up(
+    ox, oy, bounds, plane, zbuf, ibuf, drawn = twins.set_up(
         tris, width, height, cull, buffers, alloc,
         setup_numpy if backend == "numpy" else setup_kernel)
     cnt = np.empty((height, width) if counts else (0, 0), dtype=np.int64)
     if bands is None:
         bands = kb.BANDS_PER_THREAD * get_num_threads()
     bands = max(1, min(int(bands), height))
-    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands, rows)
+    raster_kernel(ox, oy, bounds, plane, zbuf, ibuf, cnt, bands, drawn)
     return (zbuf, ibuf, cnt) if counts else (zbuf, ibuf)
 
 

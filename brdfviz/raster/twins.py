@@ -35,7 +35,7 @@ def set_up(tris, width, height, cull, buffers, alloc, setup):
     :func:`brdfviz.raster.kernels.setup_kernel`) into arrays from ``alloc`` (as
     :func:`brdfviz.raster.kernels.rasterize_triangles`), and the buffers to scan into
     (``buffers`` if of the image's shape, else new) with their row ranges (those of
-    ``buffers``, else every column): (ox, oy, bounds, plane, zbuf, ibuf, rows)."""
+    ``buffers``, else every column): (ox, oy, bounds, plane, zbuf, ibuf, drawn)."""
     sx, sy, depth = tris["sx"], tris["sy"], tris["depth"]
     if len(sx) >= 2 ** 31:
         raise ParameterError(f"{len(sx)} triangles: at most 2**31 - 1 can be drawn")
@@ -51,31 +51,31 @@ def set_up(tris, width, height, cull, buffers, alloc, setup):
             f"of the origin, where the scan is not exact: prepare_triangles snaps and clips them")
     if buffers is not None and buffers[0].shape == (height, width):
         zbuf, ibuf = buffers[:2]
-        rows = buffers[2] if len(buffers) > 2 else None
+        drawn = buffers[2] if len(buffers) > 2 else None
     else:
         zbuf = np.empty((height, width))
         ibuf = np.empty((height, width), dtype=np.int32)    # triangle indices < 2**31
-        rows = None
-    return ox, oy, bounds, plane, zbuf, ibuf, all_rows(height, width) if rows is None else rows
+        drawn = None
+    return ox, oy, bounds, plane, zbuf, ibuf, all_rows(height, width) if drawn is None else drawn
 
 
 def all_rows(height, width):
     """Row ranges (:func:`brdfviz.raster.kernels.raster_kernel`) that hold every column, as
     for buffers of any content."""
-    rows = np.empty((height, 2), dtype=np.int64)
-    rows[:, 0], rows[:, 1] = 0, width
-    return rows
+    drawn = np.empty((height, 2), dtype=np.int64)
+    drawn[:, 0], drawn[:, 1] = 0, width
+    return drawn
 
 
 def raster_numpy(tris, width, height, cull, buffers, alloc):
     """:func:`set_up` with :func:`setup_numpy`, then :func:`scan_numpy`: (zbuf, ibuf) as
     :func:`brdfviz.raster.kernels.rasterize_triangles` gives them (the row ranges of
     ``buffers``, if given, set to every column); None beyond the scan's budget."""
-    ox, oy, bounds, plane, zbuf, ibuf, rows = set_up(tris, width, height, cull, buffers,
-                                                     alloc, setup_numpy)
+    ox, oy, bounds, plane, zbuf, ibuf, drawn = set_up(tris, width, height, cull, buffers,
+                                                      alloc, setup_numpy)
     if not scan_numpy(ox, oy, bounds, plane, zbuf, ibuf):
         return None
-    rows[:, 0], rows[:, 1] = 0, width           # it wrote every pixel
+    drawn[:, 0], drawn[:, 1] = 0, width         # it wrote every pixel
     return zbuf, ibuf
 
 
