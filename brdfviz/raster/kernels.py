@@ -1140,7 +1140,8 @@ def light_row(k, n, table, intensity, g, e):
         if kind == SPOT and table[k, 10] == 0.0 and table[k, 9] == 1.0:
             # the default spot (power falloff, exponent 1) with those as constants: the
             # profile's branches that call pow and acos drop out, and the loop runs on vector
-            # lanes (the loop below, with them, does not: 1 ms a 1024² frame on one thread)
+            # lanes (the loop below, with them, does not: 0.7-0.9 ms of a 2k-triangle 1024²
+            # frame on one thread)
             for f in range(n):
                 g[_S, f] = spot_profile(
                     -(g[_IX, f] * table[k, 4] + g[_IY, f] * table[k, 5]
@@ -1213,7 +1214,6 @@ def write_row(i, lo, hi, width, n, C, pix, acc, image):
     for f in range(n):
         for c in range(C):
             image[np.uint64((row + pix[f]) * C + c)] = acc[c, f]
-
 
 
 def _fused(model, choice, form, three):
