@@ -75,15 +75,15 @@ def test_fused_equals_the_staged_path_bit_for_bit(name, camera, parallel, monkey
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
 
 
-# and the default spot (power falloff, exponent 1), which the fused kernel runs apart
-LIGHTS = EVERY_LIGHT + [{"type": "spot", "position": [1, 2, 4], "direction": [-0.2, -0.4, -1],
-                         "intensity": 40, "cone_deg": 20, "falloff": "-default"}]
+LIGHTS = {l["type"] + l.get("falloff", ""): l for l in EVERY_LIGHT}
+# the default spot (power falloff, exponent 1), which the fused kernel runs apart
+LIGHTS["spot-default"] = {"type": "spot", "position": [1, 2, 4], "direction": [-0.2, -0.4, -1],
+                          "intensity": 40, "cone_deg": 20}
 
 
-@pytest.mark.parametrize("light", [l["type"] + l.get("falloff", "") for l in LIGHTS])
+@pytest.mark.parametrize("light", list(LIGHTS))
 def test_each_light_alone(light):
-    spec = next(l for l in LIGHTS if l["type"] + l.get("falloff", "") == light)
-    spec = {k: v for k, v in spec.items() if v != "-default"}
+    spec = LIGHTS[light]
     rs = RasterScene(_scene(MODELS["lambert"], [spec], {"eye": [0, 0, 5]}), tessellation=12)
     fused, staged = _both(rs)
     v = fused.max(axis=-1)[rs._buffers[1] >= 0]
