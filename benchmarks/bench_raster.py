@@ -127,7 +127,7 @@ def stage_ms(rs, frames):
     def write():                          # as RasterScene._render (one pass on 2+ threads)
         if numba.get_num_threads() > 1:
             image = np.empty((cam.width * cam.height, plan.channels), dtype=np.float32)
-            k.first_light_image_kernel(ibuf, start, fc, e, base, image)
+            k.first_light_image_kernel(ibuf, start, fc, e, base, image, drawn=rs._buffers[2])
         else:
             image = np.zeros((cam.width * cam.height, plan.channels), dtype=np.float32)
             k.add_scatter_kernel(image, pixels, fc, e, base)

@@ -118,17 +118,23 @@ def test_hard_fragments():
     np.testing.assert_array_equal(_bits(fused), _bits(staged))
 
 
+@pytest.mark.parametrize("material", ["blinn-phong", "sum"])
 @pytest.mark.parametrize("parallel", [False, True])
-def test_frames_after_a_larger_one_are_as_a_fresh_scenes(parallel, monkeypatch):
+def test_frames_after_a_larger_one_are_as_a_fresh_scenes(parallel, material, monkeypatch):
     """A frame's scan clears only the columns that the frame before drew (its row ranges),
-    and the fused kernel shades within this frame's only, 0 outside: a mesh that shrinks,
-    moves and grows from frame to frame (its vertices moved in place: the fused kernel reads
-    the scene's) gives each frame the image of a fresh scene, bit for bit."""
+    and the fused kernel (or for a sum the staged path, whose first light writes the image
+    on several threads) shades within this frame's only, 0 outside: a mesh that shrinks,
+    moves and grows from frame to frame (its vertices moved in place: the per-pixel paths
+    read the scene's) gives each frame the image of a fresh scene, bit for bit."""
     if parallel:
         several_threads(monkeypatch)
-    scene = _scene(MODELS["blinn-phong"], EVERY_LIGHT[:2], {"eye": [0, 0, 5]})
+    spec = MODELS["blinn-phong"] if material != "sum" else {
+        "model": "sum", "components": [{"model": "lambert", "reflectance": 0.2},
+                                       MODELS["phong-normalized"]]}
+    scene = _scene(spec, EVERY_LIGHT[:2], {"eye": [0, 0, 5]})
     mesh = icosphere(2)
     rs = RasterScene(scene, meshes=[(mesh, scene.materials["m"])])
+    assert (rs._fused("phong") is None) == (material == "sum")
     drawn = []
     for scale, shift in ((1.0, 0.0), (0.4, 0.5), (0.3, -0.7), (0.9, 0.1), (1.2, 0.0)):
         moved = dataclasses.replace(mesh, vertices=mesh.vertices * scale + [shift, shift / 3, 0])

@@ -394,7 +394,8 @@ class RasterScene:
                 if shading == "phong" and not self.textured:
                     shade_into(out, pixels[sel], self.plans[m], wi_m, e_m, wo[sel],
                                fc=self._scratch("fc", (len(pixels), c)) if one else None,
-                               rows=(ibuf, start) if one_pass else None, backend=backend)
+                               rows=(ibuf, start, self._buffers[2]) if one_pass else None,
+                               backend=backend)
                     continue
 
                 def radiance(plan):

@@ -726,29 +726,35 @@ def add_scatter_kernel(image, pixels, fc, e, base):
 
 
 @jit
-def _first_light_rows(lo, hi, ibuf, row_start, fc, e, base, image):
-    width = ibuf.shape[1]
+def _first_light_rows(lo, hi, ibuf, drawn, row_start, fc, e, base, image):
+    width, C = ibuf.shape[1], fc.shape[1]
     step = 0 if e.shape[0] == 1 else 1
     for i in range(lo, hi):
         f = row_start[i]
-        for j in range(width):
-            p = np.uint64(i * width + j)
+        a, b = row_range(drawn, i, width)
+        zero_row(i, 0, a, width, C, image)
+        zero_row(i, b, width, width, C, image)
+        for j in range(a, b):
+            p = np.uint64((i * width + j) * C)
             if ibuf[i, j] >= 0:
                 r = f * step
-                for c in range(fc.shape[1]):
-                    image[p, c] = base[c] + fc[f, c] * e[r, c]
+                for c in range(C):
+                    image[p + c] = base[c] + fc[f, c] * e[r, c]
                 f += 1
             else:
-                for c in range(fc.shape[1]):
-                    image[p, c] = 0.0
+                for c in range(C):
+                    image[p + c] = 0.0
 
 
-def first_light_image_kernel(ibuf, row_start, fc, e, base, image):
+def first_light_image_kernel(ibuf, row_start, fc, e, base, image, drawn=None):
     """The whole image (H W, C) float32 in one pass over the triangle buffer ``ibuf``
     (H, W): base + fc[f] e[f] at the f-th covered pixel in row-major order (``row_start`` as
     :func:`fragment_kernel`; the same sum as :func:`add_scatter_kernel`'s first light), 0
-    where no triangle is drawn. Rows in bands (:func:`in_bands`)."""
-    in_bands(_first_light_rows, ibuf.shape[0], ibuf, row_start, fc, e, base, image)
+    where no triangle is drawn (and outside the row ranges ``drawn``, as
+    :func:`gouraud_image_kernel`). Rows in bands (:func:`in_bands`)."""
+    drawn = twins.all_rows(*ibuf.shape) if drawn is None else drawn
+    in_bands(_first_light_rows, ibuf.shape[0], ibuf, drawn, row_start, fc, e, base,
+             flat_view(image))
 
 
 @jit

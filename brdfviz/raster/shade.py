@@ -196,11 +196,11 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, back
     fragments' frames, from the fragment kernel (``e[k]`` is not read for a directional
     light: its irradiance is the table's). ``fc``, an (F, C) float64 array, is reused for
     the BRDF values (:func:`f_cos_into`). ``image`` may also be (F, C) float64 with
-    ``pixels`` = arange(F). ``rows`` = (ibuf, row_start), when ``pixels`` are all the
+    ``pixels`` = arange(F). ``rows`` = (ibuf, row_start, drawn), when ``pixels`` are all the
     covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
-    (:func:`brdfviz.raster.kernels.first_light_image_kernel`), instead of scattering into a
-    zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
+    (:func:`brdfviz.raster.kernels.first_light_image_kernel`, within the scan's row ranges
+    ``drawn``), instead of scattering into a zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
     :func:`brdfviz.raster.twins.add_scatter_numpy` (a first frame's, which compiles no
     kernel; ``rows`` then only zeroes the image first)."""
     base = (np.zeros(plan.channels) if plan.ambient_term is None
@@ -222,12 +222,12 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, back
         ek = intensity[k:k + 1] if table[k, 0] == DIRECTIONAL else e[k]
         fc = f_cos_into(plan, wi[k], wo_local, fc)
         if k == 0 and rows is not None:
-            first_light_image_kernel(rows[0], rows[1], fc, ek, base, image)
+            first_light_image_kernel(rows[0], rows[1], fc, ek, base, image, drawn=rows[2])
         else:
             add_scatter_kernel(image, pixels, fc, ek, base if k == 0 else base[:0])
     if not len(table) and rows is not None:
         first_light_image_kernel(rows[0], rows[1], np.zeros((len(pixels), plan.channels)),
-                                 np.zeros((1, plan.channels)), base, image)
+                                 np.zeros((1, plan.channels)), base, image, drawn=rows[2])
     elif not len(table):
         scatter_kernel(image, pixels, np.ascontiguousarray(np.broadcast_to(
             base, (len(pixels), plan.channels))))
