@@ -200,9 +200,9 @@ def shade_into(image, pixels, plan, wi, e, wo_local, *, fc=None, rows=None, back
     covered pixels of the triangle buffer ibuf in row-major order (from the fragment kernel),
     has the first light write the whole (uninitialized) image, 0 where nothing is drawn
     (:func:`brdfviz.raster.kernels.first_light_image_kernel`, within the scan's row ranges
-    ``drawn``), instead of scattering into a zeroed one. ``backend`` "numpy": the BRDF's numpy reference and
-    :func:`brdfviz.raster.twins.add_scatter_numpy` (a first frame's, which compiles no
-    kernel; ``rows`` then only zeroes the image first)."""
+    ``drawn``), instead of scattering into a zeroed one. ``backend`` "numpy": the BRDF's
+    numpy reference and :func:`brdfviz.raster.twins.add_scatter_numpy` (a first frame's,
+    which compiles no kernel; ``rows`` then only zeroes the image first)."""
     base = (np.zeros(plan.channels) if plan.ambient_term is None
             else np.asarray(plan.ambient_term, dtype=np.float64).reshape(-1))
     base = np.ascontiguousarray(np.broadcast_to(base, (plan.channels,)), dtype=np.float64)
