@@ -134,7 +134,8 @@ def simd_summary():
                     for kind, operands in pattern.findall(asm):
                         width = "zmm" if "zmm" in operands else "ymm" if "ymm" in operands else "xmm"
                         c[f"{kind}-{width}" if kind in ("ps", "pd") else kind] += 1
-                    rows.append((name.split(".")[-1], key, str(next(t for t in sig if hasattr(t, "dtype")).dtype), dict(c)))
+                    dtype = next(t for t in sig if hasattr(t, "dtype")).dtype  # (lo, hi, wi, ...)
+                    rows.append((name.split(".")[-1], key, str(dtype), dict(c)))
     return rows
 
 

@@ -304,8 +304,9 @@ def test_any_channel_count(channels):
     assert kb.kernel_of(m, False, choice, form)(big_wi, big_wo, False, out, colours,
                                                 scalars) == 1
     # the groups of three are the C-contiguous arrays of an RGB call: no signature of their own
+    # (the kernel's arguments: lo, hi, wi, wo, cosine, out, colours, ...)
     variant = kb.KERNELS[(m, choice, form, False)]
-    assert {sig[6].layout for sig in variant.signatures} == {"C"}   # (lo, hi, wi, wo, cosine, out, colours, ...)
+    assert {sig[6].layout for sig in variant.signatures} == {"C"}
 
 
 def test_the_kernel_refuses_other_channel_counts():

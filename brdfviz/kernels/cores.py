@@ -56,8 +56,8 @@ caller waits: ``model.f`` of Cook-Torrance GGX in float64 on the numba backend t
 loads under the other), and a cold compile takes as long (GGX: 3.9 s under both).
 workqueue aborts the process when two threads launch parallel kernels at once, even on one
 thread each, so every parallel launch holds one lock (:func:`guard`: :func:`launched` takes
-it); under the layers that allow it (omp, tbb) there is none. Two threads that launch at once then take turns (the explorer runs every numba kernel
-on one thread anyway).
+it); under the layers that allow it (omp, tbb) there is none. Two threads that launch at once
+then take turns (the explorer runs every numba kernel on one thread anyway).
 
 Since the measurements above, no kernel of brdfviz runs a parallel region of numba's: the
 BRDF kernels, the rasterizer's passes and the analytic sphere's are serial functions that
